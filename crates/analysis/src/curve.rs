@@ -1,0 +1,496 @@
+//! Two-segment fit of a growth curve, the core measurement of the paper's
+//! experiments: ln(area) against time is a straight line while the colony is a
+//! monolayer and bends to a shallower line once cells invade the space under
+//! their neighbours. The crossover of the two lines is the invasion time; the
+//! first slope gives the doubling time.
+//!
+//! The model is a *continuous* hinge, `y = a + b1 (t - tc)` for `t <= tc` and
+//! `y = a + b2 (t - tc)` for `t > tc`, because the area itself is continuous at
+//! invasion. For a fixed `tc` the model is linear in `(a, b1, b2)`, so the fit
+//! is exhaustive over `tc`: every data time with at least [`MIN_SIDE`] points
+//! strictly on each side is tried, and the best candidates are refined
+//! continuously by golden-section search over the neighbouring sample
+//! intervals. The uncertainty of `tc` comes from a residual bootstrap.
+
+use std::path::{Path, PathBuf};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::error::AnalysisError;
+
+/// Fewest points accepted: 3 on each side of the crossover, the crossover and
+/// one more so that the residual has degrees of freedom left.
+pub const MIN_POINTS: usize = 8;
+/// Fewest points strictly on each side of a crossover.
+pub const MIN_SIDE: usize = 3;
+/// Default number of bootstrap resamples.
+pub const DEFAULT_BOOTSTRAP: usize = 200;
+/// Default bootstrap seed.
+pub const DEFAULT_SEED: u64 = 1;
+
+/// Result of the two-segment fit. Times and rates are in the unit of the input
+/// times (rates per time unit).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CurveFit {
+    /// Crossover of the two segments (the invasion time).
+    pub invasion_time: f64,
+    /// Slope of ln(area) before the crossover (exponential growth rate).
+    pub pre_rate: f64,
+    /// Slope of ln(area) after the crossover.
+    pub post_rate: f64,
+    /// `ln 2 / pre_rate` (negative or infinite if the colony did not grow).
+    pub doubling_time: f64,
+    /// Fitted ln(area) at the crossover (the hinge height; needed to draw the fit).
+    pub ln_area_at_invasion: f64,
+    /// Root-mean-square residual of ln(area), i.e. the typical relative area error.
+    pub residual_rms: f64,
+    /// Number of points fitted.
+    pub n_points: usize,
+    /// Lower end of the 95 % bootstrap percentile interval of the invasion time
+    /// (`None` without bootstrap).
+    pub ci_low: Option<f64>,
+    /// Upper end of that interval.
+    pub ci_high: Option<f64>,
+    /// Number of bootstrap resamples used (0: no interval).
+    pub bootstrap_samples: usize,
+}
+
+impl CurveFit {
+    /// Fitted ln(area) at time `t`.
+    pub fn predict_ln_area(&self, t: f64) -> f64 {
+        let d = t - self.invasion_time;
+        let b = if d <= 0.0 {
+            self.pre_rate
+        } else {
+            self.post_rate
+        };
+        self.ln_area_at_invasion + b * d
+    }
+}
+
+/// Options of [`fit_curve`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitOptions {
+    /// Bootstrap resamples for the interval of the invasion time (0: none).
+    pub bootstrap: usize,
+    /// Seed of the bootstrap's ChaCha8 generator, so results are reproducible.
+    pub seed: u64,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            bootstrap: DEFAULT_BOOTSTRAP,
+            seed: DEFAULT_SEED,
+        }
+    }
+}
+
+/// Check that a series can be fitted; rows in errors are 1-based data rows.
+pub fn validate_series(times: &[f64], areas: &[f64]) -> Result<(), AnalysisError> {
+    if times.len() != areas.len() {
+        return Err(AnalysisError::LengthMismatch {
+            times: times.len(),
+            areas: areas.len(),
+        });
+    }
+    for (i, (&t, &a)) in times.iter().zip(areas).enumerate() {
+        let row = i + 1;
+        if !t.is_finite() {
+            return Err(AnalysisError::NotFinite {
+                row,
+                column: "time",
+                value: t,
+            });
+        }
+        if !a.is_finite() {
+            return Err(AnalysisError::NotFinite {
+                row,
+                column: "area",
+                value: a,
+            });
+        }
+        if a <= 0.0 {
+            return Err(AnalysisError::NonPositiveArea { row, value: a });
+        }
+        if i > 0 {
+            let prev = times[i - 1];
+            if t == prev {
+                return Err(AnalysisError::DuplicateTime { row, time: t });
+            }
+            if t < prev {
+                return Err(AnalysisError::UnsortedTime {
+                    row,
+                    time: t,
+                    previous: prev,
+                });
+            }
+        }
+    }
+    if times.len() < MIN_POINTS {
+        return Err(AnalysisError::TooFewPoints {
+            n: times.len(),
+            min: MIN_POINTS,
+        });
+    }
+    Ok(())
+}
+
+/// Least-squares hinge for data `(t, y)`, without validation or bootstrap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hinge {
+    /// Crossover time.
+    pub tc: f64,
+    /// Height at the crossover.
+    pub a: f64,
+    /// Slope before.
+    pub b1: f64,
+    /// Slope after.
+    pub b2: f64,
+    /// Residual sum of squares.
+    pub rss: f64,
+}
+
+impl Hinge {
+    fn predict(&self, t: f64) -> f64 {
+        let d = t - self.tc;
+        self.a + if d <= 0.0 { self.b1 * d } else { self.b2 * d }
+    }
+}
+
+/// Best hinge for a fixed crossover: solve the 3x3 normal equations of the
+/// basis `(1, min(t-tc,0), max(t-tc,0))`, then the residual directly (more
+/// accurate near zero than the normal-equation shortcut).
+fn hinge_at(t: &[f64], y: &[f64], tc: f64) -> Hinge {
+    let mut m = [[0.0f64; 3]; 3];
+    let mut r = [0.0f64; 3];
+    for (&ti, &yi) in t.iter().zip(y) {
+        let d = ti - tc;
+        let x = [1.0, d.min(0.0), d.max(0.0)];
+        for i in 0..3 {
+            r[i] += x[i] * yi;
+            for j in 0..3 {
+                m[i][j] += x[i] * x[j];
+            }
+        }
+    }
+    let [a, b1, b2] = solve3(m, r);
+    let mut h = Hinge {
+        tc,
+        a,
+        b1,
+        b2,
+        rss: 0.0,
+    };
+    h.rss = t
+        .iter()
+        .zip(y)
+        .map(|(&ti, &yi)| (yi - h.predict(ti)).powi(2))
+        .sum();
+    h
+}
+
+/// Gaussian elimination with partial pivoting; the hinge basis is full rank
+/// whenever both sides hold distinct times, which the caller guarantees.
+fn solve3(mut m: [[f64; 3]; 3], mut r: [f64; 3]) -> [f64; 3] {
+    for col in 0..3 {
+        let piv = (col..3)
+            .max_by(|&i, &j| m[i][col].abs().total_cmp(&m[j][col].abs()))
+            .unwrap_or(col);
+        m.swap(col, piv);
+        r.swap(col, piv);
+        let p = m[col][col];
+        if p == 0.0 {
+            continue;
+        }
+        for row in col + 1..3 {
+            let f = m[row][col] / p;
+            let pivot_row = m[col];
+            for (dst, src) in m[row].iter_mut().zip(pivot_row).skip(col) {
+                *dst -= f * src;
+            }
+            r[row] -= f * r[col];
+        }
+    }
+    let mut x = [0.0; 3];
+    for i in (0..3).rev() {
+        let s: f64 = (i + 1..3).map(|k| m[i][k] * x[k]).sum();
+        x[i] = if m[i][i] == 0.0 {
+            0.0
+        } else {
+            (r[i] - s) / m[i][i]
+        };
+    }
+    x
+}
+
+/// Golden-section minimisation of the hinge residual over `tc` in `[lo, hi]`.
+fn golden(t: &[f64], y: &[f64], lo: f64, hi: f64) -> Hinge {
+    const INV_PHI: f64 = 0.618_033_988_749_894_9;
+    let tol = 1e-12 * (t[t.len() - 1] - t[0]).abs().max(1e-300);
+    let (mut a, mut b) = (lo, hi);
+    let mut c = b - INV_PHI * (b - a);
+    let mut d = a + INV_PHI * (b - a);
+    let mut fc = hinge_at(t, y, c);
+    let mut fd = hinge_at(t, y, d);
+    let mut best = if fc.rss <= fd.rss { fc } else { fd };
+    for _ in 0..200 {
+        if (b - a).abs() <= tol {
+            break;
+        }
+        if fc.rss <= fd.rss {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - INV_PHI * (b - a);
+            fc = hinge_at(t, y, c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + INV_PHI * (b - a);
+            fd = hinge_at(t, y, d);
+        }
+        for h in [fc, fd] {
+            if h.rss < best.rss {
+                best = h;
+            }
+        }
+    }
+    best
+}
+
+/// Exhaustive continuous hinge fit. `t` must be strictly increasing with at
+/// least [`MIN_POINTS`] entries (see [`validate_series`]).
+pub fn fit_hinge(t: &[f64], y: &[f64]) -> Hinge {
+    let n = t.len();
+    assert!(n >= MIN_POINTS && y.len() == n, "validate the series first");
+    let (kmin, kmax) = (MIN_SIDE, n - 1 - MIN_SIDE);
+    // Grid over data times, keeping the two best candidates.
+    let mut ranked: Vec<(f64, usize)> = (kmin..=kmax)
+        .map(|k| (hinge_at(t, y, t[k]).rss, k))
+        .collect();
+    ranked.sort_by(|p, q| p.0.total_cmp(&q.0));
+    let mut best = hinge_at(t, y, t[ranked[0].1]);
+    for &(_, k) in ranked.iter().take(2) {
+        // Refine within the sample intervals on either side of the candidate,
+        // clipped to the range where each side keeps MIN_SIDE points.
+        for (lo, hi) in [(k.saturating_sub(1), k), (k, k + 1)] {
+            if lo < kmin || hi > kmax || lo == hi {
+                continue;
+            }
+            let h = golden(t, y, t[lo], t[hi]);
+            if h.rss < best.rss {
+                best = h;
+            }
+        }
+    }
+    best
+}
+
+/// Linear-interpolated percentile of sorted data, `p` in [0, 1].
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    let x = p * (sorted.len() - 1) as f64;
+    let i = x.floor() as usize;
+    let j = (i + 1).min(sorted.len() - 1);
+    sorted[i] + (x - i as f64) * (sorted[j] - sorted[i])
+}
+
+/// Fit the two-segment model to `ln(areas)` against `times`, with a residual
+/// bootstrap interval for the invasion time.
+///
+/// The bootstrap keeps the fitted curve, resamples its residuals (inflated by
+/// `sqrt(n / (n - 4))` for the four fitted parameters) with replacement, refits
+/// and takes the 2.5 % and 97.5 % percentiles of the refitted crossovers.
+pub fn fit_curve(
+    times: &[f64],
+    areas: &[f64],
+    opts: &FitOptions,
+) -> Result<CurveFit, AnalysisError> {
+    validate_series(times, areas)?;
+    let n = times.len();
+    let y: Vec<f64> = areas.iter().map(|a| a.ln()).collect();
+    let best = fit_hinge(times, &y);
+    let fitted: Vec<f64> = times.iter().map(|&t| best.predict(t)).collect();
+    let inflate = (n as f64 / (n - 4) as f64).sqrt();
+    let resid: Vec<f64> = y
+        .iter()
+        .zip(&fitted)
+        .map(|(yi, fi)| (yi - fi) * inflate)
+        .collect();
+
+    let (ci_low, ci_high) = if opts.bootstrap > 0 {
+        let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+        let mut ystar = vec![0.0; n];
+        let mut tcs: Vec<f64> = (0..opts.bootstrap)
+            .map(|_| {
+                for (ys, f) in ystar.iter_mut().zip(&fitted) {
+                    *ys = f + resid[rng.gen_range(0..n)];
+                }
+                fit_hinge(times, &ystar).tc
+            })
+            .collect();
+        tcs.sort_by(f64::total_cmp);
+        (Some(percentile(&tcs, 0.025)), Some(percentile(&tcs, 0.975)))
+    } else {
+        (None, None)
+    };
+
+    Ok(CurveFit {
+        invasion_time: best.tc,
+        pre_rate: best.b1,
+        post_rate: best.b2,
+        doubling_time: std::f64::consts::LN_2 / best.b1,
+        ln_area_at_invasion: best.a,
+        residual_rms: (best.rss / n as f64).sqrt(),
+        n_points: n,
+        ci_low,
+        ci_high,
+        bootstrap_samples: opts.bootstrap,
+    })
+}
+
+/// Convenience for simulated series: fit with `bootstrap` resamples and `seed`.
+pub fn fit_series(
+    times: &[f64],
+    areas: &[f64],
+    bootstrap: usize,
+    seed: u64,
+) -> Result<CurveFit, AnalysisError> {
+    fit_curve(times, areas, &FitOptions { bootstrap, seed })
+}
+
+/// A growth curve read from CSV.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurveData {
+    /// Times, in the file's unit.
+    pub times: Vec<f64>,
+    /// Areas, in the file's unit.
+    pub areas: Vec<f64>,
+    /// Name of the time column used.
+    pub time_col: String,
+    /// Name of the area column used.
+    pub area_col: String,
+}
+
+fn pick_column(headers: &[String], wanted: Option<&str>, prefixes: &[&str]) -> Option<usize> {
+    if let Some(w) = wanted {
+        let w = w.trim().to_lowercase();
+        return headers.iter().position(|h| h.to_lowercase() == w);
+    }
+    prefixes.iter().find_map(|p| {
+        headers
+            .iter()
+            .position(|h| h.trim().to_lowercase().starts_with(p))
+    })
+}
+
+/// Read `(time, area)` from a CSV file with a header row.
+///
+/// Without explicit names, the time column is the first whose name starts with
+/// "time" (else with "t"), the area column the first that starts with "area"
+/// (case-insensitive). Rows in errors are 1-based data rows (the header is not
+/// counted), so data row N is line N+1 of the file.
+pub fn read_curve_csv(
+    path: &Path,
+    time_col: Option<&str>,
+    area_col: Option<&str>,
+) -> Result<CurveData, AnalysisError> {
+    let csv_err = |message: String| AnalysisError::Csv {
+        path: PathBuf::from(path),
+        message,
+    };
+    let file = std::fs::File::open(path).map_err(|e| AnalysisError::io(path, e))?;
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(std::io::BufReader::new(file));
+    let headers: Vec<String> = rdr
+        .headers()
+        .map_err(|e| csv_err(format!("cannot read the header row ({e})")))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let listing = headers.join(", ");
+    let ti = pick_column(&headers, time_col, &["time", "t"]).ok_or_else(|| {
+        csv_err(match time_col {
+            Some(c) => format!("no column named '{c}' (columns: {listing}); check --time-col"),
+            None => format!(
+                "no time column (none starts with 'time' or 't'; columns: {listing}); \
+                 name it with --time-col"
+            ),
+        })
+    })?;
+    let ai = pick_column(&headers, area_col, &["area"]).ok_or_else(|| {
+        csv_err(match area_col {
+            Some(c) => format!("no column named '{c}' (columns: {listing}); check --area-col"),
+            None => format!(
+                "no area column (none starts with 'area'; columns: {listing}); \
+                 name it with --area-col"
+            ),
+        })
+    })?;
+    let mut times = Vec::new();
+    let mut areas = Vec::new();
+    for (i, rec) in rdr.records().enumerate() {
+        let row = i + 1;
+        let rec = rec.map_err(|e| csv_err(format!("data row {row}: {e}")))?;
+        let get = |idx: usize, name: &str| -> Result<f64, AnalysisError> {
+            let s = rec.get(idx).unwrap_or("");
+            s.parse::<f64>().map_err(|_| {
+                csv_err(format!(
+                    "data row {row}: column '{name}' holds '{s}', not a number; fix the value"
+                ))
+            })
+        };
+        times.push(get(ti, &headers[ti])?);
+        areas.push(get(ai, &headers[ai])?);
+    }
+    validate_series(&times, &areas).map_err(|e| e.in_file(path))?;
+    Ok(CurveData {
+        times,
+        areas,
+        time_col: headers[ti].clone(),
+        area_col: headers[ai].clone(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solve3_identity() {
+        let x = solve3(
+            [[2.0, 0.0, 0.0], [0.0, 4.0, 0.0], [0.0, 0.0, 8.0]],
+            [2.0, 4.0, 8.0],
+        );
+        assert_eq!(x, [1.0, 1.0, 1.0]);
+    }
+
+    #[test]
+    fn percentile_interpolates() {
+        let v = [0.0, 1.0, 2.0, 3.0, 4.0];
+        assert_eq!(percentile(&v, 0.5), 2.0);
+        assert!((percentile(&v, 0.125) - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn crossover_on_sample_is_exact() {
+        let t: Vec<f64> = (0..20).map(f64::from).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                if t <= 9.0 {
+                    0.1 * t
+                } else {
+                    0.9 + 0.02 * (t - 9.0)
+                }
+            })
+            .collect();
+        let h = fit_hinge(&t, &y);
+        assert!((h.tc - 9.0).abs() < 1e-9, "{h:?}");
+        assert!(h.rss < 1e-20);
+    }
+}

@@ -1,0 +1,43 @@
+//! `microcolony`: the command-line front end. Thin: it reads configuration, runs the core
+//! library and writes files people already use (JSON, CSV, PNG).
+
+mod bench;
+mod figure;
+mod output;
+mod run;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "microcolony", version, about = "E. coli microcolonies between glass and agarose, grown to the planar-to-bulk (2d→3d) invasion (Grant et al. 2014)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Grow one colony (or two colliding ones) to invasion and write summary, time series, snapshot and figure.
+    Run(run::RunArgs),
+    /// Print the complete default configuration as TOML, every key with its unit and meaning.
+    Config(run::ConfigArgs),
+    /// Standard speed workloads: spheres, steps, ns per sphere-step.
+    Bench(bench::BenchArgs),
+    /// The experimental side: colony area from bright-field frames, invasion time from the growth curve.
+    #[command(subcommand)]
+    Analyze(microcolony_analysis::AnalyzeCommand),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command.unwrap_or(Command::Run(run::RunArgs::default())) {
+        Command::Run(args) => run::run(&args),
+        Command::Config(args) => run::print_config(&args),
+        Command::Bench(args) => bench::bench(&args),
+        Command::Analyze(cmd) => microcolony_analysis::run(&cmd).map_err(anyhow::Error::from),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(2);
+    }
+}

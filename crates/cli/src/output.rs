@@ -1,0 +1,173 @@
+//! Files a run writes: summary.json, timeseries.csv, cells.csv and the figure. Everything is
+//! written into a temporary sibling folder first and moved into place at the end, so a failed
+//! run leaves no half-written output folder.
+
+use anyhow::{Context, Result};
+use microcolony::config::Config;
+use microcolony::measure::{Invasion, Sample, SphereRow};
+use microcolony::{Outcome, Simulation, StopReason};
+use serde::Serialize;
+use std::path::Path;
+
+#[derive(Serialize, Debug, Clone)]
+pub struct Summary {
+    pub t_inv_min: Option<f64>,
+    pub cells: usize,
+    pub area_um2: f64,
+    pub d_inv: Option<f64>,
+    pub density_per_um2: f64,
+    pub invaded: bool,
+    pub stop_reason: StopReason,
+    pub seed: u64,
+    /// The low-speed friction law and the other M13 choices that produced this result.
+    pub variant: String,
+    pub agarose_modulus_kpa: f64,
+    pub friction_coefficient: f64,
+    pub invasion: Option<Invasion>,
+    /// The experimental analysis (two-segment fit of ln area) applied to this run's own
+    /// timeseries: fitted invasion time and doubling time (min), to set beside the true ones.
+    pub curve_fit: Option<microcolony_analysis::CurveFit>,
+    pub curve_fit_error: Option<String>,
+    pub final_time_min: f64,
+    pub final_cells: usize,
+    pub steps: u64,
+    pub sphere_steps: u64,
+    pub wall_time_s: f64,
+    pub sphere_steps_per_s: f64,
+    pub threads: usize,
+    pub version: String,
+    pub config: Config,
+}
+
+pub fn variant_name(c: &Config) -> String {
+    format!(
+        "surface_friction={:?}/{:?}, cell_friction={:?}, radius={:?}, min_radius={}, glass={:?}",
+        c.surface_friction.scheme,
+        c.surface_friction.direction,
+        c.cell_friction.scheme,
+        c.colony.radius,
+        c.colony.min_radius,
+        c.glass.contact_modulus
+    )
+    .to_lowercase()
+}
+
+impl Summary {
+    pub fn new(sim: &Simulation, outcome: &Outcome, samples: &[Sample], wall: f64, threads: usize) -> Self {
+        let times: Vec<f64> = samples.iter().map(|s| s.time_min).collect();
+        let areas: Vec<f64> = samples.iter().map(|s| s.area_um2).collect();
+        let (curve_fit, curve_fit_error) = match microcolony_analysis::fit_series(&times, &areas, 200, sim.config.seed) {
+            Ok(f) => (Some(f), None),
+            Err(e) => (None, Some(e.to_string())),
+        };
+        let inv = outcome.invasion.clone();
+        let g = {
+            let mut g = microcolony::geometry::Geometry::default();
+            g.refresh(&sim.state, sim.geometry_params());
+            g
+        };
+        let (cells, area) = match &inv {
+            Some(i) => (i.cells, i.area_um2),
+            None => (sim.state.cells(), g.area),
+        };
+        Self {
+            t_inv_min: inv.as_ref().map(|i| i.t_inv_min),
+            cells,
+            area_um2: area,
+            d_inv: inv.as_ref().map(|i| i.d_inv),
+            density_per_um2: cells as f64 / area,
+            invaded: inv.is_some(),
+            stop_reason: outcome.stop,
+            seed: sim.config.seed,
+            variant: variant_name(&sim.config),
+            agarose_modulus_kpa: sim.agarose_modulus(),
+            friction_coefficient: sim.friction_coefficient(),
+            invasion: inv,
+            curve_fit,
+            curve_fit_error,
+            final_time_min: sim.minutes(),
+            final_cells: sim.state.cells(),
+            steps: outcome.steps,
+            sphere_steps: outcome.sphere_steps,
+            wall_time_s: wall,
+            sphere_steps_per_s: outcome.sphere_steps as f64 / wall.max(1e-9),
+            threads,
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            config: sim.config.clone(),
+        }
+    }
+
+    pub fn readable(&self) -> String {
+        let mut s = String::new();
+        let c = &self.config;
+        s.push_str(&format!(
+            "microcolony: C_a = {} % (E_a = {:.0} kPa, k = {:.3}, α = {}), seed {}\nvariant: {}\n",
+            c.agarose.concentration, self.agarose_modulus_kpa, self.friction_coefficient, c.surface_friction.alpha, self.seed, self.variant
+        ));
+        match &self.invasion {
+            Some(i) => s.push_str(&format!(
+                "  invasion        yes, at t_inv = {:.1} min\n  cells           {}\n  area            {:.1} µm²\n  d_inv           {:.3}\n  density         {:.4} cells/µm²\n",
+                i.t_inv_min, i.cells, i.area_um2, i.d_inv, i.density_per_um2
+            )),
+            None => s.push_str(&format!(
+                "  invasion        no (stopped: {:?} at {:.1} min)\n  cells           {}\n  area            {:.1} µm²\n  density         {:.4} cells/µm²\n",
+                self.stop_reason, self.final_time_min, self.cells, self.area_um2, self.density_per_um2
+            )),
+        }
+        if let Some(f) = &self.curve_fit {
+            s.push_str(&format!(
+                "  growth curve    fitted break at {:.1} min, doubling time {:.1} min (two-segment fit of ln area)\n",
+                f.invasion_time, f.doubling_time
+            ));
+        }
+        s.push_str(&format!(
+            "  wall time       {:.2} s on {} thread(s)\n  speed           {:.3e} sphere-steps/s ({} steps)",
+            self.wall_time_s, self.threads, self.sphere_steps_per_s, self.steps
+        ));
+        s
+    }
+}
+
+/// Writes everything into `out` via a temporary sibling folder.
+pub fn write_all(
+    out: &Path,
+    summary: &Summary,
+    samples: &[Sample],
+    snapshot: &[SphereRow],
+    figure: impl FnOnce(&Path) -> Result<()>,
+) -> Result<()> {
+    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).with_context(|| format!("could not create {}", parent.display()))?;
+    let name = out.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "out".into());
+    let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp)?;
+    }
+    std::fs::create_dir_all(&tmp).with_context(|| format!("could not create {}", tmp.display()))?;
+    let result = (|| -> Result<()> {
+        let json = serde_json::to_string_pretty(summary)?;
+        std::fs::write(tmp.join("summary.json"), json)?;
+        let mut w = csv::Writer::from_path(tmp.join("timeseries.csv"))?;
+        for s in samples {
+            w.serialize(s)?;
+        }
+        w.flush()?;
+        let mut w = csv::Writer::from_path(tmp.join("cells.csv"))?;
+        for r in snapshot {
+            w.serialize(r)?;
+        }
+        w.flush()?;
+        figure(&tmp.join("colony.png"))?;
+        Ok(())
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_dir_all(&tmp);
+        return Err(e.context(format!("writing the results to {} failed", out.display())));
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("could not create the output folder {}", out.display()))?;
+    for f in ["summary.json", "timeseries.csv", "cells.csv", "colony.png"] {
+        std::fs::rename(tmp.join(f), out.join(f)).with_context(|| format!("could not move {f} into {}", out.display()))?;
+    }
+    std::fs::remove_dir_all(&tmp).ok();
+    Ok(())
+}

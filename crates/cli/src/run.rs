@@ -1,0 +1,223 @@
+//! `microcolony run` and `microcolony config`.
+
+use crate::{figure, output};
+use anyhow::{bail, Context, Result};
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use microcolony::config::{Config, Founders, DOCS};
+use microcolony::measure::{self, Invasion, Sample, SphereRow};
+use microcolony::{Observer, Simulation};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum FoundersArg {
+    One,
+    Two,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct RunArgs {
+    /// TOML configuration file (keys not given keep the built-in paper preset).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override any configuration key, e.g. --set surface_friction.scheme=explicit (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Agarose concentration C_a (%wt).
+    #[arg(long, value_name = "PERCENT")]
+    pub agarose: Option<f64>,
+    /// Seed of the run.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output folder.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// One founder cell, or two colliding colonies.
+    #[arg(long, value_enum)]
+    pub founders: Option<FoundersArg>,
+    /// Distance between the two founders (µm).
+    #[arg(long, value_name = "UM")]
+    pub separation: Option<f64>,
+    /// Stop when the colony has this many cells.
+    #[arg(long)]
+    pub max_cells: Option<usize>,
+    /// Stop at this simulated time (min).
+    #[arg(long)]
+    pub max_minutes: Option<f64>,
+    /// Keep growing after the first invasion, up to a limit.
+    #[arg(long)]
+    pub continue_after_invasion: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl Default for RunArgs {
+    fn default() -> Self {
+        Self {
+            config: None,
+            set: Vec::new(),
+            agarose: None,
+            seed: None,
+            out: PathBuf::from("out"),
+            threads: None,
+            founders: None,
+            separation: None,
+            max_cells: None,
+            max_minutes: None,
+            continue_after_invasion: false,
+            quiet: false,
+        }
+    }
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct ConfigArgs {}
+
+/// Resolves the configuration: preset, then file, then --set, then the explicit flags.
+pub fn resolve_config(args: &RunArgs) -> Result<Config> {
+    let mut config = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("could not read the configuration file {}", path.display()))?;
+            Config::from_toml_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
+        }
+        None => Config::default(),
+    };
+    for s in &args.set {
+        config = config.with_override(s).map_err(anyhow::Error::msg)?;
+    }
+    if let Some(c) = args.agarose {
+        config.agarose.concentration = c;
+    }
+    if let Some(s) = args.seed {
+        config.seed = s;
+    }
+    if let Some(f) = args.founders {
+        config.start.founders = match f {
+            FoundersArg::One => Founders::One,
+            FoundersArg::Two => Founders::Two,
+        };
+    }
+    if let Some(s) = args.separation {
+        config.start.separation = s;
+    }
+    if let Some(m) = args.max_cells {
+        config.run.max_cells = m;
+    }
+    if let Some(m) = args.max_minutes {
+        config.run.max_minutes = m;
+    }
+    if args.continue_after_invasion {
+        config.run.stop_at_invasion = false;
+    }
+    config.validate()?;
+    Ok(config)
+}
+
+struct RunObserver {
+    samples: Vec<Sample>,
+    invasion_snapshot: Option<Vec<SphereRow>>,
+    bar: ProgressBar,
+}
+
+impl Observer for RunObserver {
+    fn on_sample(&mut self, _sim: &Simulation, s: &Sample) {
+        self.bar.set_position(s.time_min.floor() as u64);
+        self.bar.set_message(format!("{} cells, {} spheres", s.cells, s.spheres));
+        self.samples.push(s.clone());
+    }
+
+    fn on_invasion(&mut self, sim: &Simulation, inv: &Invasion) {
+        self.invasion_snapshot = Some(measure::snapshot(sim));
+        self.bar.println(format!(
+            "invasion at {:.1} min with {} cells (d_inv = {:.2})",
+            inv.t_inv_min, inv.cells, inv.d_inv
+        ));
+    }
+}
+
+pub fn run(args: &RunArgs) -> Result<()> {
+    let config = resolve_config(args)?;
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    if threads == 0 {
+        bail!("--threads must be at least 1");
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("could not start the worker threads")?;
+    let mut sim = Simulation::new(config.clone())?;
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new(config.run.max_minutes.ceil() as u64);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} simulated min (limit) · {msg} · ETA to the limit {eta}",
+            )
+            .expect("valid template"),
+        );
+        b
+    };
+    let mut obs = RunObserver { samples: Vec::new(), invasion_snapshot: None, bar };
+    let started = Instant::now();
+    let outcome = pool.install(|| sim.run(&mut obs));
+    let wall = started.elapsed().as_secs_f64();
+    obs.bar.finish_and_clear();
+    let snapshot = obs.invasion_snapshot.take().unwrap_or_else(|| measure::snapshot(&sim));
+    let summary = output::Summary::new(&sim, &outcome, &obs.samples, wall, threads);
+    output::write_all(&args.out, &summary, &obs.samples, &snapshot, |path| {
+        figure::colony_png(path, &snapshot, &sim, outcome.invasion.as_ref())
+    })?;
+    println!("{}", summary.readable());
+    println!("wrote {}/summary.json, timeseries.csv, cells.csv, colony.png", args.out.display());
+    Ok(())
+}
+
+pub fn print_config(_args: &ConfigArgs) -> Result<()> {
+    print!("{}", documented_default_config());
+    Ok(())
+}
+
+/// The default configuration as TOML with a comment (unit, meaning) on every key.
+pub fn documented_default_config() -> String {
+    let value = toml::Value::try_from(Config::default()).expect("serialises");
+    let table = value.as_table().expect("a table");
+    let doc = |key: &str| DOCS.iter().find(|d| d.0 == key).map(|d| format!("[{}] {}", d.1, d.2)).unwrap_or_default();
+    let mut out = String::from(
+        "# microcolony default configuration: the paper's preset (Grant et al. 2014, MODEL.md).\n# Units: µm, h, kPa; forces nN. Every key may be given in a --config file or with --set key=value.\n\n",
+    );
+    for (k, v) in table {
+        if !v.is_table() {
+            out.push_str(&format!("{k} = {v}  # {}\n", doc(k)));
+        }
+    }
+    for (section, v) in table {
+        if let Some(t) = v.as_table() {
+            out.push_str(&format!("\n[{section}]\n"));
+            for (k, val) in t {
+                out.push_str(&format!("{k} = {val}  # {}\n", doc(&format!("{section}.{k}"))));
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn documented_config_parses_back_to_the_default() {
+        let text = documented_default_config();
+        assert_eq!(Config::from_toml_str(&text).unwrap(), Config::default());
+        for line in text.lines().filter(|l| l.contains(" = ")) {
+            assert!(line.contains("# ["), "undocumented line: {line}");
+        }
+    }
+}

@@ -1,0 +1,666 @@
+//! Configuration: every number of MODEL.md as a named parameter, with the paper's values as the
+//! built-in preset. Units: µm, h, kPa (force nN, mass nN·h²/µm); see `DOCS` for each key.
+//!
+//! Parsing is strict: unknown keys and wrong types are rejected by serde (`deny_unknown_fields`),
+//! impossible values by [`Config::validate`], which names the key, the value and the allowed range.
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// How a friction force behaves at low speed (MODEL.md M13).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FrictionScheme {
+    /// Amontons/Coulomb with true stick: magnitude F while sliding, holds when the other forces are below F.
+    Coulomb,
+    /// F opposite to the start-of-step velocity, no stick (depends on m and dt: comparison only).
+    Explicit,
+    /// Viscous drag γ·v capped at the Coulomb force (a physical low-speed law).
+    Regularized,
+    /// Stokes drag: k replaced by κ·|v| with κ = k / v_ref (paper Appendix E).
+    Stokes,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FrictionDirection {
+    /// Opposes the horizontal velocity only.
+    Horizontal,
+    /// Opposes the full 3-d velocity ("opposite to its velocity").
+    Full,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FrictionLaw {
+    /// Paper Eq. (kk): k0·148/E_a up to the breakpoint concentration, constant above.
+    Piecewise,
+    /// k0·148/E_a for all concentrations.
+    Inverse,
+    /// k0.
+    Constant,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RadiusDefinition {
+    /// R = √(A/π) of the rasterised footprint.
+    Area,
+    /// Largest distance of a sphere centre from the colony centre, plus a.
+    Extent,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GlassContactModulus {
+    /// 1/E* = (1-ν²)/E_b + (1-ν²)/E_glass (M5).
+    Combined,
+    /// E_glass alone.
+    Glass,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Founders {
+    One,
+    Two,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CellConfig {
+    pub diameter: f64,
+    pub birth_length: f64,
+    pub doubling_time_min: f64,
+    pub growth_noise: f64,
+    pub spheres_at_birth: usize,
+    pub sphere_mass: f64,
+    pub youngs_modulus_kpa: f64,
+    pub poisson_ratio: f64,
+}
+
+impl Default for CellConfig {
+    fn default() -> Self {
+        Self {
+            diameter: 1.4,
+            birth_length: 3.47,
+            doubling_time_min: 20.0,
+            growth_noise: 0.1,
+            spheres_at_birth: 8,
+            sphere_mass: 1e-6,
+            youngs_modulus_kpa: 375.0,
+            poisson_ratio: 0.5,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GlassConfig {
+    pub amplitude: f64,
+    pub wavelength: f64,
+    pub youngs_modulus_kpa: f64,
+    pub contact_modulus: GlassContactModulus,
+}
+
+impl Default for GlassConfig {
+    fn default() -> Self {
+        Self {
+            amplitude: 0.01,
+            wavelength: 1.0,
+            youngs_modulus_kpa: 10_000.0,
+            contact_modulus: GlassContactModulus::Combined,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AgaroseConfig {
+    pub concentration: f64,
+    pub modulus_slope_kpa: f64,
+    pub modulus_offset_kpa: f64,
+    pub radial_multiplier: f64,
+}
+
+impl Default for AgaroseConfig {
+    fn default() -> Self {
+        Self {
+            concentration: 2.5,
+            modulus_slope_kpa: 216.0,
+            modulus_offset_kpa: -176.0,
+            radial_multiplier: 1.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SurfaceFrictionConfig {
+    pub scheme: FrictionScheme,
+    pub direction: FrictionDirection,
+    pub law: FrictionLaw,
+    pub k0: f64,
+    pub alpha: f64,
+    pub reference_modulus_kpa: f64,
+    pub breakpoint_concentration: f64,
+    pub stokes_reference_speed: f64,
+    pub drag: f64,
+}
+
+impl Default for SurfaceFrictionConfig {
+    fn default() -> Self {
+        Self {
+            scheme: FrictionScheme::Coulomb,
+            direction: FrictionDirection::Horizontal,
+            law: FrictionLaw::Piecewise,
+            k0: 0.7,
+            alpha: 1.0,
+            reference_modulus_kpa: 148.0,
+            breakpoint_concentration: 2.5,
+            stokes_reference_speed: 10.0,
+            drag: 0.13,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CellFrictionConfig {
+    pub scheme: FrictionScheme,
+    pub mu: f64,
+    pub stokes_reference_speed: f64,
+    pub drag: f64,
+}
+
+impl Default for CellFrictionConfig {
+    fn default() -> Self {
+        Self {
+            scheme: FrictionScheme::Coulomb,
+            mu: 0.3,
+            stokes_reference_speed: 10.0,
+            drag: 0.13,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ColonyConfig {
+    pub radius: RadiusDefinition,
+    pub min_radius: f64,
+    pub pixel_size: f64,
+    pub geometry_interval: usize,
+}
+
+impl Default for ColonyConfig {
+    fn default() -> Self {
+        Self {
+            radius: RadiusDefinition::Area,
+            min_radius: 0.0,
+            pixel_size: 0.2,
+            geometry_interval: 64,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DynamicsConfig {
+    pub dt: f64,
+    pub max_omega_dt: f64,
+    pub neighbour_skin: f64,
+}
+
+impl Default for DynamicsConfig {
+    fn default() -> Self {
+        Self {
+            dt: 2f64.powi(-17),
+            max_omega_dt: 1.5,
+            neighbour_skin: 0.3,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StartConfig {
+    pub founders: Founders,
+    pub separation: f64,
+}
+
+impl Default for StartConfig {
+    fn default() -> Self {
+        Self {
+            founders: Founders::One,
+            separation: 10.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    pub max_cells: usize,
+    pub max_minutes: f64,
+    pub stop_at_invasion: bool,
+    pub invasion_gap: f64,
+    pub sample_interval_min: f64,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        Self {
+            max_cells: 5000,
+            max_minutes: 600.0,
+            stop_at_invasion: true,
+            invasion_gap: 0.7,
+            sample_interval_min: 1.0,
+        }
+    }
+}
+
+/// The complete model and run description. `Config::default()` is the paper's preset (MODEL.md).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    pub seed: u64,
+    pub cell: CellConfig,
+    pub glass: GlassConfig,
+    pub agarose: AgaroseConfig,
+    pub surface_friction: SurfaceFrictionConfig,
+    pub cell_friction: CellFrictionConfig,
+    pub colony: ColonyConfig,
+    pub dynamics: DynamicsConfig,
+    pub start: StartConfig,
+    pub run: RunConfig,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            cell: CellConfig::default(),
+            glass: GlassConfig::default(),
+            agarose: AgaroseConfig::default(),
+            surface_friction: SurfaceFrictionConfig::default(),
+            cell_friction: CellFrictionConfig::default(),
+            colony: ColonyConfig::default(),
+            dynamics: DynamicsConfig::default(),
+            start: StartConfig::default(),
+            run: RunConfig::default(),
+        }
+    }
+}
+
+/// (dotted key, unit, meaning) for every configuration key; `microcolony config` prints these.
+pub const DOCS: &[(&str, &str, &str)] = &[
+    ("seed", "-", "seed of the run's random stream (orientation, growth noise)"),
+    ("cell.diameter", "µm", "cell diameter d = 2a (sphere diameter, colony height)"),
+    ("cell.birth_length", "µm", "rest length ℓ_b at birth, tip to tip; division at 2ℓ_b"),
+    ("cell.doubling_time_min", "min", "mean doubling time τ of the rest length"),
+    ("cell.growth_noise", "-", "half-width of the uniform growth-rate noise ξ (rate ∝ 1+ξ)"),
+    ("cell.spheres_at_birth", "-", "spheres per newborn cell (one more per ℓ_b/8 of growth)"),
+    ("cell.sphere_mass", "nN·h²/µm", "mass m of one sphere (artificial; results must not depend on it)"),
+    ("cell.youngs_modulus_kpa", "kPa", "Young's modulus E_b of a cell (beam and Hertz contacts)"),
+    ("cell.poisson_ratio", "-", "Poisson ratio ν of cells and glass in the Hertz contact modulus"),
+    ("glass.amplitude", "µm", "amplitude A of the glass height modulation A·sin(2πx/λ)·sin(2πy/λ)"),
+    ("glass.wavelength", "µm", "period λ of the glass height modulation"),
+    ("glass.youngs_modulus_kpa", "kPa", "Young's modulus of the glass (10 MPa in the paper)"),
+    ("glass.contact_modulus", "combined|glass", "glass contact modulus: combined E*_g (M5) or E_glass alone (M13)"),
+    ("agarose.concentration", "%wt", "agarose concentration C_a"),
+    ("agarose.modulus_slope_kpa", "kPa/%", "slope of E_a(C_a) = slope·C_a + offset"),
+    ("agarose.modulus_offset_kpa", "kPa", "offset of E_a(C_a) = slope·C_a + offset"),
+    ("agarose.radial_multiplier", "-", "λ_rad, multiplier of the radial edge compression (10: radial-dominant)"),
+    ("surface_friction.scheme", "coulomb|explicit|regularized|stokes", "low-speed law of the agarose/glass friction (M13)"),
+    ("surface_friction.direction", "horizontal|full", "friction opposes the horizontal or the full velocity"),
+    ("surface_friction.law", "piecewise|inverse|constant", "k(C_a) law (M6)"),
+    ("surface_friction.k0", "-", "friction coefficient k at the reference modulus"),
+    ("surface_friction.alpha", "-", "exponent α of f_r = k·f_z^α·E_a^(1-α), in (0, 1]"),
+    ("surface_friction.reference_modulus_kpa", "kPa", "E_a at which k = k0 (148 kPa = 1.5 %)"),
+    ("surface_friction.breakpoint_concentration", "%wt", "C_a above which the piecewise k is constant"),
+    ("surface_friction.stokes_reference_speed", "µm/h", "v_ref of the Stokes scheme: κ = k / v_ref"),
+    ("surface_friction.drag", "nN·h/µm", "γ per sphere of the regularized scheme (drag capped at the Coulomb force)"),
+    ("cell_friction.scheme", "coulomb|explicit|regularized|stokes", "low-speed law of the cell–cell friction"),
+    ("cell_friction.mu", "-", "cell–cell friction coefficient μ_cc"),
+    ("cell_friction.stokes_reference_speed", "µm/h", "v_ref of the Stokes scheme for cell–cell friction"),
+    ("cell_friction.drag", "nN·h/µm", "γ per contact of the regularized scheme for cell–cell friction"),
+    ("colony.radius", "area|extent", "colony radius: √(A/π) of the footprint, or the extent of the spheres"),
+    ("colony.min_radius", "µm", "R₀: the agarose forces use R_eff = max(R, R₀)"),
+    ("colony.pixel_size", "µm", "pixel of the rasterised footprint"),
+    ("colony.geometry_interval", "steps", "steps between refreshes of the colony geometry (footprint, centre, R, periphery)"),
+    ("dynamics.dt", "h", "time step (2^-17 h by default)"),
+    ("dynamics.max_omega_dt", "-", "largest ω·dt allowed for the fastest axial mode √(4·k_s,max/m)"),
+    ("dynamics.neighbour_skin", "µm", "Verlet skin of the neighbour list (numerics only)"),
+    ("start.founders", "one|two", "one founder cell, or two colliding colonies"),
+    ("start.separation", "µm", "distance between the two founders along x"),
+    ("run.max_cells", "-", "stop when the colony has this many cells"),
+    ("run.max_minutes", "min", "stop at this simulated time"),
+    ("run.stop_at_invasion", "bool", "stop at the first invasion (false: continue to a limit)"),
+    ("run.invasion_gap", "µm", "invasion when a sphere's gap to the glass exceeds this (d/2)"),
+    ("run.sample_interval_min", "min", "simulated minutes between rows of timeseries.csv"),
+];
+
+/// A configuration value outside what the model allows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigError {
+    pub key: String,
+    pub value: String,
+    pub allowed: String,
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "configuration key `{}` has the value {}, but {}; change it in the TOML file or with --set {}=...",
+            self.key, self.value, self.allowed, self.key
+        )
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+fn check(key: &str, value: f64, ok: bool, allowed: &str) -> Result<(), ConfigError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(ConfigError {
+            key: key.into(),
+            value: format!("{value}"),
+            allowed: allowed.into(),
+        })
+    }
+}
+
+fn positive(key: &str, v: f64) -> Result<(), ConfigError> {
+    check(key, v, v > 0.0, "it must be a positive number")
+}
+
+fn non_negative(key: &str, v: f64) -> Result<(), ConfigError> {
+    check(key, v, v >= 0.0, "it must be zero or positive")
+}
+
+impl Config {
+    /// Parses a TOML document on top of the defaults (keys not given keep their default).
+    pub fn from_toml_str(text: &str) -> Result<Self, String> {
+        toml::from_str::<Config>(text).map_err(|e| format!("the configuration could not be read: {e}"))
+    }
+
+    /// TOML of the complete configuration.
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).expect("a Config always serialises")
+    }
+
+    /// Agarose Young's modulus E_a(C_a) (kPa).
+    pub fn agarose_modulus(&self) -> f64 {
+        self.agarose.modulus_slope_kpa * self.agarose.concentration + self.agarose.modulus_offset_kpa
+    }
+
+    /// Surface friction coefficient k(C_a) of the chosen law (dimensionless).
+    pub fn friction_coefficient(&self) -> f64 {
+        let sf = &self.surface_friction;
+        let ea = self.agarose_modulus();
+        match sf.law {
+            FrictionLaw::Constant => sf.k0,
+            FrictionLaw::Inverse => sf.k0 * sf.reference_modulus_kpa / ea,
+            FrictionLaw::Piecewise => {
+                let c = self.agarose.concentration.min(sf.breakpoint_concentration);
+                let ea_c = self.agarose.modulus_slope_kpa * c + self.agarose.modulus_offset_kpa;
+                sf.k0 * sf.reference_modulus_kpa / ea_c
+            }
+        }
+    }
+
+    /// Sphere radius a (µm).
+    pub fn sphere_radius(&self) -> f64 {
+        0.5 * self.cell.diameter
+    }
+
+    /// Largest number of spheres a cell reaches (just before division): 2·n_b − 1.
+    pub fn max_spheres(&self) -> usize {
+        2 * self.cell.spheres_at_birth - 1
+    }
+
+    /// Smallest rest spacing of consecutive sphere centres over a cell cycle (at birth).
+    pub fn min_rest_spacing(&self) -> f64 {
+        let nb = self.cell.spheres_at_birth as f64;
+        // Just after each insertion the spacing is (ℓ_b(1+j/n_b) − d)/(n_b + j − 1); the minimum
+        // over j is at j = 0 for the paper's numbers, but take the minimum honestly.
+        (0..self.cell.spheres_at_birth)
+            .map(|j| {
+                let l = self.cell.birth_length * (1.0 + j as f64 / nb);
+                (l - self.cell.diameter) / (nb + j as f64 - 1.0)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Fastest axial mode ω = √(4·k_s,max/m) (1/h), the M7 estimate.
+    pub fn omega_axial(&self) -> f64 {
+        let a = self.sphere_radius();
+        let ks = self.cell.youngs_modulus_kpa * std::f64::consts::PI * a * a / self.min_rest_spacing();
+        (4.0 * ks / self.cell.sphere_mass).sqrt()
+    }
+
+    /// Fastest bending (zig-zag) mode ω = √(16·κ/(b²·m)), κ = E_b·I/b (1/h).
+    pub fn omega_bending(&self) -> f64 {
+        let a = self.sphere_radius();
+        let b = self.min_rest_spacing();
+        let ei = self.cell.youngs_modulus_kpa * std::f64::consts::PI * a.powi(4) / 4.0;
+        (16.0 * ei / (b * b * b * self.cell.sphere_mass)).sqrt()
+    }
+
+    /// Checks every value against what the model allows.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let c = &self.cell;
+        positive("cell.diameter", c.diameter)?;
+        check(
+            "cell.birth_length",
+            c.birth_length,
+            c.birth_length > c.diameter,
+            &format!("it must exceed cell.diameter = {} µm", c.diameter),
+        )?;
+        positive("cell.doubling_time_min", c.doubling_time_min)?;
+        check("cell.growth_noise", c.growth_noise, (0.0..1.0).contains(&c.growth_noise), "it must lie in [0, 1)")?;
+        check(
+            "cell.spheres_at_birth",
+            c.spheres_at_birth as f64,
+            (2..=32).contains(&c.spheres_at_birth),
+            "it must lie in 2..=32",
+        )?;
+        positive("cell.sphere_mass", c.sphere_mass)?;
+        positive("cell.youngs_modulus_kpa", c.youngs_modulus_kpa)?;
+        check("cell.poisson_ratio", c.poisson_ratio, (0.0..=0.5).contains(&c.poisson_ratio), "it must lie in [0, 0.5]")?;
+        non_negative("glass.amplitude", self.glass.amplitude)?;
+        positive("glass.wavelength", self.glass.wavelength)?;
+        positive("glass.youngs_modulus_kpa", self.glass.youngs_modulus_kpa)?;
+        let ea = self.agarose_modulus();
+        check(
+            "agarose.concentration",
+            self.agarose.concentration,
+            ea > 0.0,
+            &format!(
+                "E_a = {}·C_a + {} kPa must be positive, so C_a must exceed {:.4} %",
+                self.agarose.modulus_slope_kpa,
+                self.agarose.modulus_offset_kpa,
+                -self.agarose.modulus_offset_kpa / self.agarose.modulus_slope_kpa
+            ),
+        )?;
+        non_negative("agarose.radial_multiplier", self.agarose.radial_multiplier)?;
+        let sf = &self.surface_friction;
+        non_negative("surface_friction.k0", sf.k0)?;
+        check("surface_friction.alpha", sf.alpha, sf.alpha > 0.0 && sf.alpha <= 1.0, "it must lie in (0, 1]")?;
+        positive("surface_friction.reference_modulus_kpa", sf.reference_modulus_kpa)?;
+        if sf.law == FrictionLaw::Piecewise {
+            let eb = self.agarose.modulus_slope_kpa * sf.breakpoint_concentration + self.agarose.modulus_offset_kpa;
+            check(
+                "surface_friction.breakpoint_concentration",
+                sf.breakpoint_concentration,
+                eb > 0.0,
+                "E_a at the breakpoint must be positive",
+            )?;
+        }
+        positive("surface_friction.stokes_reference_speed", sf.stokes_reference_speed)?;
+        non_negative("surface_friction.drag", sf.drag)?;
+        non_negative("cell_friction.mu", self.cell_friction.mu)?;
+        positive("cell_friction.stokes_reference_speed", self.cell_friction.stokes_reference_speed)?;
+        non_negative("cell_friction.drag", self.cell_friction.drag)?;
+        non_negative("colony.min_radius", self.colony.min_radius)?;
+        check(
+            "colony.pixel_size",
+            self.colony.pixel_size,
+            self.colony.pixel_size > 0.0 && self.colony.pixel_size <= 0.5 * c.diameter,
+            &format!("it must lie in (0, d/2 = {}] µm", 0.5 * c.diameter),
+        )?;
+        check(
+            "colony.geometry_interval",
+            self.colony.geometry_interval as f64,
+            self.colony.geometry_interval >= 1,
+            "it must be at least 1 step",
+        )?;
+        positive("dynamics.max_omega_dt", self.dynamics.max_omega_dt)?;
+        positive("dynamics.dt", self.dynamics.dt)?;
+        let w = self.omega_axial();
+        let limit = self.dynamics.max_omega_dt / w;
+        check(
+            "dynamics.dt",
+            self.dynamics.dt,
+            w * self.dynamics.dt <= self.dynamics.max_omega_dt,
+            &format!(
+                "with m = {} nN·h²/µm the fastest axial mode has ω = {:.4e} /h, so ω·dt = {:.3} exceeds dynamics.max_omega_dt = {}; dt must be at most {:.4e} h (or raise the mass)",
+                c.sphere_mass, w, w * self.dynamics.dt, self.dynamics.max_omega_dt, limit
+            ),
+        )?;
+        // Symplectic Euler diverges for ω·dt ≥ 2: the bending zig-zag mode must stay below that
+        // hard limit too (see docs/decisions/0002-time-step-guard.md).
+        let wb = self.omega_bending();
+        check(
+            "dynamics.dt",
+            self.dynamics.dt,
+            wb * self.dynamics.dt < 1.9,
+            &format!(
+                "the fastest bending mode has ω = {:.4e} /h, so ω·dt = {:.3} is at the symplectic-Euler stability limit 2; dt must be below {:.4e} h",
+                wb,
+                wb * self.dynamics.dt,
+                1.9 / wb
+            ),
+        )?;
+        positive("dynamics.neighbour_skin", self.dynamics.neighbour_skin)?;
+        if self.start.founders == Founders::Two {
+            check(
+                "start.separation",
+                self.start.separation,
+                self.start.separation >= c.birth_length,
+                &format!("the founders must not overlap: it must be at least cell.birth_length = {} µm", c.birth_length),
+            )?;
+        }
+        check("run.max_cells", self.run.max_cells as f64, self.run.max_cells >= 1, "it must be at least 1")?;
+        positive("run.max_minutes", self.run.max_minutes)?;
+        positive("run.invasion_gap", self.run.invasion_gap)?;
+        positive("run.sample_interval_min", self.run.sample_interval_min)?;
+        Ok(())
+    }
+
+    /// Sets one dotted key (`section.key`) from a TOML literal (a bare word is read as a string).
+    pub fn with_override(&self, assignment: &str) -> Result<Self, String> {
+        let (key, raw) = assignment
+            .split_once('=')
+            .ok_or_else(|| format!("--set expects key=value, got `{assignment}`"))?;
+        let key = key.trim();
+        let raw = raw.trim();
+        let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+            .ok()
+            .and_then(|t| t.get("v").cloned())
+            .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+        let mut root = toml::Value::try_from(self).map_err(|e| e.to_string())?;
+        let parts: Vec<&str> = key.split('.').collect();
+        let mut node = &mut root;
+        for (i, p) in parts.iter().enumerate() {
+            let table = node
+                .as_table_mut()
+                .ok_or_else(|| format!("configuration key `{key}` does not exist (`{p}` is not a section)"))?;
+            if i + 1 == parts.len() {
+                if !table.contains_key(*p) {
+                    return Err(unknown_key_message(key));
+                }
+                table.insert((*p).to_string(), value.clone());
+                break;
+            }
+            node = table.get_mut(*p).ok_or_else(|| unknown_key_message(key))?;
+        }
+        root.try_into::<Config>()
+            .map_err(|e| format!("--set {key}={raw}: {e}"))
+    }
+}
+
+fn unknown_key_message(key: &str) -> String {
+    format!(
+        "configuration key `{key}` does not exist; `microcolony config` lists every key with its unit"
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_values_are_the_defaults() {
+        let c = Config::default();
+        assert!((c.agarose_modulus() - 364.0).abs() < 1e-9);
+        let mut c15 = c.clone();
+        c15.agarose.concentration = 1.5;
+        assert!((c15.agarose_modulus() - 148.0).abs() < 1e-9);
+        assert!((c15.friction_coefficient() - 0.7).abs() < 1e-12);
+        let mut c4 = c.clone();
+        c4.agarose.concentration = 4.0;
+        assert!((c4.friction_coefficient() - 0.7 * 148.0 / 364.0).abs() < 1e-12);
+        c4.surface_friction.law = FrictionLaw::Inverse;
+        assert!((c4.friction_coefficient() - 0.7 * 148.0 / 688.0).abs() < 1e-12);
+        c.validate().unwrap();
+    }
+
+    #[test]
+    fn every_key_is_documented_and_every_doc_is_a_key() {
+        let v = toml::Value::try_from(Config::default()).unwrap();
+        let mut keys = Vec::new();
+        for (k, val) in v.as_table().unwrap() {
+            match val.as_table() {
+                Some(t) => keys.extend(t.keys().map(|s| format!("{k}.{s}"))),
+                None => keys.push(k.clone()),
+            }
+        }
+        let docs: Vec<&str> = DOCS.iter().map(|d| d.0).collect();
+        for k in &keys {
+            assert!(docs.contains(&k.as_str()), "undocumented key {k}");
+        }
+        assert_eq!(keys.len(), docs.len());
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_values_are_named() {
+        let e = Config::from_toml_str("[cell]\ndiamter = 1.0\n").unwrap_err();
+        assert!(e.contains("diamter"), "{e}");
+        let e = Config::from_toml_str("[cell]\ndiameter = \"wide\"\n").unwrap_err();
+        assert!(e.contains("diameter") || e.contains("invalid type"), "{e}");
+        let c = Config::default().with_override("surface_friction.alpha=1.5").unwrap();
+        let e = c.validate().unwrap_err();
+        assert_eq!(e.key, "surface_friction.alpha");
+        assert!(e.to_string().contains("(0, 1]"));
+        let c = Config::default().with_override("cell.youngs_modulus_kpa=-3").unwrap();
+        assert_eq!(c.validate().unwrap_err().key, "cell.youngs_modulus_kpa");
+        let c = Config::default().with_override("dynamics.dt=1e-4").unwrap();
+        let e = c.validate().unwrap_err();
+        assert_eq!(e.key, "dynamics.dt");
+        assert!(e.to_string().contains("ω"), "{e}");
+        assert!(Config::default().with_override("cell.nonsense=3").is_err());
+        assert!(Config::default().with_override("surface_friction.scheme=sticky").is_err());
+        let c = Config::default().with_override("surface_friction.scheme=explicit").unwrap();
+        assert_eq!(c.surface_friction.scheme, FrictionScheme::Explicit);
+    }
+
+    #[test]
+    fn toml_round_trip() {
+        let c = Config::default();
+        assert_eq!(Config::from_toml_str(&c.to_toml_string()).unwrap(), c);
+    }
+}

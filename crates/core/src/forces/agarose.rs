@@ -1,0 +1,122 @@
+//! The implicit agarose (MODEL.md M6): the colony is a rigid disk of radius R pressed a depth d
+//! into an elastic half-space. Each sphere of a cell carries the vertical load
+//! N = (a_cell/n)·E_a·d / (π·√(R² − r²)) towards the glass (r clamped to R − d/2), and spheres of
+//! peripheral cells an inward radial load (a_cell/n)·E_a·d/(2πR)·λ_rad.
+
+use super::{ForceContext, ForceTerm};
+use glam::DVec3;
+use std::f64::consts::PI;
+
+/// Vertical stress f_z(r) = E_a·d / (π·√(R² − r²)) with r clamped to R − d/2 (kPa).
+#[inline]
+pub fn vertical_stress(e_a: f64, depth: f64, radius: f64, r: f64) -> f64 {
+    let rc = r.min(radius - 0.5 * depth).max(0.0);
+    e_a * depth / (PI * (radius * radius - rc * rc).sqrt())
+}
+
+/// Radial edge stress f_r,edge = E_a·d/(2πR) (kPa).
+#[inline]
+pub fn edge_stress(e_a: f64, depth: f64, radius: f64) -> f64 {
+    e_a * depth / (2.0 * PI * radius)
+}
+
+/// Projected area of a capsule of projected tip-to-tip length ℓ_proj: (ℓ_proj − d)·d + πa².
+#[inline]
+pub fn capsule_area(projected_length: f64, diameter: f64) -> f64 {
+    (projected_length - diameter) * diameter + PI * 0.25 * diameter * diameter
+}
+
+/// Surface friction per sphere (nN): (a_cell/n)·k·f_z^α·E_a^(1−α).
+#[inline]
+pub fn friction_force(area_per_sphere: f64, k: f64, f_z: f64, e_a: f64, alpha: f64) -> f64 {
+    if alpha == 1.0 {
+        area_per_sphere * k * f_z
+    } else {
+        area_per_sphere * k * f_z.powf(alpha) * e_a.powf(1.0 - alpha)
+    }
+}
+
+pub struct Agarose;
+
+impl ForceTerm for Agarose {
+    fn name(&self) -> &'static str {
+        "agarose"
+    }
+
+    #[inline]
+    fn on_sphere(&self, i: usize, ctx: &ForceContext) -> DVec3 {
+        let mut f = DVec3::new(0.0, 0.0, -ctx.normal_load[i]);
+        let c = ctx.state.owner[i] as usize;
+        if ctx.geometry.peripheral[c] {
+            let disk = ctx.geometry.disk_of(ctx.geometry.cell_disk[c]);
+            let dx = ctx.state.x[i] - disk.cx;
+            let dy = ctx.state.y[i] - disk.cy;
+            let r = (dx * dx + dy * dy).sqrt();
+            if r > 0.0 {
+                let mag = ctx.edge_load[c];
+                f.x -= mag * dx / r;
+                f.y -= mag * dy / r;
+            }
+        }
+        f
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Over a full disk of cells ∫ f_z dA = 2·E_a·d·R. The clamp r ≤ R − d/2 removes part of the
+    /// edge singularity: with w = √(R² − (R − d/2)²) the clamped integral is exactly
+    /// E_a·d·(2R − w), a deficit w/(2R) ≈ √(d/(4R)) (13 % at R = 20 µm, 3 % at R = 400 µm).
+    /// The lattice sum must match the clamped integral to the packing error, and the clamped
+    /// integral must tend to 2·E_a·d·R.
+    #[test]
+    fn vertical_force_integral() {
+        let e_a = 364.0;
+        let d = 1.4;
+        for &radius in &[5.0f64, 20.0, 40.0] {
+            let h: f64 = 0.1;
+            let mut total = 0.0;
+            let n = (radius / h).ceil() as i64;
+            for ix in -n..=n {
+                for iy in -n..=n {
+                    let (x, y) = (ix as f64 * h, iy as f64 * h);
+                    let r = (x * x + y * y).sqrt();
+                    if r <= radius {
+                        total += h * h * vertical_stress(e_a, d, radius, r);
+                    }
+                }
+            }
+            let w = (radius * radius - (radius - 0.5 * d).powi(2)).sqrt();
+            let clamped = e_a * d * (2.0 * radius - w);
+            let rel = (total - clamped).abs() / clamped;
+            assert!(rel < 0.02, "R = {radius}: {total} vs {clamped} ({rel})");
+        }
+        // Radial quadrature without the clamp converges to 2·E_a·d·R (substitute r = R sin t).
+        let radius: f64 = 20.0;
+        let m = 100_000;
+        let mut sum = 0.0;
+        for k in 0..m {
+            let t = (k as f64 + 0.5) / m as f64 * std::f64::consts::FRAC_PI_2;
+            let r = radius * t.sin();
+            // dA = 2πr dr, dr = R cos t dt, √(R² − r²) = R cos t
+            sum += 2.0 * PI * r * e_a * d / PI * (std::f64::consts::FRAC_PI_2 / m as f64);
+        }
+        assert!((sum - 2.0 * e_a * d * radius).abs() / (2.0 * e_a * d * radius) < 1e-6);
+        // Deficit of the clamp shrinks like √(d/R).
+        let deficit = |r: f64| (r * r - (r - 0.5 * d).powi(2)).sqrt() / (2.0 * r);
+        assert!(deficit(400.0) < 0.03 && deficit(20.0) > 0.1);
+    }
+
+    #[test]
+    fn edge_stress_is_energy_derivative() {
+        // d/dR (E_a R d²) = ∫ 2πR d f_edge  ⇒ f_edge = E_a d / (2πR)
+        let (e_a, d, r) = (148.0, 1.4, 10.0);
+        assert!((2.0 * PI * r * d * edge_stress(e_a, d, r) - e_a * d * d).abs() < 1e-9);
+        assert!((capsule_area(1.4, 1.4) - PI * 0.49).abs() < 1e-12);
+        assert!((friction_force(0.5, 0.7, 10.0, 364.0, 1.0) - 3.5).abs() < 1e-12);
+        let f04 = friction_force(0.5, 0.7, 10.0, 364.0, 0.4);
+        assert!((f04 - 0.5 * 0.7 * 10f64.powf(0.4) * 364f64.powf(0.6)).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,105 @@
+//! Hertzian contact between spheres of different cells (MODEL.md M5):
+//! F = (4/3)·E*·√(a/2)·δ^(3/2), δ = 2a − r, E* = E_b / (2(1 − ν²)).
+
+use super::{ForceContext, ForceTerm};
+use glam::DVec3;
+
+/// Contact modulus of two identical materials, E* = E / (2(1 − ν²)).
+pub fn contact_modulus(youngs_modulus: f64, poisson: f64) -> f64 {
+    youngs_modulus / (2.0 * (1.0 - poisson * poisson))
+}
+
+/// Hertz force magnitude for overlap δ ≥ 0 and effective radius R_eff (nN).
+#[inline]
+pub fn force(e_star: f64, r_eff: f64, overlap: f64) -> f64 {
+    if overlap <= 0.0 {
+        0.0
+    } else {
+        4.0 / 3.0 * e_star * r_eff.sqrt() * overlap * overlap.sqrt()
+    }
+}
+
+/// Hertz energy (2/5)·(4/3)·E*·√R·δ^(5/2), for the collision test.
+pub fn energy(e_star: f64, r_eff: f64, overlap: f64) -> f64 {
+    if overlap <= 0.0 {
+        0.0
+    } else {
+        8.0 / 15.0 * e_star * r_eff.sqrt() * overlap.powf(2.5)
+    }
+}
+
+pub struct Hertz;
+
+impl ForceTerm for Hertz {
+    fn name(&self) -> &'static str {
+        "hertz"
+    }
+
+    #[inline]
+    fn on_sphere(&self, i: usize, ctx: &ForceContext) -> DVec3 {
+        let s = ctx.state;
+        let pi = s.position(i);
+        let two_a = 2.0 * ctx.radius;
+        let mut f = DVec3::ZERO;
+        for &j in ctx.neighbours.of(i) {
+            let d = pi - s.position(j as usize);
+            let r2 = d.length_squared();
+            if r2 < two_a * two_a && r2 > 0.0 {
+                let r = r2.sqrt();
+                f += force(ctx.cell_e_star, 0.5 * ctx.radius, two_a - r) / r * d;
+            }
+        }
+        f
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn force_matches_formula() {
+        let e = contact_modulus(375.0, 0.5);
+        assert!((e - 250.0).abs() < 1e-12);
+        let f = force(e, 0.35, 0.1);
+        let expected = 4.0 / 3.0 * 250.0 * 0.35f64.sqrt() * 0.1f64.powf(1.5);
+        assert!((f - expected).abs() < 1e-12);
+        assert_eq!(force(e, 0.35, -0.1), 0.0);
+        // F = −dU/dr = dU/dδ
+        let h = 1e-7;
+        let num = (energy(e, 0.35, 0.1 + h) - energy(e, 0.35, 0.1 - h)) / (2.0 * h);
+        assert!((num - f).abs() < 1e-6);
+    }
+
+    /// Head-on collision of two free spheres: momentum and energy conserved, they separate with
+    /// the approach speed, and the largest overlap is Hertz's δ_max = (15 m* v² / (16 E* √R))^(2/5).
+    #[test]
+    fn head_on_collision() {
+        let e = 250.0;
+        let a = 0.7;
+        let m = 1e-6;
+        let v0 = 200.0; // µm/h each, approaching
+        let mut x = [-0.75, 0.75];
+        let mut v = [v0, -v0];
+        let dt = 2e-8;
+        let mut max_overlap: f64 = 0.0;
+        for _ in 0..2_000_000 {
+            let overlap = 2.0 * a - (x[1] - x[0]);
+            let f = force(e, 0.5 * a, overlap);
+            v[0] -= dt * f / m;
+            v[1] += dt * f / m;
+            x[0] += dt * v[0];
+            x[1] += dt * v[1];
+            max_overlap = max_overlap.max(overlap);
+            if overlap < 0.0 && v[0] < 0.0 {
+                break;
+            }
+        }
+        assert!((v[0] + v[1]).abs() < 1e-9, "momentum");
+        assert!((v[1] - v0).abs() / v0 < 1e-3, "elastic rebound: {}", v[1]);
+        let m_red = m / 2.0;
+        let rel = 2.0 * v0;
+        let expected = (15.0 * m_red * rel * rel / (16.0 * e * (0.5 * a).sqrt())).powf(0.4);
+        assert!((max_overlap - expected).abs() / expected < 1e-3, "{max_overlap} vs {expected}");
+    }
+}

@@ -1,0 +1,63 @@
+//! Axial stretching of a rod: each bond between consecutive spheres is a linear spring of
+//! stiffness k_s = E_b·πa²/s₀ (EA/L of one segment) and rest length s₀ (MODEL.md M4).
+
+use super::{ForceContext, ForceTerm};
+use glam::DVec3;
+
+/// Bond stiffness k_s = E_b·π·a²/s₀ (nN/µm).
+pub fn stiffness(youngs_modulus: f64, radius: f64, rest_spacing: f64) -> f64 {
+    youngs_modulus * std::f64::consts::PI * radius * radius / rest_spacing
+}
+
+/// Force on the sphere at `b` from the bond a–b.
+#[inline]
+pub fn force_on_b(a: DVec3, b: DVec3, k: f64, rest: f64) -> DVec3 {
+    let r = b - a;
+    let len = r.length();
+    if len == 0.0 {
+        return DVec3::ZERO;
+    }
+    -k * (len - rest) / len * r
+}
+
+pub struct Stretching;
+
+impl ForceTerm for Stretching {
+    fn name(&self) -> &'static str {
+        "stretching"
+    }
+
+    #[inline]
+    fn on_sphere(&self, i: usize, ctx: &ForceContext) -> DVec3 {
+        let s = ctx.state;
+        let c = s.owner[i] as usize;
+        let r = s.range(c);
+        let s0 = ctx.rest_spacing[c];
+        let k = ctx.bond_stiffness[c];
+        let p = s.position(i);
+        let mut f = DVec3::ZERO;
+        if i > r.start {
+            f += force_on_b(s.position(i - 1), p, k, s0);
+        }
+        if i + 1 < r.end {
+            f += force_on_b(s.position(i + 1), p, k, s0);
+        }
+        f
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hooke_law_and_action_reaction() {
+        let a = DVec3::new(0.1, -0.2, 0.3);
+        let b = a + DVec3::new(0.3, 0.4, 0.0); // length 0.5
+        let f = force_on_b(a, b, 100.0, 0.4);
+        assert!((f.length() - 10.0).abs() < 1e-12);
+        assert!(f.dot(b - a) < 0.0, "a stretched bond pulls b back");
+        let g = force_on_b(b, a, 100.0, 0.4);
+        assert!((f + g).length() < 1e-12);
+    }
+}

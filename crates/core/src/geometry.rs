@@ -1,0 +1,315 @@
+//! The colony as a disk (MODEL.md M8): the projected sphere discs are rasterised on a grid of
+//! `pixel_size`, interior holes are filled, and the footprint gives the area A, the centre (mean
+//! of the sphere centres) and the radius R. A cell is peripheral if one of its sphere discs covers
+//! a boundary pixel of the filled footprint. For two colliding colonies (paper Appendix C) the
+//! footprint is split between two disks centred at the founders' initial positions.
+
+use crate::config::RadiusDefinition;
+use crate::state::State;
+
+/// One disk of the agarose model.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Disk {
+    pub cx: f64,
+    pub cy: f64,
+    /// R_eff = max(R, R₀), the radius the agarose forces use (µm).
+    pub radius: f64,
+    /// Footprint area assigned to this disk (µm²).
+    pub area: f64,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct GeometryParams {
+    pub pixel: f64,
+    pub sphere_radius: f64,
+    pub radius_definition: Option<RadiusDefinition>,
+    pub min_radius: f64,
+    /// Fixed disk centres for two founders; None for a single colony.
+    pub founder_centres: Option<[(f64, f64); 2]>,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Geometry {
+    /// Filled footprint area A (µm²).
+    pub area: f64,
+    /// Mean of the sphere centres (x, y).
+    pub centre: (f64, f64),
+    /// √(A/π) of the whole footprint (µm), used for d_inv.
+    pub area_radius: f64,
+    pub disks: Vec<Disk>,
+    /// Per cell: covers a boundary pixel of the footprint.
+    pub peripheral: Vec<bool>,
+    /// Per cell: index of its disk.
+    pub cell_disk: Vec<u8>,
+    // Raster scratch (kept to avoid allocation).
+    raster: Vec<u8>,
+    queue: Vec<u32>,
+    nx: usize,
+    ny: usize,
+    x0: f64,
+    y0: f64,
+    pixel: f64,
+}
+
+const EMPTY: u8 = 0;
+const COVERED: u8 = 1;
+const OUTSIDE: u8 = 2;
+
+impl Geometry {
+    #[inline]
+    pub fn disk_of(&self, k: u8) -> &Disk {
+        &self.disks[k as usize]
+    }
+
+    /// Pixel of the raster at (ix, iy): covered by a disc, outside, or an enclosed hole.
+    pub fn is_footprint(&self, ix: usize, iy: usize) -> bool {
+        self.raster[ix + self.nx * iy] != OUTSIDE
+    }
+
+    /// Raster size (nx, ny), origin and pixel size, for drawing the footprint.
+    pub fn raster_frame(&self) -> (usize, usize, f64, f64, f64) {
+        (self.nx, self.ny, self.x0, self.y0, self.pixel)
+    }
+
+    /// Recomputes everything from the sphere positions.
+    pub fn refresh(&mut self, s: &State, p: &GeometryParams) {
+        let n = s.spheres();
+        let a = p.sphere_radius;
+        let px = p.pixel;
+        let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        let (mut sx, mut sy) = (0.0, 0.0);
+        for i in 0..n {
+            xmin = xmin.min(s.x[i]);
+            xmax = xmax.max(s.x[i]);
+            ymin = ymin.min(s.y[i]);
+            ymax = ymax.max(s.y[i]);
+            sx += s.x[i];
+            sy += s.y[i];
+        }
+        self.centre = (sx / n as f64, sy / n as f64);
+        // Two empty pixels of margin so that the border is background.
+        let margin = a + 2.0 * px;
+        self.x0 = xmin - margin;
+        self.y0 = ymin - margin;
+        self.pixel = px;
+        self.nx = ((xmax + margin - self.x0) / px).ceil() as usize + 1;
+        self.ny = ((ymax + margin - self.y0) / px).ceil() as usize + 1;
+        let (nx, ny) = (self.nx, self.ny);
+        self.raster.clear();
+        self.raster.resize(nx * ny, EMPTY);
+        let a2 = a * a;
+        for i in 0..n {
+            let (lo_x, hi_x, lo_y, hi_y) = self.disc_box(s.x[i], s.y[i], a);
+            for iy in lo_y..=hi_y {
+                let yc = self.y0 + (iy as f64 + 0.5) * px - s.y[i];
+                for ix in lo_x..=hi_x {
+                    let xc = self.x0 + (ix as f64 + 0.5) * px - s.x[i];
+                    if xc * xc + yc * yc <= a2 {
+                        self.raster[ix + nx * iy] = COVERED;
+                    }
+                }
+            }
+        }
+        // Flood the background from the border; what stays EMPTY is an enclosed hole.
+        self.queue.clear();
+        for ix in 0..nx {
+            for iy in [0, ny - 1] {
+                self.seed_outside(ix, iy);
+            }
+        }
+        for iy in 0..ny {
+            for ix in [0, nx - 1] {
+                self.seed_outside(ix, iy);
+            }
+        }
+        while let Some(k) = self.queue.pop() {
+            let k = k as usize;
+            let (ix, iy) = (k % nx, k / nx);
+            if ix > 0 {
+                self.seed_outside(ix - 1, iy);
+            }
+            if ix + 1 < nx {
+                self.seed_outside(ix + 1, iy);
+            }
+            if iy > 0 {
+                self.seed_outside(ix, iy - 1);
+            }
+            if iy + 1 < ny {
+                self.seed_outside(ix, iy + 1);
+            }
+        }
+        // Footprint area, split between the disks.
+        let centres: Vec<(f64, f64)> = match p.founder_centres {
+            Some(c) => c.to_vec(),
+            None => vec![self.centre],
+        };
+        let mut pix = vec![0usize; centres.len()];
+        for iy in 0..ny {
+            for ix in 0..nx {
+                if self.raster[ix + nx * iy] != OUTSIDE {
+                    let x = self.x0 + (ix as f64 + 0.5) * px;
+                    let y = self.y0 + (iy as f64 + 0.5) * px;
+                    pix[nearest(&centres, x, y)] += 1;
+                }
+            }
+        }
+        let total: usize = pix.iter().sum();
+        self.area = total as f64 * px * px;
+        self.area_radius = (self.area / std::f64::consts::PI).sqrt();
+        // Cells: disk membership (by centre of mass) and periphery.
+        let cells = s.cells();
+        self.cell_disk.resize(cells, 0);
+        self.peripheral.resize(cells, false);
+        let mut extent = vec![0.0f64; centres.len()];
+        for c in 0..cells {
+            let (cx, cy) = s.cell_centre(c);
+            let k = nearest(&centres, cx, cy);
+            self.cell_disk[c] = k as u8;
+            let mut edge = false;
+            for i in s.range(c) {
+                let (dx, dy) = (s.x[i] - centres[k].0, s.y[i] - centres[k].1);
+                extent[k] = extent[k].max((dx * dx + dy * dy).sqrt() + a);
+                if !edge && self.covers_boundary(s.x[i], s.y[i], a) {
+                    edge = true;
+                }
+            }
+            self.peripheral[c] = edge;
+        }
+        self.disks.clear();
+        for (k, &(cx, cy)) in centres.iter().enumerate() {
+            let area = pix[k] as f64 * px * px;
+            let r = match p.radius_definition.unwrap_or(RadiusDefinition::Area) {
+                RadiusDefinition::Area => (area / std::f64::consts::PI).sqrt(),
+                RadiusDefinition::Extent => extent[k],
+            };
+            // A disk that owns no cells yet still needs a finite radius.
+            let r = r.max(a);
+            self.disks.push(Disk { cx, cy, radius: r.max(p.min_radius), area });
+        }
+    }
+
+    fn disc_box(&self, x: f64, y: f64, a: f64) -> (usize, usize, usize, usize) {
+        let px = self.pixel;
+        let lo_x = ((x - a - self.x0) / px).floor().max(0.0) as usize;
+        let hi_x = (((x + a - self.x0) / px).ceil() as usize).min(self.nx - 1);
+        let lo_y = ((y - a - self.y0) / px).floor().max(0.0) as usize;
+        let hi_y = (((y + a - self.y0) / px).ceil() as usize).min(self.ny - 1);
+        (lo_x, hi_x, lo_y, hi_y)
+    }
+
+    fn seed_outside(&mut self, ix: usize, iy: usize) {
+        let k = ix + self.nx * iy;
+        if self.raster[k] == EMPTY {
+            self.raster[k] = OUTSIDE;
+            self.queue.push(k as u32);
+        }
+    }
+
+    fn is_boundary(&self, ix: usize, iy: usize) -> bool {
+        let nx = self.nx;
+        let k = ix + nx * iy;
+        if self.raster[k] == OUTSIDE {
+            return false;
+        }
+        (ix > 0 && self.raster[k - 1] == OUTSIDE)
+            || (ix + 1 < nx && self.raster[k + 1] == OUTSIDE)
+            || (iy > 0 && self.raster[k - nx] == OUTSIDE)
+            || (iy + 1 < self.ny && self.raster[k + nx] == OUTSIDE)
+    }
+
+    fn covers_boundary(&self, x: f64, y: f64, a: f64) -> bool {
+        let px = self.pixel;
+        let (lo_x, hi_x, lo_y, hi_y) = self.disc_box(x, y, a);
+        for iy in lo_y..=hi_y {
+            let yc = self.y0 + (iy as f64 + 0.5) * px - y;
+            for ix in lo_x..=hi_x {
+                let xc = self.x0 + (ix as f64 + 0.5) * px - x;
+                if xc * xc + yc * yc <= a * a && self.is_boundary(ix, iy) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}
+
+fn nearest(centres: &[(f64, f64)], x: f64, y: f64) -> usize {
+    let mut best = 0;
+    let mut bd = f64::MAX;
+    for (k, &(cx, cy)) in centres.iter().enumerate() {
+        let d = (x - cx).powi(2) + (y - cy).powi(2);
+        if d < bd {
+            bd = d;
+            best = k;
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    fn ring_state(radius: f64, count: usize) -> State {
+        let mut s = State::default();
+        for k in 0..count {
+            let t = k as f64 / count as f64 * std::f64::consts::TAU;
+            let p = [DVec3::new(radius * t.cos(), radius * t.sin(), 0.7)];
+            s.push_cell(&p, &[DVec3::ZERO], 1.4, 0.0, k as u64, u64::MAX, 0, 0.0);
+        }
+        s
+    }
+
+    fn params() -> GeometryParams {
+        GeometryParams { pixel: 0.05, sphere_radius: 0.7, ..Default::default() }
+    }
+
+    #[test]
+    fn single_disc_area_and_periphery() {
+        let s = ring_state(0.0, 1);
+        let mut g = Geometry::default();
+        g.refresh(&s, &params());
+        let exact = std::f64::consts::PI * 0.49;
+        assert!((g.area - exact).abs() / exact < 0.02, "{}", g.area);
+        assert!(g.peripheral[0]);
+        assert!((g.disks[0].radius - 0.7).abs() < 0.02);
+    }
+
+    #[test]
+    fn ring_holes_are_filled_and_only_the_ring_is_peripheral() {
+        // A closed ring of discs around an empty middle, plus one disc in the middle.
+        let mut s = ring_state(5.0, 60);
+        s.push_cell(&[DVec3::new(0.0, 0.0, 0.7)], &[DVec3::ZERO], 1.4, 0.0, 99, u64::MAX, 0, 0.0);
+        let mut g = Geometry::default();
+        g.refresh(&s, &params());
+        let outer = std::f64::consts::PI * 5.7f64.powi(2);
+        assert!((g.area - outer).abs() / outer < 0.03, "{} vs {}", g.area, outer);
+        assert!(g.peripheral[..60].iter().all(|&p| p));
+        assert!(!g.peripheral[60], "the enclosed disc is interior");
+        let mut p = params();
+        p.radius_definition = Some(RadiusDefinition::Extent);
+        p.min_radius = 10.0;
+        g.refresh(&s, &p);
+        assert_eq!(g.disks[0].radius, 10.0);
+        p.min_radius = 0.0;
+        g.refresh(&s, &p);
+        assert!((g.disks[0].radius - 5.7).abs() < 1e-9);
+    }
+
+    #[test]
+    fn two_disks_split_the_footprint() {
+        let mut s = State::default();
+        for (k, x) in [-5.0, 5.0].iter().enumerate() {
+            s.push_cell(&[DVec3::new(*x, 0.0, 0.7)], &[DVec3::ZERO], 1.4, 0.0, k as u64, u64::MAX, k as u8, 0.0);
+        }
+        let mut p = params();
+        p.founder_centres = Some([(-5.0, 0.0), (5.0, 0.0)]);
+        let mut g = Geometry::default();
+        g.refresh(&s, &p);
+        assert_eq!(g.disks.len(), 2);
+        assert_eq!(g.cell_disk, vec![0, 1]);
+        assert!((g.disks[0].area - g.disks[1].area).abs() < 1e-9);
+        assert!((g.disks[1].cx - 5.0).abs() < 1e-12);
+    }
+}

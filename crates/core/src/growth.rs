@@ -1,0 +1,234 @@
+//! Growth and division as events on the state (MODEL.md M3). Rest lengths grow linearly with a
+//! per-cell noisy rate; when a cell's length calls for another sphere its centres are re-sampled
+//! evenly by arc length along its centre-line; at twice the birth length it divides into two
+//! daughters placed on the two halves of the mother's centre-line with their facing end spheres
+//! just touching. Events are applied in cell order in one pass that rebuilds the arrays into a
+//! scratch state (no allocation once capacities have grown), so random draws happen in a fixed
+//! order and a run is reproducible from its seed.
+
+use crate::state::State;
+use glam::DVec3;
+use rand::Rng;
+
+#[derive(Clone, Copy, Debug)]
+pub struct GrowthParams {
+    pub birth_length: f64,
+    pub diameter: f64,
+    pub spheres_at_birth: usize,
+    /// Doubling time τ (h).
+    pub doubling_time: f64,
+    /// Half-width of ξ ~ U[−noise, noise].
+    pub noise: f64,
+}
+
+impl GrowthParams {
+    /// Number of spheres for rest length ℓ: n_b + ⌊n_b(ℓ − ℓ_b)/ℓ_b⌋, at most 2n_b − 1.
+    pub fn spheres_for(&self, length: f64) -> usize {
+        let nb = self.spheres_at_birth;
+        let extra = (nb as f64 * (length - self.birth_length) / self.birth_length).floor();
+        (nb as i64 + extra as i64).clamp(nb as i64, 2 * nb as i64 - 1) as usize
+    }
+
+    /// A newborn cell's growth rate dℓ/dt = ℓ_b(1+ξ)/τ (µm/h).
+    pub fn draw_rate<R: Rng>(&self, rng: &mut R) -> f64 {
+        let xi = if self.noise > 0.0 { rng.gen_range(-self.noise..=self.noise) } else { 0.0 };
+        self.birth_length * (1.0 + xi) / self.doubling_time
+    }
+}
+
+/// What one event pass did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Events {
+    pub insertions: usize,
+    pub divisions: usize,
+}
+
+impl Events {
+    pub fn any(&self) -> bool {
+        self.insertions + self.divisions > 0
+    }
+}
+
+/// Advances every rest length by dt.
+pub fn grow(s: &mut State, dt: f64) {
+    for (l, r) in s.rest_length.iter_mut().zip(&s.growth_rate) {
+        *l += r * dt;
+    }
+}
+
+/// Places `out.len()` points evenly by arc length on [s_a, s_b] of the polyline `pts`,
+/// interpolating `vals` (e.g. velocities) the same way.
+pub fn resample(pts: &[DVec3], vals: &[DVec3], s_a: f64, s_b: f64, out: &mut [DVec3], out_vals: &mut [DVec3]) {
+    let m = out.len();
+    let mut seg = 0usize;
+    let mut seg_start = 0.0;
+    let mut seg_len = if pts.len() > 1 { (pts[1] - pts[0]).length() } else { 0.0 };
+    for k in 0..m {
+        let t = if m == 1 { 0.5 } else { k as f64 / (m - 1) as f64 };
+        let target = s_a + t * (s_b - s_a);
+        while seg + 2 < pts.len() && target > seg_start + seg_len {
+            seg_start += seg_len;
+            seg += 1;
+            seg_len = (pts[seg + 1] - pts[seg]).length();
+        }
+        if pts.len() == 1 {
+            out[k] = pts[0];
+            out_vals[k] = vals[0];
+            continue;
+        }
+        let u = if seg_len > 0.0 { ((target - seg_start) / seg_len).clamp(0.0, 1.0) } else { 0.0 };
+        out[k] = pts[seg].lerp(pts[seg + 1], u);
+        out_vals[k] = vals[seg].lerp(vals[seg + 1], u);
+    }
+}
+
+/// Length of the polyline through `pts`.
+pub fn polyline_length(pts: &[DVec3]) -> f64 {
+    pts.windows(2).map(|w| (w[1] - w[0]).length()).sum()
+}
+
+/// Scratch buffers for the event pass.
+#[derive(Clone, Debug, Default)]
+pub struct EventScratch {
+    pub next: State,
+    /// For each cell of the new state, the index of the cell it came from.
+    pub origin: Vec<u32>,
+    pts: Vec<DVec3>,
+    vels: Vec<DVec3>,
+    out: Vec<DVec3>,
+    out_v: Vec<DVec3>,
+}
+
+/// Applies insertions and divisions due at the current rest lengths. Returns what happened;
+/// when something did, `s` is replaced by the rebuilt state and `scratch.origin` maps new cells
+/// to old ones.
+pub fn apply_events<R: Rng>(s: &mut State, scratch: &mut EventScratch, p: &GrowthParams, rng: &mut R) -> Events {
+    let due = (0..s.cells()).any(|c| {
+        s.rest_length[c] >= 2.0 * p.birth_length || p.spheres_for(s.rest_length[c]) > s.count[c] as usize
+    });
+    if !due {
+        return Events::default();
+    }
+    let mut ev = Events::default();
+    let a = 0.5 * p.diameter;
+    let EventScratch { next, origin, pts, vels, out, out_v } = scratch;
+    next.clear();
+    next.time = s.time;
+    next.next_id = s.next_id;
+    origin.clear();
+    for c in 0..s.cells() {
+        pts.clear();
+        vels.clear();
+        for i in s.range(c) {
+            pts.push(s.position(i));
+            vels.push(s.velocity(i));
+        }
+        let l = s.rest_length[c];
+        if l >= 2.0 * p.birth_length {
+            ev.divisions += 1;
+            let lc = polyline_length(pts);
+            let half = 0.5 * lc;
+            // Facing end spheres just touch: a gap of 2a between the daughters' end centres.
+            let mid_lo = (half - a).max(0.25 * lc);
+            let mid_hi = (half + a).min(0.75 * lc);
+            let nb = p.spheres_at_birth;
+            for (k, (sa, sb)) in [(0.0, mid_lo), (mid_hi, lc)].into_iter().enumerate() {
+                out.resize(nb, DVec3::ZERO);
+                out_v.resize(nb, DVec3::ZERO);
+                resample(pts, vels, sa, sb, out, out_v);
+                let rate = p.draw_rate(rng);
+                let id = next.next_id;
+                next.next_id += 1;
+                let _ = k;
+                next.push_cell(out, out_v, p.birth_length, rate, id, s.id[c], s.founder[c], s.time);
+                origin.push(c as u32);
+            }
+        } else {
+            let n_new = p.spheres_for(l);
+            if n_new > s.count[c] as usize {
+                ev.insertions += 1;
+                let lc = polyline_length(pts);
+                out.resize(n_new, DVec3::ZERO);
+                out_v.resize(n_new, DVec3::ZERO);
+                resample(pts, vels, 0.0, lc, out, out_v);
+                next.push_cell(out, out_v, l, s.growth_rate[c], s.id[c], s.parent[c], s.founder[c], s.birth_time[c]);
+            } else {
+                next.push_cell(pts, vels, l, s.growth_rate[c], s.id[c], s.parent[c], s.founder[c], s.birth_time[c]);
+            }
+            origin.push(c as u32);
+        }
+    }
+    std::mem::swap(s, next);
+    ev
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn params() -> GrowthParams {
+        GrowthParams { birth_length: 3.47, diameter: 1.4, spheres_at_birth: 8, doubling_time: 1.0 / 3.0, noise: 0.1 }
+    }
+
+    #[test]
+    fn sphere_count_law() {
+        let p = params();
+        assert_eq!(p.spheres_for(3.47), 8);
+        assert_eq!(p.spheres_for(3.47 * (1.0 + 1.0 / 8.0) + 1e-9), 9);
+        assert_eq!(p.spheres_for(2.0 * 3.47 - 1e-9), 15);
+        assert_eq!(p.spheres_for(2.0 * 3.47), 15);
+    }
+
+    #[test]
+    fn resample_keeps_ends_and_spacing() {
+        let pts: Vec<DVec3> = (0..8).map(|k| DVec3::new(k as f64 * 0.3, 0.0, 0.7)).collect();
+        let v = pts.clone();
+        let mut out = vec![DVec3::ZERO; 9];
+        let mut ov = vec![DVec3::ZERO; 9];
+        resample(&pts, &v, 0.0, 2.1, &mut out, &mut ov);
+        assert!((out[0] - pts[0]).length() < 1e-12);
+        assert!((out[8] - pts[7]).length() < 1e-12);
+        for w in out.windows(2) {
+            assert!(((w[1] - w[0]).length() - 2.1 / 8.0).abs() < 1e-12);
+        }
+        // Velocities interpolated like positions.
+        assert!((ov[4] - out[4]).length() < 1e-12);
+    }
+
+    #[test]
+    fn division_makes_two_unstrained_touching_daughters() {
+        let p = params();
+        let mut s = State::default();
+        let l = 2.0 * p.birth_length;
+        let n = 15;
+        let s0 = (l - p.diameter) / (n - 1) as f64;
+        let pts: Vec<DVec3> = (0..n).map(|k| DVec3::new(k as f64 * s0, 0.0, 0.7)).collect();
+        s.push_cell(&pts, &vec![DVec3::ZERO; n], l, 1.0, 0, u64::MAX, 0, 0.0);
+        s.next_id = 1;
+        let mut scratch = EventScratch::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let ev = apply_events(&mut s, &mut scratch, &p, &mut rng);
+        assert_eq!(ev, Events { insertions: 0, divisions: 1 });
+        assert_eq!(s.cells(), 2);
+        assert_eq!(s.spheres(), 16);
+        let rest = (p.birth_length - p.diameter) / 7.0;
+        for c in 0..2 {
+            let r = s.range(c);
+            for i in r.start..r.end - 1 {
+                assert!(((s.position(i + 1) - s.position(i)).length() - rest).abs() < 1e-9);
+            }
+        }
+        let gap = (s.position(8) - s.position(7)).length();
+        assert!((gap - p.diameter).abs() < 1e-9, "facing spheres just touch: {gap}");
+        assert_eq!(s.parent, vec![0, 0]);
+        assert_eq!(s.id, vec![1, 2]);
+        // Total rest length conserved: 2ℓ_b → ℓ_b + ℓ_b.
+        assert!((s.rest_length.iter().sum::<f64>() - l).abs() < 1e-12);
+        // Daughters draw new rates within the noise band.
+        for &g in &s.growth_rate {
+            assert!(g >= p.birth_length * 0.9 / p.doubling_time - 1e-12);
+            assert!(g <= p.birth_length * 1.1 / p.doubling_time + 1e-12);
+        }
+    }
+}

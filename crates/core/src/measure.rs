@@ -1,0 +1,243 @@
+//! Observers' measurements (MODEL.md M9): the diagnostics sampled during a run and the record of
+//! the first invasion. Measurements use a fresh raster of the footprint, never the one the
+//! dynamics uses, so measuring does not change the run.
+
+use crate::geometry::Geometry;
+use crate::parallel;
+use crate::simulation::Simulation;
+use serde::{Deserialize, Serialize};
+
+/// One row of `timeseries.csv`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Sample {
+    pub time_min: f64,
+    pub cells: usize,
+    pub spheres: usize,
+    /// Filled footprint area (µm²).
+    pub area_um2: f64,
+    /// √(A/π) (µm).
+    pub radius_um: f64,
+    /// Largest overlap 2a − r of two spheres of different cells (µm).
+    pub max_overlap_um: f64,
+    /// Largest |b − s₀|/s₀ over all bonds.
+    pub max_axial_strain: f64,
+    /// Largest compressive bond force k_s·(s₀ − b) (nN; 0 if no bond is compressed).
+    pub max_compressive_force_nn: f64,
+    /// Largest sphere speed since the previous sample (µm/h).
+    pub max_speed_um_per_h: f64,
+    /// Largest gap of a sphere surface to the glass now (µm).
+    pub max_gap_um: f64,
+    /// Euler load π²·E_b·I/ℓ² of the shortest cell (nN), to compare with the compressive force.
+    pub min_euler_load_nn: f64,
+}
+
+/// The invading sphere.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Invader {
+    pub cell_id: u64,
+    pub cell_index: usize,
+    pub sphere_index: usize,
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub gap: f64,
+    pub peripheral: bool,
+}
+
+/// One annulus of the radial density profile.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ProfileBin {
+    /// Inner and outer radius as fractions of √(A/π).
+    pub r_lo: f64,
+    pub r_hi: f64,
+    pub cells: usize,
+    /// Cells (by centre of mass) per µm² of the annulus.
+    pub density_per_um2: f64,
+}
+
+/// Everything recorded at the first invasion (M9).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Invasion {
+    pub t_inv_min: f64,
+    pub step: u64,
+    pub cells: usize,
+    pub spheres: usize,
+    pub area_um2: f64,
+    pub radius_um: f64,
+    pub centre: (f64, f64),
+    /// |x_inv − x_C| / √(A/π).
+    pub d_inv: f64,
+    pub density_per_um2: f64,
+    /// Mean projected capsule area of the cells (µm²).
+    pub mean_cell_area_um2: f64,
+    /// Footprint per cell A/N (µm²).
+    pub area_per_cell_um2: f64,
+    pub invader: Invader,
+    /// Two founders: distance of the invader from the midpoint of the founders (µm).
+    pub distance_from_contact_um: Option<f64>,
+    pub radial_profile: Vec<ProfileBin>,
+}
+
+/// One sphere of the snapshot (`cells.csv`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SphereRow {
+    pub cell_id: u64,
+    pub sphere: usize,
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub gap: f64,
+    pub peripheral: bool,
+}
+
+/// Width of the radial profile's annuli, as a fraction of √(A/π); bins run to 1.2.
+pub const PROFILE_BIN: f64 = 0.1;
+pub const PROFILE_EXTENT: f64 = 1.2;
+
+fn fresh_geometry(sim: &Simulation) -> Geometry {
+    let mut g = Geometry::default();
+    g.refresh(&sim.state, sim.geometry_params());
+    g
+}
+
+/// Diagnostics now.
+pub fn sample(sim: &Simulation) -> Sample {
+    let s = &sim.state;
+    let g = fresh_geometry(sim);
+    let two_a = sim.config.cell.diameter;
+    let nl = &sim.neighbours;
+    // The neighbour list may be stale right after events: search it only when it matches.
+    let max_overlap = if nl.of_len() == s.spheres() {
+        parallel::max(s.spheres(), |i| {
+            let p = s.position(i);
+            nl.of(i).iter().map(|&j| two_a - (p - s.position(j as usize)).length()).fold(0.0, f64::max)
+        })
+    } else {
+        f64::NAN
+    };
+    let mut max_strain: f64 = 0.0;
+    let mut max_comp: f64 = 0.0;
+    let mut min_euler = f64::INFINITY;
+    let a = sim.config.sphere_radius();
+    let ei = sim.config.cell.youngs_modulus_kpa * crate::forces::bending::second_moment(a);
+    let d = sim.config.cell.diameter;
+    for c in 0..s.cells() {
+        let r = s.range(c);
+        let s0 = (s.rest_length[c] - d) / (r.len() - 1) as f64;
+        let ks = crate::forces::stretching::stiffness(sim.config.cell.youngs_modulus_kpa, a, s0);
+        for i in r.start..r.end - 1 {
+            let b = (s.position(i + 1) - s.position(i)).length();
+            max_strain = max_strain.max(((b - s0) / s0).abs());
+            max_comp = max_comp.max(ks * (s0 - b));
+        }
+        min_euler = min_euler.min(std::f64::consts::PI.powi(2) * ei / (s.rest_length[c] * s.rest_length[c]));
+    }
+    Sample {
+        time_min: sim.minutes(),
+        cells: s.cells(),
+        spheres: s.spheres(),
+        area_um2: g.area,
+        radius_um: g.area_radius,
+        max_overlap_um: max_overlap.max(0.0),
+        max_axial_strain: max_strain,
+        max_compressive_force_nn: max_comp,
+        max_speed_um_per_h: sim.max_speed_since_sample,
+        max_gap_um: sim.max_gap(),
+        min_euler_load_nn: min_euler,
+    }
+}
+
+/// The invasion record now.
+pub fn invasion(sim: &Simulation) -> Invasion {
+    let s = &sim.state;
+    let g = fresh_geometry(sim);
+    let (i, gap) = sim.highest_sphere();
+    let c = s.owner[i] as usize;
+    let (cx, cy) = g.centre;
+    let r_a = g.area_radius;
+    let d_inv = ((s.x[i] - cx).powi(2) + (s.y[i] - cy).powi(2)).sqrt() / r_a;
+    let d = sim.config.cell.diameter;
+    let mut cell_area = 0.0;
+    for cell in 0..s.cells() {
+        let r = s.range(cell);
+        let mut proj = d;
+        for k in r.start..r.end - 1 {
+            proj += ((s.x[k + 1] - s.x[k]).powi(2) + (s.y[k + 1] - s.y[k]).powi(2)).sqrt();
+        }
+        cell_area += crate::forces::agarose::capsule_area(proj, d);
+    }
+    let bins = (PROFILE_EXTENT / PROFILE_BIN).round() as usize;
+    let mut counts = vec![0usize; bins];
+    for cell in 0..s.cells() {
+        let (x, y) = s.cell_centre(cell);
+        let rr = ((x - cx).powi(2) + (y - cy).powi(2)).sqrt() / r_a;
+        let b = (rr / PROFILE_BIN).floor() as usize;
+        if b < bins {
+            counts[b] += 1;
+        }
+    }
+    let radial_profile = counts
+        .iter()
+        .enumerate()
+        .map(|(b, &n)| {
+            let (lo, hi) = (b as f64 * PROFILE_BIN, (b + 1) as f64 * PROFILE_BIN);
+            let annulus = std::f64::consts::PI * r_a * r_a * (hi * hi - lo * lo);
+            ProfileBin { r_lo: lo, r_hi: hi, cells: n, density_per_um2: n as f64 / annulus }
+        })
+        .collect();
+    let distance_from_contact_um = if sim.founder_positions.len() == 2 {
+        let (ax, ay) = sim.founder_positions[0];
+        let (bx, by) = sim.founder_positions[1];
+        let (mx, my) = (0.5 * (ax + bx), 0.5 * (ay + by));
+        Some(((s.x[i] - mx).powi(2) + (s.y[i] - my).powi(2)).sqrt())
+    } else {
+        None
+    };
+    let r = s.range(c);
+    Invasion {
+        t_inv_min: sim.minutes(),
+        step: sim.step_count,
+        cells: s.cells(),
+        spheres: s.spheres(),
+        area_um2: g.area,
+        radius_um: r_a,
+        centre: g.centre,
+        d_inv,
+        density_per_um2: s.cells() as f64 / g.area,
+        mean_cell_area_um2: cell_area / s.cells() as f64,
+        area_per_cell_um2: g.area / s.cells() as f64,
+        invader: Invader {
+            cell_id: s.id[c],
+            cell_index: c,
+            sphere_index: i - r.start,
+            x: s.x[i],
+            y: s.y[i],
+            z: s.z[i],
+            gap,
+            peripheral: g.peripheral[c],
+        },
+        distance_from_contact_um,
+        radial_profile,
+    }
+}
+
+/// Every sphere now, with its gap and its cell's periphery flag (fresh raster).
+pub fn snapshot(sim: &Simulation) -> Vec<SphereRow> {
+    let s = &sim.state;
+    let g = fresh_geometry(sim);
+    let mut rows = Vec::with_capacity(s.spheres());
+    for c in 0..s.cells() {
+        for (k, i) in s.range(c).enumerate() {
+            rows.push(SphereRow {
+                cell_id: s.id[c],
+                sphere: k,
+                x: s.x[i],
+                y: s.y[i],
+                z: s.z[i],
+                gap: sim.glass.gap(s.x[i], s.y[i], s.z[i]),
+                peripheral: g.peripheral[c],
+            });
+        }
+    }
+    rows
+}

@@ -1,0 +1,235 @@
+//! O(N) neighbour search: a uniform 2-d grid (cell list) over x, y with bins of the interaction
+//! range plus a Verlet skin, giving for each sphere the spheres of *other* cells within
+//! 2a + skin. The list is rebuilt only when some sphere has moved more than skin/2 since the last
+//! build, or when spheres were inserted or renumbered (growth events), so between builds every
+//! overlapping pair is guaranteed to be in the list.
+
+use crate::parallel;
+use crate::state::State;
+
+#[derive(Clone, Debug)]
+pub struct NeighbourList {
+    /// Interaction range 2a (µm).
+    pub contact: f64,
+    /// Verlet skin (µm).
+    pub skin: f64,
+    /// Slots per sphere in `list` (grown when a sphere has more neighbours).
+    capacity: usize,
+    counts: Vec<u32>,
+    list: Vec<u32>,
+    // Grid (counting sort of spheres by bin).
+    bin_start: Vec<u32>,
+    sorted: Vec<u32>,
+    bin_of: Vec<u32>,
+    nx: usize,
+    ny: usize,
+    x_min: f64,
+    y_min: f64,
+    // Positions at the last build.
+    x0: Vec<f64>,
+    y0: Vec<f64>,
+    z0: Vec<f64>,
+    /// Number of builds so far (diagnostic).
+    pub builds: u64,
+}
+
+impl NeighbourList {
+    pub fn new(contact: f64, skin: f64) -> Self {
+        Self {
+            contact,
+            skin,
+            capacity: 48,
+            counts: Vec::new(),
+            list: Vec::new(),
+            bin_start: Vec::new(),
+            sorted: Vec::new(),
+            bin_of: Vec::new(),
+            nx: 0,
+            ny: 0,
+            x_min: 0.0,
+            y_min: 0.0,
+            x0: Vec::new(),
+            y0: Vec::new(),
+            z0: Vec::new(),
+            builds: 0,
+        }
+    }
+
+    /// Spheres of other cells within 2a + skin of sphere `i` at the last build.
+    #[inline]
+    pub fn of(&self, i: usize) -> &[u32] {
+        let start = i * self.capacity;
+        &self.list[start..start + self.counts[i] as usize]
+    }
+
+    /// Number of spheres the list was built for.
+    pub fn of_len(&self) -> usize {
+        self.counts.len()
+    }
+
+    /// Whether some sphere moved more than skin/2 since the last build.
+    pub fn is_stale(&self, s: &State) -> bool {
+        if self.x0.len() != s.spheres() {
+            return true;
+        }
+        let lim = 0.25 * self.skin * self.skin;
+        parallel::any(s.spheres(), |i| {
+            let dx = s.x[i] - self.x0[i];
+            let dy = s.y[i] - self.y0[i];
+            let dz = s.z[i] - self.z0[i];
+            dx * dx + dy * dy + dz * dz > lim
+        })
+    }
+
+    /// Rebuilds the grid and the lists from the current positions.
+    pub fn build(&mut self, s: &State) {
+        let n = s.spheres();
+        let range = self.contact + self.skin;
+        let (mut x_min, mut x_max, mut y_min, mut y_max) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for i in 0..n {
+            x_min = x_min.min(s.x[i]);
+            x_max = x_max.max(s.x[i]);
+            y_min = y_min.min(s.y[i]);
+            y_max = y_max.max(s.y[i]);
+        }
+        if n == 0 {
+            (x_min, x_max, y_min, y_max) = (0.0, 0.0, 0.0, 0.0);
+        }
+        self.x_min = x_min;
+        self.y_min = y_min;
+        self.nx = ((x_max - x_min) / range).floor() as usize + 1;
+        self.ny = ((y_max - y_min) / range).floor() as usize + 1;
+        let bins = self.nx * self.ny;
+        self.bin_start.clear();
+        self.bin_start.resize(bins + 1, 0);
+        self.bin_of.resize(n, 0);
+        for i in 0..n {
+            let bx = (((s.x[i] - x_min) / range) as usize).min(self.nx - 1);
+            let by = (((s.y[i] - y_min) / range) as usize).min(self.ny - 1);
+            let b = bx + self.nx * by;
+            self.bin_of[i] = b as u32;
+            self.bin_start[b + 1] += 1;
+        }
+        for b in 0..bins {
+            self.bin_start[b + 1] += self.bin_start[b];
+        }
+        self.sorted.resize(n, 0);
+        {
+            // Stable counting sort: spheres of a bin stay in index order (determinism).
+            let mut fill: Vec<u32> = self.bin_start[..bins].to_vec();
+            for i in 0..n {
+                let b = self.bin_of[i] as usize;
+                self.sorted[fill[b] as usize] = i as u32;
+                fill[b] += 1;
+            }
+        }
+        loop {
+            self.counts.resize(n, 0);
+            self.list.resize(n * self.capacity, 0);
+            let cap = self.capacity;
+            let range2 = range * range;
+            let (nx, ny) = (self.nx, self.ny);
+            let bin_start = &self.bin_start;
+            let sorted = &self.sorted;
+            let bin_of = &self.bin_of;
+            let overflow = parallel::fill_rows(&mut self.list, &mut self.counts, cap, |i, row| {
+                let b = bin_of[i] as usize;
+                let (bx, by) = (b % nx, b / nx);
+                let own = s.owner[i];
+                let mut count = 0usize;
+                let mut over = false;
+                for yy in by.saturating_sub(1)..=(by + 1).min(ny - 1) {
+                    for xx in bx.saturating_sub(1)..=(bx + 1).min(nx - 1) {
+                        let nb = xx + nx * yy;
+                        for &j in &sorted[bin_start[nb] as usize..bin_start[nb + 1] as usize] {
+                            let ju = j as usize;
+                            if s.owner[ju] == own {
+                                continue;
+                            }
+                            let dx = s.x[i] - s.x[ju];
+                            let dy = s.y[i] - s.y[ju];
+                            let dz = s.z[i] - s.z[ju];
+                            if dx * dx + dy * dy + dz * dz < range2 {
+                                if count < cap {
+                                    row[count] = j;
+                                } else {
+                                    over = true;
+                                }
+                                count += 1;
+                            }
+                        }
+                    }
+                }
+                (count.min(cap) as u32, over)
+            });
+            if !overflow {
+                break;
+            }
+            self.capacity *= 2;
+        }
+        self.x0.clear();
+        self.x0.extend_from_slice(&s.x);
+        self.y0.clear();
+        self.y0.extend_from_slice(&s.y);
+        self.z0.clear();
+        self.z0.extend_from_slice(&s.z);
+        self.builds += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+    use proptest::prelude::*;
+
+    fn random_state(points: &[(f64, f64, f64)], per_cell: usize) -> State {
+        let mut s = State::default();
+        for (c, chunk) in points.chunks(per_cell).enumerate() {
+            let p: Vec<DVec3> = chunk.iter().map(|&(x, y, z)| DVec3::new(x, y, z)).collect();
+            let v = vec![DVec3::ZERO; p.len()];
+            s.push_cell(&p, &v, 1.0, 0.0, c as u64, u64::MAX, 0, 0.0);
+        }
+        s
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        #[test]
+        fn finds_exactly_the_brute_force_pairs(
+            pts in prop::collection::vec((-15.0f64..15.0, -15.0f64..15.0, 0.0f64..2.0), 2..400),
+            per_cell in 1usize..6,
+            skin in 0.05f64..0.6,
+        ) {
+            let s = random_state(&pts, per_cell);
+            let mut nl = NeighbourList::new(1.4, skin);
+            nl.build(&s);
+            let n = s.spheres();
+            for i in 0..n {
+                let mut found: Vec<u32> = nl.of(i).iter().copied()
+                    .filter(|&j| (s.position(i) - s.position(j as usize)).length() < 1.4)
+                    .collect();
+                found.sort();
+                let brute: Vec<u32> = (0..n as u32)
+                    .filter(|&j| s.owner[j as usize] != s.owner[i]
+                        && (s.position(i) - s.position(j as usize)).length() < 1.4)
+                    .collect();
+                prop_assert_eq!(found, brute);
+            }
+        }
+    }
+
+    #[test]
+    fn dense_packing_overflows_capacity_gracefully() {
+        // 400 single-sphere cells in a 3×3 µm square: far more than 48 neighbours each.
+        let pts: Vec<(f64, f64, f64)> =
+            (0..400).map(|k| ((k % 20) as f64 * 0.15, (k / 20) as f64 * 0.15, 0.7)).collect();
+        let s = random_state(&pts, 1);
+        let mut nl = NeighbourList::new(1.4, 0.3);
+        nl.build(&s);
+        let i = 210;
+        let brute = (0..400).filter(|&j| j != i && (s.position(i) - s.position(j)).length() < 1.7).count();
+        assert_eq!(nl.of(i).len(), brute);
+        assert!(brute > 48);
+    }
+}
