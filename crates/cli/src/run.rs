@@ -151,6 +151,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .num_threads(threads)
         .build()
         .context("could not start the worker threads")?;
+    // Test hook: force the parallel code paths on small systems (results never depend on it).
+    if let Some(n) = std::env::var("MICROCOLONY_SERIAL_BELOW").ok().and_then(|v| v.parse().ok()) {
+        microcolony::parallel::set_granularity(n, 8);
+    }
     let mut sim = Simulation::new(config.clone())?;
     let bar = if args.quiet {
         ProgressBar::hidden()

@@ -59,6 +59,16 @@ pub enum GlassContactModulus {
     Glass,
 }
 
+/// Where new sphere centres go at insertion and division (MODEL.md M3; decision 0003).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Resampling {
+    /// Evenly in the material coordinate: keeps each bond's strain (no force spike).
+    Material,
+    /// Evenly by arc length along the centre-line (MODEL.md as written): equalises the strain.
+    ArcLength,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Founders {
@@ -77,6 +87,7 @@ pub struct CellConfig {
     pub sphere_mass: f64,
     pub youngs_modulus_kpa: f64,
     pub poisson_ratio: f64,
+    pub resampling: Resampling,
 }
 
 impl Default for CellConfig {
@@ -90,6 +101,7 @@ impl Default for CellConfig {
             sphere_mass: 1e-6,
             youngs_modulus_kpa: 375.0,
             poisson_ratio: 0.5,
+            resampling: Resampling::Material,
         }
     }
 }
@@ -304,6 +316,7 @@ pub const DOCS: &[(&str, &str, &str)] = &[
     ("cell.sphere_mass", "nN·h²/µm", "mass m of one sphere (artificial; results must not depend on it)"),
     ("cell.youngs_modulus_kpa", "kPa", "Young's modulus E_b of a cell (beam and Hertz contacts)"),
     ("cell.poisson_ratio", "-", "Poisson ratio ν of cells and glass in the Hertz contact modulus"),
+    ("cell.resampling", "material|arc_length", "placement of sphere centres at insertion and division (material keeps the strain profile)"),
     ("glass.amplitude", "µm", "amplitude A of the glass height modulation A·sin(2πx/λ)·sin(2πy/λ)"),
     ("glass.wavelength", "µm", "period λ of the glass height modulation"),
     ("glass.youngs_modulus_kpa", "kPa", "Young's modulus of the glass (10 MPa in the paper)"),

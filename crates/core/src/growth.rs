@@ -10,8 +10,12 @@ use crate::state::State;
 use glam::DVec3;
 use rand::Rng;
 
+/// How new sphere centres are placed at insertion and division.
+pub use crate::config::Resampling;
+
 #[derive(Clone, Copy, Debug)]
 pub struct GrowthParams {
+    pub resampling: Resampling,
     pub birth_length: f64,
     pub diameter: f64,
     pub spheres_at_birth: usize,
@@ -82,6 +86,46 @@ pub fn resample(pts: &[DVec3], vals: &[DVec3], s_a: f64, s_b: f64, out: &mut [DV
     }
 }
 
+/// Places `out.len()` points evenly in the *material* coordinate u ∈ [u_a, u_b] of the chain
+/// `pts` (sphere j sits at u = j/(n−1)), interpolating linearly between neighbouring spheres:
+/// the local strain of the chain is carried over to the new bonds, so a non-uniformly compressed
+/// cell keeps its force profile (see docs/decisions/0003-resampling.md).
+pub fn resample_material(pts: &[DVec3], vals: &[DVec3], u_a: f64, u_b: f64, out: &mut [DVec3], out_vals: &mut [DVec3]) {
+    let m = out.len();
+    let last = pts.len() - 1;
+    for k in 0..m {
+        let t = if m == 1 { 0.5 } else { k as f64 / (m - 1) as f64 };
+        let u = (u_a + t * (u_b - u_a)).clamp(0.0, 1.0) * last as f64;
+        let j = (u.floor() as usize).min(last.saturating_sub(1));
+        let f = u - j as f64;
+        if last == 0 {
+            out[k] = pts[0];
+            out_vals[k] = vals[0];
+        } else {
+            out[k] = pts[j].lerp(pts[j + 1], f);
+            out_vals[k] = vals[j].lerp(vals[j + 1], f);
+        }
+    }
+}
+
+/// Material coordinate u ∈ [0, 1] of the point at arc length `s` along the chain `pts`.
+pub fn material_at_arc_length(pts: &[DVec3], s: f64) -> f64 {
+    let last = pts.len() - 1;
+    if last == 0 {
+        return 0.0;
+    }
+    let mut acc = 0.0;
+    for j in 0..last {
+        let l = (pts[j + 1] - pts[j]).length();
+        if acc + l >= s {
+            let f = if l > 0.0 { (s - acc) / l } else { 0.0 };
+            return (j as f64 + f.clamp(0.0, 1.0)) / last as f64;
+        }
+        acc += l;
+    }
+    1.0
+}
+
 /// Length of the polyline through `pts`.
 pub fn polyline_length(pts: &[DVec3]) -> f64 {
     pts.windows(2).map(|w| (w[1] - w[0]).length()).sum()
@@ -135,6 +179,10 @@ pub fn apply_events<R: Rng>(s: &mut State, scratch: &mut EventScratch, p: &Growt
             for (k, (sa, sb)) in [(0.0, mid_lo), (mid_hi, lc)].into_iter().enumerate() {
                 out.resize(nb, DVec3::ZERO);
                 out_v.resize(nb, DVec3::ZERO);
+                // Daughters are placed evenly by arc length (MODEL.md M3) whatever the
+                // insertion rule: they are new cells with their own rest length, and the
+                // material rule would concentrate the removed 2a of centre-line in the
+                // mother's most compressed middle (measured: a ×6 force spike).
                 resample(pts, vels, sa, sb, out, out_v);
                 let rate = p.draw_rate(rng);
                 let id = next.next_id;
@@ -150,7 +198,10 @@ pub fn apply_events<R: Rng>(s: &mut State, scratch: &mut EventScratch, p: &Growt
                 let lc = polyline_length(pts);
                 out.resize(n_new, DVec3::ZERO);
                 out_v.resize(n_new, DVec3::ZERO);
-                resample(pts, vels, 0.0, lc, out, out_v);
+                match p.resampling {
+                    Resampling::ArcLength => resample(pts, vels, 0.0, lc, out, out_v),
+                    Resampling::Material => resample_material(pts, vels, 0.0, 1.0, out, out_v),
+                }
                 next.push_cell(out, out_v, l, s.growth_rate[c], s.id[c], s.parent[c], s.founder[c], s.birth_time[c]);
             } else {
                 next.push_cell(pts, vels, l, s.growth_rate[c], s.id[c], s.parent[c], s.founder[c], s.birth_time[c]);
@@ -168,7 +219,14 @@ mod tests {
     use rand::SeedableRng;
 
     fn params() -> GrowthParams {
-        GrowthParams { birth_length: 3.47, diameter: 1.4, spheres_at_birth: 8, doubling_time: 1.0 / 3.0, noise: 0.1 }
+        GrowthParams {
+            resampling: Resampling::Material,
+            birth_length: 3.47,
+            diameter: 1.4,
+            spheres_at_birth: 8,
+            doubling_time: 1.0 / 3.0,
+            noise: 0.1,
+        }
     }
 
     #[test]
@@ -194,6 +252,24 @@ mod tests {
         }
         // Velocities interpolated like positions.
         assert!((ov[4] - out[4]).length() < 1e-12);
+    }
+
+    #[test]
+    fn material_resampling_keeps_the_strain_profile() {
+        // Bonds 0.3, 0.3, 0.2, 0.2 (compressed second half): the new chain of 9 spheres on the
+        // same material range has bonds in the same 3:2 proportion where they fall.
+        let mut pts = vec![DVec3::ZERO];
+        for b in [0.3, 0.3, 0.3, 0.3, 0.2, 0.2, 0.2, 0.2] {
+            let last = *pts.last().unwrap();
+            pts.push(last + DVec3::new(b, 0.0, 0.0));
+        }
+        let v = pts.clone();
+        let mut out = vec![DVec3::ZERO; 5];
+        let mut ov = vec![DVec3::ZERO; 5];
+        resample_material(&pts, &v, 0.0, 1.0, &mut out, &mut ov);
+        let bonds: Vec<f64> = out.windows(2).map(|w| (w[1] - w[0]).length()).collect();
+        assert!((bonds[0] - 0.6).abs() < 1e-12 && (bonds[3] - 0.4).abs() < 1e-12, "{bonds:?}");
+        assert!((material_at_arc_length(&pts, 1.2) - 0.5).abs() < 1e-12);
     }
 
     #[test]

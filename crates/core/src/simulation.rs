@@ -119,6 +119,7 @@ impl Simulation {
         let c = &config;
         let a = c.sphere_radius();
         let growth = GrowthParams {
+            resampling: c.cell.resampling,
             birth_length: c.cell.birth_length,
             diameter: c.cell.diameter,
             spheres_at_birth: c.cell.spheres_at_birth,
@@ -300,7 +301,8 @@ impl Simulation {
         self.friction_cap = caps;
     }
 
-    fn context(&self) -> ForceContext<'_> {
+    /// The view force terms see (valid after `compute_forces`).
+    pub fn context(&self) -> ForceContext<'_> {
         ForceContext {
             state: &self.state,
             neighbours: &self.neighbours,

@@ -1,0 +1,96 @@
+//! The `microcolony` program as a user runs it.
+
+use std::path::Path;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_microcolony"))
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn default_run_writes_every_output_and_is_thread_independent() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut outs = Vec::new();
+    for threads in [1, 2] {
+        let out = tmp.path().join(format!("t{threads}"));
+        let st = bin()
+            .args(["run", "--quiet", "--threads", &threads.to_string(), "--out"])
+            .arg(&out)
+            .env("MICROCOLONY_SERIAL_BELOW", "0")
+            .output()
+            .unwrap();
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+        let text = String::from_utf8_lossy(&st.stdout);
+        assert!(text.contains("t_inv") && text.contains("sphere-steps/s"), "{text}");
+        for f in ["summary.json", "timeseries.csv", "cells.csv", "colony.png"] {
+            assert!(out.join(f).exists(), "{f} missing");
+        }
+        outs.push(out);
+    }
+    let (mut a, mut b) = (summary(&outs[0]), summary(&outs[1]));
+    for key in ["t_inv_min", "cells", "area_um2", "d_inv", "density_per_um2", "invaded", "seed", "config"] {
+        assert!(a.get(key).is_some(), "summary lacks {key}");
+    }
+    assert_eq!(a["invaded"], true);
+    for v in [&mut a, &mut b] {
+        let o = v.as_object_mut().unwrap();
+        for k in ["wall_time_s", "sphere_steps_per_s", "threads"] {
+            o.remove(k);
+        }
+    }
+    assert_eq!(a, b, "same seed, 1 vs 2 threads");
+    let cells = std::fs::read_to_string(outs[0].join("cells.csv")).unwrap();
+    assert!(cells.starts_with("cell_id,sphere,x,y,z,gap,peripheral"));
+    let ts = std::fs::read_to_string(outs[0].join("timeseries.csv")).unwrap();
+    assert!(ts.lines().next().unwrap().contains("max_compressive_force_nn"));
+}
+
+#[test]
+fn impossible_values_stop_before_the_run_and_write_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("bad");
+    let st = bin().args(["run", "--quiet", "--set", "surface_friction.alpha=1.5", "--out"]).arg(&out).output().unwrap();
+    assert!(!st.status.success());
+    let err = String::from_utf8_lossy(&st.stderr);
+    assert!(err.contains("surface_friction.alpha") && err.contains("1.5") && err.contains("(0, 1]"), "{err}");
+    assert!(!out.exists(), "no output folder after a failed start");
+
+    let cfg = tmp.path().join("c.toml");
+    std::fs::write(&cfg, "[agarose]\nconcentraton = 2.0\n").unwrap();
+    let st = bin().args(["run", "--quiet", "--config"]).arg(&cfg).arg("--out").arg(&out).output().unwrap();
+    assert!(!st.status.success());
+    assert!(String::from_utf8_lossy(&st.stderr).contains("concentraton"));
+    assert!(!out.exists());
+
+    let st = bin().args(["run", "--quiet", "--set", "dynamics.dt=0.001", "--out"]).arg(&out).output().unwrap();
+    let err = String::from_utf8_lossy(&st.stderr);
+    assert!(!st.status.success() && err.contains("dynamics.dt") && err.contains("ω"), "{err}");
+}
+
+#[test]
+fn config_prints_a_documented_default_that_runs() {
+    let st = bin().arg("config").output().unwrap();
+    assert!(st.status.success());
+    let text = String::from_utf8_lossy(&st.stdout).to_string();
+    assert!(text.contains("[surface_friction]") && text.contains("# [kPa]"));
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("default.toml");
+    std::fs::write(&cfg, &text).unwrap();
+    let out = tmp.path().join("o");
+    let st = bin()
+        .args(["run", "--quiet", "--max-minutes", "5", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let s = summary(&out);
+    assert_eq!(s["invaded"], false);
+    assert_eq!(s["stop_reason"], "max_minutes");
+}
