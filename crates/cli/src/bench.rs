@@ -1,7 +1,13 @@
 //! `microcolony bench`: standard workloads, timed as whole runs (never as tests).
+//! W1: the real job (one default colony from one cell to 500 cells, past invasion);
+//! W2: a dense 2,000-cell colony (24,000 spheres) advanced 2,000 steps;
+//! W3: dense colonies of 1,000 / 10,000 / 100,000 cells advanced a fixed number of steps.
 
-use anyhow::Result;
+use anyhow::{bail, Result};
 use clap::Args;
+use microcolony::{builders, Config, Simulation};
+use serde::Serialize;
+use std::time::Instant;
 
 #[derive(Args, Debug, Clone)]
 pub struct BenchArgs {
@@ -11,11 +17,148 @@ pub struct BenchArgs {
     /// Print a JSON array instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Worker threads.
+    /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Steps of each W3 colony.
+    #[arg(long, default_value_t = 50)]
+    pub w3_steps: u64,
 }
 
-pub fn bench(_args: &BenchArgs) -> Result<()> {
-    anyhow::bail!("not yet")
+#[derive(Serialize, Debug)]
+struct Row {
+    workload: String,
+    spheres: usize,
+    steps: u64,
+    threads: usize,
+    wall_s: f64,
+    ns_per_sphere_step: f64,
+    sphere_steps_per_s: f64,
+    neighbour_builds: u64,
+    peak_rss_mib: f64,
+}
+
+fn peak_rss_mib() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .map(|l| l.to_string())
+        })
+        .and_then(|l| {
+            l.split_whitespace()
+                .nth(1)
+                .and_then(|v| v.parse::<f64>().ok())
+        })
+        .map(|kb| kb / 1024.0)
+        .unwrap_or(f64::NAN)
+}
+
+fn dense(name: &str, cells: usize, steps: u64, threads: usize) -> Result<Row> {
+    let mut c = Config::default();
+    c.run.stop_at_invasion = false;
+    let mut sim = Simulation::new(c.clone())?;
+    sim.set_state(builders::dense_colony(&c, cells));
+    let start = Instant::now();
+    for _ in 0..steps {
+        sim.step();
+    }
+    let wall = start.elapsed().as_secs_f64();
+    Ok(row(name, &sim, wall, threads))
+}
+
+fn row(name: &str, sim: &Simulation, wall: f64, threads: usize) -> Row {
+    let ss = sim.sphere_steps as f64;
+    Row {
+        workload: name.into(),
+        spheres: sim.state.spheres(),
+        steps: sim.step_count,
+        threads,
+        wall_s: wall,
+        ns_per_sphere_step: wall * 1e9 / ss,
+        sphere_steps_per_s: ss / wall,
+        neighbour_builds: sim.neighbours.builds,
+        peak_rss_mib: peak_rss_mib(),
+    }
+}
+
+fn w1(threads: usize) -> Result<Row> {
+    let mut c = Config::default();
+    c.run.stop_at_invasion = false;
+    c.run.max_cells = 500;
+    let mut sim = Simulation::new(c)?;
+    let start = Instant::now();
+    sim.run(&mut ());
+    let wall = start.elapsed().as_secs_f64();
+    Ok(row("W1", &sim, wall, threads))
+}
+
+pub fn bench(args: &BenchArgs) -> Result<()> {
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let which = args.workload.as_deref().map(|w| w.to_uppercase());
+    if let Some(w) = &which {
+        if !["W1", "W2", "W3"].contains(&w.as_str()) {
+            bail!("unknown workload `{w}`; choose W1, W2 or W3");
+        }
+    }
+    let wants = |w: &str| which.as_deref().is_none_or(|x| x == w);
+    let rows = pool.install(|| -> Result<Vec<Row>> {
+        let mut rows = Vec::new();
+        if wants("W1") {
+            rows.push(w1(threads)?);
+        }
+        if wants("W2") {
+            rows.push(dense("W2", 2000, 2000, threads)?);
+        }
+        if wants("W3") {
+            for cells in [1_000, 10_000, 100_000] {
+                rows.push(dense(
+                    &format!("W3-{cells}"),
+                    cells,
+                    args.w3_steps,
+                    threads,
+                )?);
+            }
+        }
+        Ok(rows)
+    })?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        println!(
+            "{:<10} {:>9} {:>8} {:>4} {:>9} {:>10} {:>12} {:>8} {:>9}",
+            "workload",
+            "spheres",
+            "steps",
+            "thr",
+            "wall s",
+            "ns/sph-st",
+            "sph-steps/s",
+            "nl builds",
+            "peak MiB"
+        );
+        for r in &rows {
+            println!(
+                "{:<10} {:>9} {:>8} {:>4} {:>9.2} {:>10.1} {:>12.3e} {:>8} {:>9.0}",
+                r.workload,
+                r.spheres,
+                r.steps,
+                r.threads,
+                r.wall_s,
+                r.ns_per_sphere_step,
+                r.sphere_steps_per_s,
+                r.neighbour_builds,
+                r.peak_rss_mib
+            );
+        }
+    }
+    Ok(())
 }

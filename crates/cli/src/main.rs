@@ -9,7 +9,11 @@ mod run;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "microcolony", version, about = "E. coli microcolonies between glass and agarose, grown to the planar-to-bulk (2d→3d) invasion (Grant et al. 2014)")]
+#[command(
+    name = "microcolony",
+    version,
+    about = "E. coli microcolonies between glass and agarose, grown to the planar-to-bulk (2d→3d) invasion (Grant et al. 2014)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,

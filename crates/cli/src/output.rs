@@ -53,13 +53,20 @@ pub fn variant_name(c: &Config) -> String {
 }
 
 impl Summary {
-    pub fn new(sim: &Simulation, outcome: &Outcome, samples: &[Sample], wall: f64, threads: usize) -> Self {
+    pub fn new(
+        sim: &Simulation,
+        outcome: &Outcome,
+        samples: &[Sample],
+        wall: f64,
+        threads: usize,
+    ) -> Self {
         let times: Vec<f64> = samples.iter().map(|s| s.time_min).collect();
         let areas: Vec<f64> = samples.iter().map(|s| s.area_um2).collect();
-        let (curve_fit, curve_fit_error) = match microcolony_analysis::fit_series(&times, &areas, 200, sim.config.seed) {
-            Ok(f) => (Some(f), None),
-            Err(e) => (None, Some(e.to_string())),
-        };
+        let (curve_fit, curve_fit_error) =
+            match microcolony_analysis::fit_series(&times, &areas, 200, sim.config.seed) {
+                Ok(f) => (Some(f), None),
+                Err(e) => (None, Some(e.to_string())),
+            };
         let inv = outcome.invasion.clone();
         let g = {
             let mut g = microcolony::geometry::Geometry::default();
@@ -102,7 +109,12 @@ impl Summary {
         let c = &self.config;
         s.push_str(&format!(
             "microcolony: C_a = {} % (E_a = {:.0} kPa, k = {:.3}, α = {}), seed {}\nvariant: {}\n",
-            c.agarose.concentration, self.agarose_modulus_kpa, self.friction_coefficient, c.surface_friction.alpha, self.seed, self.variant
+            c.agarose.concentration,
+            self.agarose_modulus_kpa,
+            self.friction_coefficient,
+            c.surface_friction.alpha,
+            self.seed,
+            self.variant
         ));
         match &self.invasion {
             Some(i) => s.push_str(&format!(
@@ -136,9 +148,16 @@ pub fn write_all(
     snapshot: &[SphereRow],
     figure: impl FnOnce(&Path) -> Result<()>,
 ) -> Result<()> {
-    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).with_context(|| format!("could not create {}", parent.display()))?;
-    let name = out.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "out".into());
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent)
+        .with_context(|| format!("could not create {}", parent.display()))?;
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_else(|| "out".into());
     let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
     if tmp.exists() {
         std::fs::remove_dir_all(&tmp)?;
@@ -164,9 +183,11 @@ pub fn write_all(
         let _ = std::fs::remove_dir_all(&tmp);
         return Err(e.context(format!("writing the results to {} failed", out.display())));
     }
-    std::fs::create_dir_all(out).with_context(|| format!("could not create the output folder {}", out.display()))?;
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("could not create the output folder {}", out.display()))?;
     for f in ["summary.json", "timeseries.csv", "cells.csv", "colony.png"] {
-        std::fs::rename(tmp.join(f), out.join(f)).with_context(|| format!("could not move {f} into {}", out.display()))?;
+        std::fs::rename(tmp.join(f), out.join(f))
+            .with_context(|| format!("could not move {f} into {}", out.display()))?;
     }
     std::fs::remove_dir_all(&tmp).ok();
     Ok(())

@@ -82,8 +82,9 @@ pub struct ConfigArgs {}
 pub fn resolve_config(args: &RunArgs) -> Result<Config> {
     let mut config = match &args.config {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("could not read the configuration file {}", path.display()))?;
+            let text = std::fs::read_to_string(path).with_context(|| {
+                format!("could not read the configuration file {}", path.display())
+            })?;
             Config::from_toml_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
         }
         None => Config::default(),
@@ -128,7 +129,8 @@ struct RunObserver {
 impl Observer for RunObserver {
     fn on_sample(&mut self, _sim: &Simulation, s: &Sample) {
         self.bar.set_position(s.time_min.floor() as u64);
-        self.bar.set_message(format!("{} cells, {} spheres", s.cells, s.spheres));
+        self.bar
+            .set_message(format!("{} cells, {} spheres", s.cells, s.spheres));
         self.samples.push(s.clone());
     }
 
@@ -143,7 +145,11 @@ impl Observer for RunObserver {
 
 pub fn run(args: &RunArgs) -> Result<()> {
     let config = resolve_config(args)?;
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
     if threads == 0 {
         bail!("--threads must be at least 1");
     }
@@ -152,7 +158,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .build()
         .context("could not start the worker threads")?;
     // Test hook: force the parallel code paths on small systems (results never depend on it).
-    if let Some(n) = std::env::var("MICROCOLONY_SERIAL_BELOW").ok().and_then(|v| v.parse().ok()) {
+    if let Some(n) = std::env::var("MICROCOLONY_SERIAL_BELOW")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
         microcolony::parallel::set_granularity(n, 8);
     }
     let mut sim = Simulation::new(config.clone())?;
@@ -168,18 +177,28 @@ pub fn run(args: &RunArgs) -> Result<()> {
         );
         b
     };
-    let mut obs = RunObserver { samples: Vec::new(), invasion_snapshot: None, bar };
+    let mut obs = RunObserver {
+        samples: Vec::new(),
+        invasion_snapshot: None,
+        bar,
+    };
     let started = Instant::now();
     let outcome = pool.install(|| sim.run(&mut obs));
     let wall = started.elapsed().as_secs_f64();
     obs.bar.finish_and_clear();
-    let snapshot = obs.invasion_snapshot.take().unwrap_or_else(|| measure::snapshot(&sim));
+    let snapshot = obs
+        .invasion_snapshot
+        .take()
+        .unwrap_or_else(|| measure::snapshot(&sim));
     let summary = output::Summary::new(&sim, &outcome, &obs.samples, wall, threads);
     output::write_all(&args.out, &summary, &obs.samples, &snapshot, |path| {
         figure::colony_png(path, &snapshot, &sim, outcome.invasion.as_ref())
     })?;
     println!("{}", summary.readable());
-    println!("wrote {}/summary.json, timeseries.csv, cells.csv, colony.png", args.out.display());
+    println!(
+        "wrote {}/summary.json, timeseries.csv, cells.csv, colony.png",
+        args.out.display()
+    );
     Ok(())
 }
 
@@ -192,7 +211,12 @@ pub fn print_config(_args: &ConfigArgs) -> Result<()> {
 pub fn documented_default_config() -> String {
     let value = toml::Value::try_from(Config::default()).expect("serialises");
     let table = value.as_table().expect("a table");
-    let doc = |key: &str| DOCS.iter().find(|d| d.0 == key).map(|d| format!("[{}] {}", d.1, d.2)).unwrap_or_default();
+    let doc = |key: &str| {
+        DOCS.iter()
+            .find(|d| d.0 == key)
+            .map(|d| format!("[{}] {}", d.1, d.2))
+            .unwrap_or_default()
+    };
     let mut out = String::from(
         "# microcolony default configuration: the paper's preset (Grant et al. 2014, MODEL.md).\n# Units: µm, h, kPa; forces nN. Every key may be given in a --config file or with --set key=value.\n\n",
     );
@@ -205,7 +229,10 @@ pub fn documented_default_config() -> String {
         if let Some(t) = v.as_table() {
             out.push_str(&format!("\n[{section}]\n"));
             for (k, val) in t {
-                out.push_str(&format!("{k} = {val}  # {}\n", doc(&format!("{section}.{k}"))));
+                out.push_str(&format!(
+                    "{k} = {val}  # {}\n",
+                    doc(&format!("{section}.{k}"))
+                ));
             }
         }
     }

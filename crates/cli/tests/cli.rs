@@ -24,16 +24,32 @@ fn default_run_writes_every_output_and_is_thread_independent() {
             .env("MICROCOLONY_SERIAL_BELOW", "0")
             .output()
             .unwrap();
-        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
         let text = String::from_utf8_lossy(&st.stdout);
-        assert!(text.contains("t_inv") && text.contains("sphere-steps/s"), "{text}");
+        assert!(
+            text.contains("t_inv") && text.contains("sphere-steps/s"),
+            "{text}"
+        );
         for f in ["summary.json", "timeseries.csv", "cells.csv", "colony.png"] {
             assert!(out.join(f).exists(), "{f} missing");
         }
         outs.push(out);
     }
     let (mut a, mut b) = (summary(&outs[0]), summary(&outs[1]));
-    for key in ["t_inv_min", "cells", "area_um2", "d_inv", "density_per_um2", "invaded", "seed", "config"] {
+    for key in [
+        "t_inv_min",
+        "cells",
+        "area_um2",
+        "d_inv",
+        "density_per_um2",
+        "invaded",
+        "seed",
+        "config",
+    ] {
         assert!(a.get(key).is_some(), "summary lacks {key}");
     }
     assert_eq!(a["invaded"], true);
@@ -47,29 +63,59 @@ fn default_run_writes_every_output_and_is_thread_independent() {
     let cells = std::fs::read_to_string(outs[0].join("cells.csv")).unwrap();
     assert!(cells.starts_with("cell_id,sphere,x,y,z,gap,peripheral"));
     let ts = std::fs::read_to_string(outs[0].join("timeseries.csv")).unwrap();
-    assert!(ts.lines().next().unwrap().contains("max_compressive_force_nn"));
+    assert!(ts
+        .lines()
+        .next()
+        .unwrap()
+        .contains("max_compressive_force_nn"));
 }
 
 #[test]
 fn impossible_values_stop_before_the_run_and_write_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("bad");
-    let st = bin().args(["run", "--quiet", "--set", "surface_friction.alpha=1.5", "--out"]).arg(&out).output().unwrap();
+    let st = bin()
+        .args([
+            "run",
+            "--quiet",
+            "--set",
+            "surface_friction.alpha=1.5",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(!st.status.success());
     let err = String::from_utf8_lossy(&st.stderr);
-    assert!(err.contains("surface_friction.alpha") && err.contains("1.5") && err.contains("(0, 1]"), "{err}");
+    assert!(
+        err.contains("surface_friction.alpha") && err.contains("1.5") && err.contains("(0, 1]"),
+        "{err}"
+    );
     assert!(!out.exists(), "no output folder after a failed start");
 
     let cfg = tmp.path().join("c.toml");
     std::fs::write(&cfg, "[agarose]\nconcentraton = 2.0\n").unwrap();
-    let st = bin().args(["run", "--quiet", "--config"]).arg(&cfg).arg("--out").arg(&out).output().unwrap();
+    let st = bin()
+        .args(["run", "--quiet", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(!st.status.success());
     assert!(String::from_utf8_lossy(&st.stderr).contains("concentraton"));
     assert!(!out.exists());
 
-    let st = bin().args(["run", "--quiet", "--set", "dynamics.dt=0.001", "--out"]).arg(&out).output().unwrap();
+    let st = bin()
+        .args(["run", "--quiet", "--set", "dynamics.dt=0.001", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&st.stderr);
-    assert!(!st.status.success() && err.contains("dynamics.dt") && err.contains("ω"), "{err}");
+    assert!(
+        !st.status.success() && err.contains("dynamics.dt") && err.contains("ω"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -89,7 +135,11 @@ fn config_prints_a_documented_default_that_runs() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     let s = summary(&out);
     assert_eq!(s["invaded"], false);
     assert_eq!(s["stop_reason"], "max_minutes");

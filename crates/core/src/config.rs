@@ -307,51 +307,219 @@ impl Default for Config {
 
 /// (dotted key, unit, meaning) for every configuration key; `microcolony config` prints these.
 pub const DOCS: &[(&str, &str, &str)] = &[
-    ("seed", "-", "seed of the run's random stream (orientation, growth noise)"),
-    ("cell.diameter", "µm", "cell diameter d = 2a (sphere diameter, colony height)"),
-    ("cell.birth_length", "µm", "rest length ℓ_b at birth, tip to tip; division at 2ℓ_b"),
-    ("cell.doubling_time_min", "min", "mean doubling time τ of the rest length"),
-    ("cell.growth_noise", "-", "half-width of the uniform growth-rate noise ξ (rate ∝ 1+ξ)"),
-    ("cell.spheres_at_birth", "-", "spheres per newborn cell (one more per ℓ_b/8 of growth)"),
-    ("cell.sphere_mass", "nN·h²/µm", "mass m of one sphere (artificial; results must not depend on it)"),
-    ("cell.youngs_modulus_kpa", "kPa", "Young's modulus E_b of a cell (beam and Hertz contacts)"),
-    ("cell.poisson_ratio", "-", "Poisson ratio ν of cells and glass in the Hertz contact modulus"),
-    ("cell.resampling", "material|arc_length", "placement of sphere centres at insertion and division (material keeps the strain profile)"),
-    ("glass.amplitude", "µm", "amplitude A of the glass height modulation A·sin(2πx/λ)·sin(2πy/λ)"),
-    ("glass.wavelength", "µm", "period λ of the glass height modulation"),
-    ("glass.youngs_modulus_kpa", "kPa", "Young's modulus of the glass (10 MPa in the paper)"),
-    ("glass.contact_modulus", "combined|glass", "glass contact modulus: combined E*_g (M5) or E_glass alone (M13)"),
+    (
+        "seed",
+        "-",
+        "seed of the run's random stream (orientation, growth noise)",
+    ),
+    (
+        "cell.diameter",
+        "µm",
+        "cell diameter d = 2a (sphere diameter, colony height)",
+    ),
+    (
+        "cell.birth_length",
+        "µm",
+        "rest length ℓ_b at birth, tip to tip; division at 2ℓ_b",
+    ),
+    (
+        "cell.doubling_time_min",
+        "min",
+        "mean doubling time τ of the rest length",
+    ),
+    (
+        "cell.growth_noise",
+        "-",
+        "half-width of the uniform growth-rate noise ξ (rate ∝ 1+ξ)",
+    ),
+    (
+        "cell.spheres_at_birth",
+        "-",
+        "spheres per newborn cell (one more per ℓ_b/8 of growth)",
+    ),
+    (
+        "cell.sphere_mass",
+        "nN·h²/µm",
+        "mass m of one sphere (artificial; results must not depend on it)",
+    ),
+    (
+        "cell.youngs_modulus_kpa",
+        "kPa",
+        "Young's modulus E_b of a cell (beam and Hertz contacts)",
+    ),
+    (
+        "cell.poisson_ratio",
+        "-",
+        "Poisson ratio ν of cells and glass in the Hertz contact modulus",
+    ),
+    (
+        "cell.resampling",
+        "material|arc_length",
+        "placement of sphere centres at insertion and division (material keeps the strain profile)",
+    ),
+    (
+        "glass.amplitude",
+        "µm",
+        "amplitude A of the glass height modulation A·sin(2πx/λ)·sin(2πy/λ)",
+    ),
+    (
+        "glass.wavelength",
+        "µm",
+        "period λ of the glass height modulation",
+    ),
+    (
+        "glass.youngs_modulus_kpa",
+        "kPa",
+        "Young's modulus of the glass (10 MPa in the paper)",
+    ),
+    (
+        "glass.contact_modulus",
+        "combined|glass",
+        "glass contact modulus: combined E*_g (M5) or E_glass alone (M13)",
+    ),
     ("agarose.concentration", "%wt", "agarose concentration C_a"),
-    ("agarose.modulus_slope_kpa", "kPa/%", "slope of E_a(C_a) = slope·C_a + offset"),
-    ("agarose.modulus_offset_kpa", "kPa", "offset of E_a(C_a) = slope·C_a + offset"),
-    ("agarose.radial_multiplier", "-", "λ_rad, multiplier of the radial edge compression (10: radial-dominant)"),
-    ("surface_friction.scheme", "coulomb|explicit|regularized|stokes", "low-speed law of the agarose/glass friction (M13)"),
-    ("surface_friction.direction", "horizontal|full", "friction opposes the horizontal or the full velocity"),
-    ("surface_friction.law", "piecewise|inverse|constant", "k(C_a) law (M6)"),
-    ("surface_friction.k0", "-", "friction coefficient k at the reference modulus"),
-    ("surface_friction.alpha", "-", "exponent α of f_r = k·f_z^α·E_a^(1-α), in (0, 1]"),
-    ("surface_friction.reference_modulus_kpa", "kPa", "E_a at which k = k0 (148 kPa = 1.5 %)"),
-    ("surface_friction.breakpoint_concentration", "%wt", "C_a above which the piecewise k is constant"),
-    ("surface_friction.stokes_reference_speed", "µm/h", "v_ref of the Stokes scheme: κ = k / v_ref"),
-    ("surface_friction.drag", "nN·h/µm", "γ per sphere of the regularized scheme (drag capped at the Coulomb force)"),
-    ("cell_friction.scheme", "coulomb|explicit|regularized|stokes", "low-speed law of the cell–cell friction"),
-    ("cell_friction.mu", "-", "cell–cell friction coefficient μ_cc"),
-    ("cell_friction.stokes_reference_speed", "µm/h", "v_ref of the Stokes scheme for cell–cell friction"),
-    ("cell_friction.drag", "nN·h/µm", "γ per contact of the regularized scheme for cell–cell friction"),
-    ("colony.radius", "area|extent", "colony radius: √(A/π) of the footprint, or the extent of the spheres"),
-    ("colony.min_radius", "µm", "R₀: the agarose forces use R_eff = max(R, R₀)"),
-    ("colony.pixel_size", "µm", "pixel of the rasterised footprint"),
-    ("colony.geometry_interval", "steps", "steps between refreshes of the colony geometry (footprint, centre, R, periphery)"),
+    (
+        "agarose.modulus_slope_kpa",
+        "kPa/%",
+        "slope of E_a(C_a) = slope·C_a + offset",
+    ),
+    (
+        "agarose.modulus_offset_kpa",
+        "kPa",
+        "offset of E_a(C_a) = slope·C_a + offset",
+    ),
+    (
+        "agarose.radial_multiplier",
+        "-",
+        "λ_rad, multiplier of the radial edge compression (10: radial-dominant)",
+    ),
+    (
+        "surface_friction.scheme",
+        "coulomb|explicit|regularized|stokes",
+        "low-speed law of the agarose/glass friction (M13)",
+    ),
+    (
+        "surface_friction.direction",
+        "horizontal|full",
+        "friction opposes the horizontal or the full velocity",
+    ),
+    (
+        "surface_friction.law",
+        "piecewise|inverse|constant",
+        "k(C_a) law (M6)",
+    ),
+    (
+        "surface_friction.k0",
+        "-",
+        "friction coefficient k at the reference modulus",
+    ),
+    (
+        "surface_friction.alpha",
+        "-",
+        "exponent α of f_r = k·f_z^α·E_a^(1-α), in (0, 1]",
+    ),
+    (
+        "surface_friction.reference_modulus_kpa",
+        "kPa",
+        "E_a at which k = k0 (148 kPa = 1.5 %)",
+    ),
+    (
+        "surface_friction.breakpoint_concentration",
+        "%wt",
+        "C_a above which the piecewise k is constant",
+    ),
+    (
+        "surface_friction.stokes_reference_speed",
+        "µm/h",
+        "v_ref of the Stokes scheme: κ = k / v_ref",
+    ),
+    (
+        "surface_friction.drag",
+        "nN·h/µm",
+        "γ per sphere of the regularized scheme (drag capped at the Coulomb force)",
+    ),
+    (
+        "cell_friction.scheme",
+        "coulomb|explicit|regularized|stokes",
+        "low-speed law of the cell–cell friction",
+    ),
+    (
+        "cell_friction.mu",
+        "-",
+        "cell–cell friction coefficient μ_cc",
+    ),
+    (
+        "cell_friction.stokes_reference_speed",
+        "µm/h",
+        "v_ref of the Stokes scheme for cell–cell friction",
+    ),
+    (
+        "cell_friction.drag",
+        "nN·h/µm",
+        "γ per contact of the regularized scheme for cell–cell friction",
+    ),
+    (
+        "colony.radius",
+        "area|extent",
+        "colony radius: √(A/π) of the footprint, or the extent of the spheres",
+    ),
+    (
+        "colony.min_radius",
+        "µm",
+        "R₀: the agarose forces use R_eff = max(R, R₀)",
+    ),
+    (
+        "colony.pixel_size",
+        "µm",
+        "pixel of the rasterised footprint",
+    ),
+    (
+        "colony.geometry_interval",
+        "steps",
+        "steps between refreshes of the colony geometry (footprint, centre, R, periphery)",
+    ),
     ("dynamics.dt", "h", "time step (2^-17 h by default)"),
-    ("dynamics.max_omega_dt", "-", "largest ω·dt allowed for the fastest axial mode √(4·k_s,max/m)"),
-    ("dynamics.neighbour_skin", "µm", "Verlet skin of the neighbour list (numerics only)"),
-    ("start.founders", "one|two", "one founder cell, or two colliding colonies"),
-    ("start.separation", "µm", "distance between the two founders along x"),
-    ("run.max_cells", "-", "stop when the colony has this many cells"),
+    (
+        "dynamics.max_omega_dt",
+        "-",
+        "largest ω·dt allowed for the fastest axial mode √(4·k_s,max/m)",
+    ),
+    (
+        "dynamics.neighbour_skin",
+        "µm",
+        "Verlet skin of the neighbour list (numerics only)",
+    ),
+    (
+        "start.founders",
+        "one|two",
+        "one founder cell, or two colliding colonies",
+    ),
+    (
+        "start.separation",
+        "µm",
+        "distance between the two founders along x",
+    ),
+    (
+        "run.max_cells",
+        "-",
+        "stop when the colony has this many cells",
+    ),
     ("run.max_minutes", "min", "stop at this simulated time"),
-    ("run.stop_at_invasion", "bool", "stop at the first invasion (false: continue to a limit)"),
-    ("run.invasion_gap", "µm", "invasion when a sphere's gap to the glass exceeds this (d/2)"),
-    ("run.sample_interval_min", "min", "simulated minutes between rows of timeseries.csv"),
+    (
+        "run.stop_at_invasion",
+        "bool",
+        "stop at the first invasion (false: continue to a limit)",
+    ),
+    (
+        "run.invasion_gap",
+        "µm",
+        "invasion when a sphere's gap to the glass exceeds this (d/2)",
+    ),
+    (
+        "run.sample_interval_min",
+        "min",
+        "simulated minutes between rows of timeseries.csv",
+    ),
 ];
 
 /// A configuration value outside what the model allows.
@@ -397,7 +565,8 @@ fn non_negative(key: &str, v: f64) -> Result<(), ConfigError> {
 impl Config {
     /// Parses a TOML document on top of the defaults (keys not given keep their default).
     pub fn from_toml_str(text: &str) -> Result<Self, String> {
-        toml::from_str::<Config>(text).map_err(|e| format!("the configuration could not be read: {e}"))
+        toml::from_str::<Config>(text)
+            .map_err(|e| format!("the configuration could not be read: {e}"))
     }
 
     /// TOML of the complete configuration.
@@ -407,7 +576,8 @@ impl Config {
 
     /// Agarose Young's modulus E_a(C_a) (kPa).
     pub fn agarose_modulus(&self) -> f64 {
-        self.agarose.modulus_slope_kpa * self.agarose.concentration + self.agarose.modulus_offset_kpa
+        self.agarose.modulus_slope_kpa * self.agarose.concentration
+            + self.agarose.modulus_offset_kpa
     }
 
     /// Surface friction coefficient k(C_a) of the chosen law (dimensionless).
@@ -451,7 +621,8 @@ impl Config {
     /// Fastest axial mode ω = √(4·k_s,max/m) (1/h), the M7 estimate.
     pub fn omega_axial(&self) -> f64 {
         let a = self.sphere_radius();
-        let ks = self.cell.youngs_modulus_kpa * std::f64::consts::PI * a * a / self.min_rest_spacing();
+        let ks =
+            self.cell.youngs_modulus_kpa * std::f64::consts::PI * a * a / self.min_rest_spacing();
         (4.0 * ks / self.cell.sphere_mass).sqrt()
     }
 
@@ -474,7 +645,12 @@ impl Config {
             &format!("it must exceed cell.diameter = {} µm", c.diameter),
         )?;
         positive("cell.doubling_time_min", c.doubling_time_min)?;
-        check("cell.growth_noise", c.growth_noise, (0.0..1.0).contains(&c.growth_noise), "it must lie in [0, 1)")?;
+        check(
+            "cell.growth_noise",
+            c.growth_noise,
+            (0.0..1.0).contains(&c.growth_noise),
+            "it must lie in [0, 1)",
+        )?;
         check(
             "cell.spheres_at_birth",
             c.spheres_at_birth as f64,
@@ -483,7 +659,12 @@ impl Config {
         )?;
         positive("cell.sphere_mass", c.sphere_mass)?;
         positive("cell.youngs_modulus_kpa", c.youngs_modulus_kpa)?;
-        check("cell.poisson_ratio", c.poisson_ratio, (0.0..=0.5).contains(&c.poisson_ratio), "it must lie in [0, 0.5]")?;
+        check(
+            "cell.poisson_ratio",
+            c.poisson_ratio,
+            (0.0..=0.5).contains(&c.poisson_ratio),
+            "it must lie in [0, 0.5]",
+        )?;
         non_negative("glass.amplitude", self.glass.amplitude)?;
         positive("glass.wavelength", self.glass.wavelength)?;
         positive("glass.youngs_modulus_kpa", self.glass.youngs_modulus_kpa)?;
@@ -502,10 +683,19 @@ impl Config {
         non_negative("agarose.radial_multiplier", self.agarose.radial_multiplier)?;
         let sf = &self.surface_friction;
         non_negative("surface_friction.k0", sf.k0)?;
-        check("surface_friction.alpha", sf.alpha, sf.alpha > 0.0 && sf.alpha <= 1.0, "it must lie in (0, 1]")?;
-        positive("surface_friction.reference_modulus_kpa", sf.reference_modulus_kpa)?;
+        check(
+            "surface_friction.alpha",
+            sf.alpha,
+            sf.alpha > 0.0 && sf.alpha <= 1.0,
+            "it must lie in (0, 1]",
+        )?;
+        positive(
+            "surface_friction.reference_modulus_kpa",
+            sf.reference_modulus_kpa,
+        )?;
         if sf.law == FrictionLaw::Piecewise {
-            let eb = self.agarose.modulus_slope_kpa * sf.breakpoint_concentration + self.agarose.modulus_offset_kpa;
+            let eb = self.agarose.modulus_slope_kpa * sf.breakpoint_concentration
+                + self.agarose.modulus_offset_kpa;
             check(
                 "surface_friction.breakpoint_concentration",
                 sf.breakpoint_concentration,
@@ -513,10 +703,16 @@ impl Config {
                 "E_a at the breakpoint must be positive",
             )?;
         }
-        positive("surface_friction.stokes_reference_speed", sf.stokes_reference_speed)?;
+        positive(
+            "surface_friction.stokes_reference_speed",
+            sf.stokes_reference_speed,
+        )?;
         non_negative("surface_friction.drag", sf.drag)?;
         non_negative("cell_friction.mu", self.cell_friction.mu)?;
-        positive("cell_friction.stokes_reference_speed", self.cell_friction.stokes_reference_speed)?;
+        positive(
+            "cell_friction.stokes_reference_speed",
+            self.cell_friction.stokes_reference_speed,
+        )?;
         non_negative("cell_friction.drag", self.cell_friction.drag)?;
         non_negative("colony.min_radius", self.colony.min_radius)?;
         check(
@@ -564,10 +760,18 @@ impl Config {
                 "start.separation",
                 self.start.separation,
                 self.start.separation >= c.birth_length,
-                &format!("the founders must not overlap: it must be at least cell.birth_length = {} µm", c.birth_length),
+                &format!(
+                    "the founders must not overlap: it must be at least cell.birth_length = {} µm",
+                    c.birth_length
+                ),
             )?;
         }
-        check("run.max_cells", self.run.max_cells as f64, self.run.max_cells >= 1, "it must be at least 1")?;
+        check(
+            "run.max_cells",
+            self.run.max_cells as f64,
+            self.run.max_cells >= 1,
+            "it must be at least 1",
+        )?;
         positive("run.max_minutes", self.run.max_minutes)?;
         positive("run.invasion_gap", self.run.invasion_gap)?;
         positive("run.sample_interval_min", self.run.sample_interval_min)?;
@@ -589,9 +793,9 @@ impl Config {
         let parts: Vec<&str> = key.split('.').collect();
         let mut node = &mut root;
         for (i, p) in parts.iter().enumerate() {
-            let table = node
-                .as_table_mut()
-                .ok_or_else(|| format!("configuration key `{key}` does not exist (`{p}` is not a section)"))?;
+            let table = node.as_table_mut().ok_or_else(|| {
+                format!("configuration key `{key}` does not exist (`{p}` is not a section)")
+            })?;
             if i + 1 == parts.len() {
                 if !table.contains_key(*p) {
                     return Err(unknown_key_message(key));
@@ -655,19 +859,27 @@ mod tests {
         assert!(e.contains("diamter"), "{e}");
         let e = Config::from_toml_str("[cell]\ndiameter = \"wide\"\n").unwrap_err();
         assert!(e.contains("diameter") || e.contains("invalid type"), "{e}");
-        let c = Config::default().with_override("surface_friction.alpha=1.5").unwrap();
+        let c = Config::default()
+            .with_override("surface_friction.alpha=1.5")
+            .unwrap();
         let e = c.validate().unwrap_err();
         assert_eq!(e.key, "surface_friction.alpha");
         assert!(e.to_string().contains("(0, 1]"));
-        let c = Config::default().with_override("cell.youngs_modulus_kpa=-3").unwrap();
+        let c = Config::default()
+            .with_override("cell.youngs_modulus_kpa=-3")
+            .unwrap();
         assert_eq!(c.validate().unwrap_err().key, "cell.youngs_modulus_kpa");
         let c = Config::default().with_override("dynamics.dt=1e-4").unwrap();
         let e = c.validate().unwrap_err();
         assert_eq!(e.key, "dynamics.dt");
         assert!(e.to_string().contains("ω"), "{e}");
         assert!(Config::default().with_override("cell.nonsense=3").is_err());
-        assert!(Config::default().with_override("surface_friction.scheme=sticky").is_err());
-        let c = Config::default().with_override("surface_friction.scheme=explicit").unwrap();
+        assert!(Config::default()
+            .with_override("surface_friction.scheme=sticky")
+            .is_err());
+        let c = Config::default()
+            .with_override("surface_friction.scheme=explicit")
+            .unwrap();
         assert_eq!(c.surface_friction.scheme, FrictionScheme::Explicit);
     }
 

@@ -76,7 +76,12 @@ mod tests {
     use super::*;
 
     fn law(scheme: FrictionScheme) -> Law {
-        Law { scheme, cap: 2.0, drag: 0.5, stokes_speed: 10.0 }
+        Law {
+            scheme,
+            cap: 2.0,
+            drag: 0.5,
+            stokes_speed: 10.0,
+        }
     }
 
     #[test]
@@ -97,12 +102,19 @@ mod tests {
     #[test]
     fn no_law_reverses_the_velocity() {
         let (m, dt) = (1e-6, 1e-5);
-        for scheme in [FrictionScheme::Coulomb, FrictionScheme::Regularized, FrictionScheme::Stokes] {
+        for scheme in [
+            FrictionScheme::Coulomb,
+            FrictionScheme::Regularized,
+            FrictionScheme::Stokes,
+        ] {
             for speed in [1e-3, 1.0, 10.0, 1e3, 1e5, 1e7] {
                 let v = DVec3::new(speed, -0.3 * speed, 0.0);
                 let f = force(&law(scheme), v, v, m, dt);
                 let vn = v + dt * f / m;
-                assert!(vn.dot(v) >= -1e-12 * v.length_squared(), "{scheme:?} at {speed}");
+                assert!(
+                    vn.dot(v) >= -1e-12 * v.length_squared(),
+                    "{scheme:?} at {speed}"
+                );
                 assert!(f.length() <= 2.0 + 1e-9 || scheme == FrictionScheme::Stokes);
             }
         }

@@ -184,7 +184,12 @@ impl Geometry {
             };
             // A disk that owns no cells yet still needs a finite radius.
             let r = r.max(a);
-            self.disks.push(Disk { cx, cy, radius: r.max(p.min_radius), area });
+            self.disks.push(Disk {
+                cx,
+                cy,
+                radius: r.max(p.min_radius),
+                area,
+            });
         }
     }
 
@@ -262,7 +267,11 @@ mod tests {
     }
 
     fn params() -> GeometryParams {
-        GeometryParams { pixel: 0.05, sphere_radius: 0.7, ..Default::default() }
+        GeometryParams {
+            pixel: 0.05,
+            sphere_radius: 0.7,
+            ..Default::default()
+        }
     }
 
     #[test]
@@ -280,11 +289,25 @@ mod tests {
     fn ring_holes_are_filled_and_only_the_ring_is_peripheral() {
         // A closed ring of discs around an empty middle, plus one disc in the middle.
         let mut s = ring_state(5.0, 60);
-        s.push_cell(&[DVec3::new(0.0, 0.0, 0.7)], &[DVec3::ZERO], 1.4, 0.0, 99, u64::MAX, 0, 0.0);
+        s.push_cell(
+            &[DVec3::new(0.0, 0.0, 0.7)],
+            &[DVec3::ZERO],
+            1.4,
+            0.0,
+            99,
+            u64::MAX,
+            0,
+            0.0,
+        );
         let mut g = Geometry::default();
         g.refresh(&s, &params());
         let outer = std::f64::consts::PI * 5.7f64.powi(2);
-        assert!((g.area - outer).abs() / outer < 0.03, "{} vs {}", g.area, outer);
+        assert!(
+            (g.area - outer).abs() / outer < 0.03,
+            "{} vs {}",
+            g.area,
+            outer
+        );
         assert!(g.peripheral[..60].iter().all(|&p| p));
         assert!(!g.peripheral[60], "the enclosed disc is interior");
         let mut p = params();
@@ -301,7 +324,16 @@ mod tests {
     fn two_disks_split_the_footprint() {
         let mut s = State::default();
         for (k, x) in [-5.0, 5.0].iter().enumerate() {
-            s.push_cell(&[DVec3::new(*x, 0.0, 0.7)], &[DVec3::ZERO], 1.4, 0.0, k as u64, u64::MAX, k as u8, 0.0);
+            s.push_cell(
+                &[DVec3::new(*x, 0.0, 0.7)],
+                &[DVec3::ZERO],
+                1.4,
+                0.0,
+                k as u64,
+                u64::MAX,
+                k as u8,
+                0.0,
+            );
         }
         let mut p = params();
         p.founder_centres = Some([(-5.0, 0.0), (5.0, 0.0)]);

@@ -35,7 +35,11 @@ impl GrowthParams {
 
     /// A newborn cell's growth rate dℓ/dt = ℓ_b(1+ξ)/τ (µm/h).
     pub fn draw_rate<R: Rng>(&self, rng: &mut R) -> f64 {
-        let xi = if self.noise > 0.0 { rng.gen_range(-self.noise..=self.noise) } else { 0.0 };
+        let xi = if self.noise > 0.0 {
+            rng.gen_range(-self.noise..=self.noise)
+        } else {
+            0.0
+        };
         self.birth_length * (1.0 + xi) / self.doubling_time
     }
 }
@@ -62,13 +66,28 @@ pub fn grow(s: &mut State, dt: f64) {
 
 /// Places `out.len()` points evenly by arc length on [s_a, s_b] of the polyline `pts`,
 /// interpolating `vals` (e.g. velocities) the same way.
-pub fn resample(pts: &[DVec3], vals: &[DVec3], s_a: f64, s_b: f64, out: &mut [DVec3], out_vals: &mut [DVec3]) {
+pub fn resample(
+    pts: &[DVec3],
+    vals: &[DVec3],
+    s_a: f64,
+    s_b: f64,
+    out: &mut [DVec3],
+    out_vals: &mut [DVec3],
+) {
     let m = out.len();
     let mut seg = 0usize;
     let mut seg_start = 0.0;
-    let mut seg_len = if pts.len() > 1 { (pts[1] - pts[0]).length() } else { 0.0 };
+    let mut seg_len = if pts.len() > 1 {
+        (pts[1] - pts[0]).length()
+    } else {
+        0.0
+    };
     for k in 0..m {
-        let t = if m == 1 { 0.5 } else { k as f64 / (m - 1) as f64 };
+        let t = if m == 1 {
+            0.5
+        } else {
+            k as f64 / (m - 1) as f64
+        };
         let target = s_a + t * (s_b - s_a);
         while seg + 2 < pts.len() && target > seg_start + seg_len {
             seg_start += seg_len;
@@ -80,7 +99,11 @@ pub fn resample(pts: &[DVec3], vals: &[DVec3], s_a: f64, s_b: f64, out: &mut [DV
             out_vals[k] = vals[0];
             continue;
         }
-        let u = if seg_len > 0.0 { ((target - seg_start) / seg_len).clamp(0.0, 1.0) } else { 0.0 };
+        let u = if seg_len > 0.0 {
+            ((target - seg_start) / seg_len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         out[k] = pts[seg].lerp(pts[seg + 1], u);
         out_vals[k] = vals[seg].lerp(vals[seg + 1], u);
     }
@@ -90,11 +113,22 @@ pub fn resample(pts: &[DVec3], vals: &[DVec3], s_a: f64, s_b: f64, out: &mut [DV
 /// `pts` (sphere j sits at u = j/(n−1)), interpolating linearly between neighbouring spheres:
 /// the local strain of the chain is carried over to the new bonds, so a non-uniformly compressed
 /// cell keeps its force profile (see docs/decisions/0003-resampling.md).
-pub fn resample_material(pts: &[DVec3], vals: &[DVec3], u_a: f64, u_b: f64, out: &mut [DVec3], out_vals: &mut [DVec3]) {
+pub fn resample_material(
+    pts: &[DVec3],
+    vals: &[DVec3],
+    u_a: f64,
+    u_b: f64,
+    out: &mut [DVec3],
+    out_vals: &mut [DVec3],
+) {
     let m = out.len();
     let last = pts.len() - 1;
     for k in 0..m {
-        let t = if m == 1 { 0.5 } else { k as f64 / (m - 1) as f64 };
+        let t = if m == 1 {
+            0.5
+        } else {
+            k as f64 / (m - 1) as f64
+        };
         let u = (u_a + t * (u_b - u_a)).clamp(0.0, 1.0) * last as f64;
         let j = (u.floor() as usize).min(last.saturating_sub(1));
         let f = u - j as f64;
@@ -146,16 +180,29 @@ pub struct EventScratch {
 /// Applies insertions and divisions due at the current rest lengths. Returns what happened;
 /// when something did, `s` is replaced by the rebuilt state and `scratch.origin` maps new cells
 /// to old ones.
-pub fn apply_events<R: Rng>(s: &mut State, scratch: &mut EventScratch, p: &GrowthParams, rng: &mut R) -> Events {
+pub fn apply_events<R: Rng>(
+    s: &mut State,
+    scratch: &mut EventScratch,
+    p: &GrowthParams,
+    rng: &mut R,
+) -> Events {
     let due = (0..s.cells()).any(|c| {
-        s.rest_length[c] >= 2.0 * p.birth_length || p.spheres_for(s.rest_length[c]) > s.count[c] as usize
+        s.rest_length[c] >= 2.0 * p.birth_length
+            || p.spheres_for(s.rest_length[c]) > s.count[c] as usize
     });
     if !due {
         return Events::default();
     }
     let mut ev = Events::default();
     let a = 0.5 * p.diameter;
-    let EventScratch { next, origin, pts, vels, out, out_v } = scratch;
+    let EventScratch {
+        next,
+        origin,
+        pts,
+        vels,
+        out,
+        out_v,
+    } = scratch;
     next.clear();
     next.time = s.time;
     next.next_id = s.next_id;
@@ -188,7 +235,16 @@ pub fn apply_events<R: Rng>(s: &mut State, scratch: &mut EventScratch, p: &Growt
                 let id = next.next_id;
                 next.next_id += 1;
                 let _ = k;
-                next.push_cell(out, out_v, p.birth_length, rate, id, s.id[c], s.founder[c], s.time);
+                next.push_cell(
+                    out,
+                    out_v,
+                    p.birth_length,
+                    rate,
+                    id,
+                    s.id[c],
+                    s.founder[c],
+                    s.time,
+                );
                 origin.push(c as u32);
             }
         } else {
@@ -202,9 +258,27 @@ pub fn apply_events<R: Rng>(s: &mut State, scratch: &mut EventScratch, p: &Growt
                     Resampling::ArcLength => resample(pts, vels, 0.0, lc, out, out_v),
                     Resampling::Material => resample_material(pts, vels, 0.0, 1.0, out, out_v),
                 }
-                next.push_cell(out, out_v, l, s.growth_rate[c], s.id[c], s.parent[c], s.founder[c], s.birth_time[c]);
+                next.push_cell(
+                    out,
+                    out_v,
+                    l,
+                    s.growth_rate[c],
+                    s.id[c],
+                    s.parent[c],
+                    s.founder[c],
+                    s.birth_time[c],
+                );
             } else {
-                next.push_cell(pts, vels, l, s.growth_rate[c], s.id[c], s.parent[c], s.founder[c], s.birth_time[c]);
+                next.push_cell(
+                    pts,
+                    vels,
+                    l,
+                    s.growth_rate[c],
+                    s.id[c],
+                    s.parent[c],
+                    s.founder[c],
+                    s.birth_time[c],
+                );
             }
             origin.push(c as u32);
         }
@@ -240,7 +314,9 @@ mod tests {
 
     #[test]
     fn resample_keeps_ends_and_spacing() {
-        let pts: Vec<DVec3> = (0..8).map(|k| DVec3::new(k as f64 * 0.3, 0.0, 0.7)).collect();
+        let pts: Vec<DVec3> = (0..8)
+            .map(|k| DVec3::new(k as f64 * 0.3, 0.0, 0.7))
+            .collect();
         let v = pts.clone();
         let mut out = vec![DVec3::ZERO; 9];
         let mut ov = vec![DVec3::ZERO; 9];
@@ -268,7 +344,10 @@ mod tests {
         let mut ov = vec![DVec3::ZERO; 5];
         resample_material(&pts, &v, 0.0, 1.0, &mut out, &mut ov);
         let bonds: Vec<f64> = out.windows(2).map(|w| (w[1] - w[0]).length()).collect();
-        assert!((bonds[0] - 0.6).abs() < 1e-12 && (bonds[3] - 0.4).abs() < 1e-12, "{bonds:?}");
+        assert!(
+            (bonds[0] - 0.6).abs() < 1e-12 && (bonds[3] - 0.4).abs() < 1e-12,
+            "{bonds:?}"
+        );
         assert!((material_at_arc_length(&pts, 1.2) - 0.5).abs() < 1e-12);
     }
 
@@ -279,13 +358,21 @@ mod tests {
         let l = 2.0 * p.birth_length;
         let n = 15;
         let s0 = (l - p.diameter) / (n - 1) as f64;
-        let pts: Vec<DVec3> = (0..n).map(|k| DVec3::new(k as f64 * s0, 0.0, 0.7)).collect();
+        let pts: Vec<DVec3> = (0..n)
+            .map(|k| DVec3::new(k as f64 * s0, 0.0, 0.7))
+            .collect();
         s.push_cell(&pts, &vec![DVec3::ZERO; n], l, 1.0, 0, u64::MAX, 0, 0.0);
         s.next_id = 1;
         let mut scratch = EventScratch::default();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let ev = apply_events(&mut s, &mut scratch, &p, &mut rng);
-        assert_eq!(ev, Events { insertions: 0, divisions: 1 });
+        assert_eq!(
+            ev,
+            Events {
+                insertions: 0,
+                divisions: 1
+            }
+        );
         assert_eq!(s.cells(), 2);
         assert_eq!(s.spheres(), 16);
         let rest = (p.birth_length - p.diameter) / 7.0;
@@ -296,7 +383,10 @@ mod tests {
             }
         }
         let gap = (s.position(8) - s.position(7)).length();
-        assert!((gap - p.diameter).abs() < 1e-9, "facing spheres just touch: {gap}");
+        assert!(
+            (gap - p.diameter).abs() < 1e-9,
+            "facing spheres just touch: {gap}"
+        );
         assert_eq!(s.parent, vec![0, 0]);
         assert_eq!(s.id, vec![1, 2]);
         // Total rest length conserved: 2ℓ_b → ℓ_b + ℓ_b.

@@ -18,7 +18,11 @@ pub fn kick(
     uz: &mut [f64],
 ) {
     parallel::map3(ux, uy, uz, |i| {
-        [vx[i] + dt_over_m * fx[i], vy[i] + dt_over_m * fy[i], vz[i] + dt_over_m * fz[i]]
+        [
+            vx[i] + dt_over_m * fx[i],
+            vy[i] + dt_over_m * fy[i],
+            vz[i] + dt_over_m * fz[i],
+        ]
     });
 }
 
@@ -28,7 +32,10 @@ pub fn drift(x: &mut [f64], v: &[f64], dt: f64) {
     if parallel::serial(x.len()) {
         x.iter_mut().zip(v).for_each(|(x, v)| *x += dt * v);
     } else {
-        x.par_iter_mut().zip(v.par_iter()).with_min_len(4096).for_each(|(x, v)| *x += dt * v);
+        x.par_iter_mut()
+            .zip(v.par_iter())
+            .with_min_len(4096)
+            .for_each(|(x, v)| *x += dt * v);
     }
 }
 
@@ -53,7 +60,18 @@ mod tests {
         let mut crossings = Vec::new();
         for step in 0..20_000 {
             let f = vec![-k * x[0]];
-            kick(&v, &[0.0], &[0.0], &f, &[0.0], &[0.0], dt / m, &mut u, &mut u2, &mut u3);
+            kick(
+                &v,
+                &[0.0],
+                &[0.0],
+                &f,
+                &[0.0],
+                &[0.0],
+                dt / m,
+                &mut u,
+                &mut u2,
+                &mut u3,
+            );
             v.copy_from_slice(&u);
             let before = x[0];
             drift(&mut x, &v, dt);
@@ -65,7 +83,7 @@ mod tests {
         }
         assert!(max_e < 0.5 * k * 1.02, "energy bounded: {max_e}");
         let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
-        let exact = std::f64::consts::TAU / (k / m as f64).sqrt();
+        let exact = std::f64::consts::TAU / (k / m).sqrt();
         assert!((period - exact).abs() / exact < 1e-3, "{period} vs {exact}");
         assert!((omega_chain(1.0, 1.0) - 2.0).abs() < 1e-15);
     }

@@ -10,6 +10,7 @@
 //! [`neighbour`] (cell-list search), [`geometry`] (the colony as a disk), [`measure`]
 //! (observers' measurements), [`simulation`] (a run). No I/O happens here.
 
+pub mod builders;
 pub mod config;
 pub mod forces;
 pub mod friction;

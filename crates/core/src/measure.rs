@@ -110,7 +110,10 @@ pub fn sample(sim: &Simulation) -> Sample {
     let max_overlap = if nl.of_len() == s.spheres() {
         parallel::max(s.spheres(), |i| {
             let p = s.position(i);
-            nl.of(i).iter().map(|&j| two_a - (p - s.position(j as usize)).length()).fold(0.0, f64::max)
+            nl.of(i)
+                .iter()
+                .map(|&j| two_a - (p - s.position(j as usize)).length())
+                .fold(0.0, f64::max)
         })
     } else {
         f64::NAN
@@ -130,7 +133,8 @@ pub fn sample(sim: &Simulation) -> Sample {
             max_strain = max_strain.max(((b - s0) / s0).abs());
             max_comp = max_comp.max(ks * (s0 - b));
         }
-        min_euler = min_euler.min(std::f64::consts::PI.powi(2) * ei / (s.rest_length[c] * s.rest_length[c]));
+        min_euler = min_euler
+            .min(std::f64::consts::PI.powi(2) * ei / (s.rest_length[c] * s.rest_length[c]));
     }
     Sample {
         time_min: sim.minutes(),
@@ -182,7 +186,12 @@ pub fn invasion(sim: &Simulation) -> Invasion {
         .map(|(b, &n)| {
             let (lo, hi) = (b as f64 * PROFILE_BIN, (b + 1) as f64 * PROFILE_BIN);
             let annulus = std::f64::consts::PI * r_a * r_a * (hi * hi - lo * lo);
-            ProfileBin { r_lo: lo, r_hi: hi, cells: n, density_per_um2: n as f64 / annulus }
+            ProfileBin {
+                r_lo: lo,
+                r_hi: hi,
+                cells: n,
+                density_per_um2: n as f64 / annulus,
+            }
         })
         .collect();
     let distance_from_contact_um = if sim.founder_positions.len() == 2 {

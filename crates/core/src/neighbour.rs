@@ -222,13 +222,16 @@ mod tests {
     #[test]
     fn dense_packing_overflows_capacity_gracefully() {
         // 400 single-sphere cells in a 3×3 µm square: far more than 48 neighbours each.
-        let pts: Vec<(f64, f64, f64)> =
-            (0..400).map(|k| ((k % 20) as f64 * 0.15, (k / 20) as f64 * 0.15, 0.7)).collect();
+        let pts: Vec<(f64, f64, f64)> = (0..400)
+            .map(|k| ((k % 20) as f64 * 0.15, (k / 20) as f64 * 0.15, 0.7))
+            .collect();
         let s = random_state(&pts, 1);
         let mut nl = NeighbourList::new(1.4, 0.3);
         nl.build(&s);
         let i = 210;
-        let brute = (0..400).filter(|&j| j != i && (s.position(i) - s.position(j)).length() < 1.7).count();
+        let brute = (0..400)
+            .filter(|&j| j != i && (s.position(i) - s.position(j)).length() < 1.7)
+            .count();
         assert_eq!(nl.of(i).len(), brute);
         assert!(brute > 48);
     }

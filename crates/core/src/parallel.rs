@@ -32,7 +32,10 @@ pub fn map<T: Send, F: Fn(usize) -> T + Sync>(out: &mut [T], f: F) {
     if serial(out.len()) {
         out.iter_mut().enumerate().for_each(|(i, o)| *o = f(i));
     } else {
-        out.par_iter_mut().with_min_len(chunk()).enumerate().for_each(|(i, o)| *o = f(i));
+        out.par_iter_mut()
+            .with_min_len(chunk())
+            .enumerate()
+            .for_each(|(i, o)| *o = f(i));
     }
 }
 
@@ -105,6 +108,10 @@ pub fn max<F: Fn(usize) -> f64 + Sync>(n: usize, f: F) -> f64 {
     if serial(n) {
         (0..n).map(f).fold(f64::NEG_INFINITY, f64::max)
     } else {
-        (0..n).into_par_iter().with_min_len(chunk()).map(&f).reduce(|| f64::NEG_INFINITY, f64::max)
+        (0..n)
+            .into_par_iter()
+            .with_min_len(chunk())
+            .map(&f)
+            .reduce(|| f64::NEG_INFINITY, f64::max)
     }
 }

@@ -5,7 +5,7 @@
 //! 4. kick, 5. cell–cell friction, 6. surface friction, 7. drift, 8. invasion check,
 //! 9. growth and events, 10. geometry refresh every `geometry_interval` steps.
 
-use crate::config::{Config, FrictionDirection, Founders};
+use crate::config::{Config, Founders, FrictionDirection};
 use crate::forces::agarose::{self, Agarose};
 use crate::forces::bending::{self, Bending};
 use crate::forces::glass::Glass;
@@ -129,7 +129,10 @@ impl Simulation {
         let mut rng = ChaCha8Rng::seed_from_u64(c.seed);
         let founders: Vec<(f64, f64)> = match c.start.founders {
             Founders::One => vec![(0.0, 0.0)],
-            Founders::Two => vec![(-0.5 * c.start.separation, 0.0), (0.5 * c.start.separation, 0.0)],
+            Founders::Two => vec![
+                (-0.5 * c.start.separation, 0.0),
+                (0.5 * c.start.separation, 0.0),
+            ],
         };
         let mut state = State::default();
         let nb = c.cell.spheres_at_birth;
@@ -138,10 +141,20 @@ impl Simulation {
             let theta: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
             let dir = DVec3::new(theta.cos(), theta.sin(), 0.0);
             let centre = DVec3::new(fx, fy, a);
-            let pts: Vec<DVec3> =
-                (0..nb).map(|j| centre + dir * ((j as f64 - 0.5 * (nb - 1) as f64) * s0)).collect();
+            let pts: Vec<DVec3> = (0..nb)
+                .map(|j| centre + dir * ((j as f64 - 0.5 * (nb - 1) as f64) * s0))
+                .collect();
             let rate = growth.draw_rate(&mut rng);
-            state.push_cell(&pts, &vec![DVec3::ZERO; nb], c.cell.birth_length, rate, k as u64, u64::MAX, k as u8, 0.0);
+            state.push_cell(
+                &pts,
+                &vec![DVec3::ZERO; nb],
+                c.cell.birth_length,
+                rate,
+                k as u64,
+                u64::MAX,
+                k as u8,
+                0.0,
+            );
         }
         state.next_id = founders.len() as u64;
         let geometry_params = GeometryParams {
@@ -362,7 +375,10 @@ impl Simulation {
         let contacts = &mut self.contacts;
         parallel::map(contacts, |i| {
             let p = s.position(i);
-            nl.of(i).iter().filter(|&&j| (p - s.position(j as usize)).length_squared() < two_a * two_a).count() as u32
+            nl.of(i)
+                .iter()
+                .filter(|&&j| (p - s.position(j as usize)).length_squared() < two_a * two_a)
+                .count() as u32
         });
         let contacts = &self.contacts;
         let (mu, scheme, drag, vref) = (cf.mu, cf.scheme, cf.drag, cf.stokes_reference_speed);
@@ -386,10 +402,19 @@ impl Simulation {
                 let ut = du - du.dot(nrm) * nrm;
                 let vt = dv - dv.dot(nrm) * nrm;
                 let m_eff = m / (contacts[i] + contacts[j]) as f64;
-                let law = Law { scheme, cap: mu * fn_, drag, stokes_speed: vref };
+                let law = Law {
+                    scheme,
+                    cap: mu * fn_,
+                    drag,
+                    stokes_speed: vref,
+                };
                 f += friction::force(&law, ut, vt, m_eff, dt);
             }
-            [ui.x + dt / m * f.x, ui.y + dt / m * f.y, ui.z + dt / m * f.z]
+            [
+                ui.x + dt / m * f.x,
+                ui.y + dt / m * f.y,
+                ui.z + dt / m * f.z,
+            ]
         });
     }
 
@@ -406,8 +431,17 @@ impl Simulation {
         parallel::map3(&mut self.ux, &mut self.uy, &mut self.uz, |i| {
             let w = DVec3::new(wx[i], wy[i], wz[i]);
             let v = s.velocity(i);
-            let (wf, vf) = if full { (w, v) } else { (DVec3::new(w.x, w.y, 0.0), DVec3::new(v.x, v.y, 0.0)) };
-            let law = Law { scheme, cap: caps[i], drag, stokes_speed: vref };
+            let (wf, vf) = if full {
+                (w, v)
+            } else {
+                (DVec3::new(w.x, w.y, 0.0), DVec3::new(v.x, v.y, 0.0))
+            };
+            let law = Law {
+                scheme,
+                cap: caps[i],
+                drag,
+                stokes_speed: vref,
+            };
             let f = friction::force(&law, wf, vf, m, dt);
             [w.x + dt / m * f.x, w.y + dt / m * f.y, w.z + dt / m * f.z]
         });
@@ -419,7 +453,18 @@ impl Simulation {
         let dtm = self.dt / self.mass;
         {
             let s = &self.state;
-            integrator::kick(&s.vx, &s.vy, &s.vz, &s.fx, &s.fy, &s.fz, dtm, &mut self.ux, &mut self.uy, &mut self.uz);
+            integrator::kick(
+                &s.vx,
+                &s.vy,
+                &s.vz,
+                &s.fx,
+                &s.fy,
+                &s.fz,
+                dtm,
+                &mut self.ux,
+                &mut self.uy,
+                &mut self.uz,
+            );
         }
         if self.config.cell_friction.mu > 0.0 {
             self.cell_friction();
@@ -441,24 +486,36 @@ impl Simulation {
         self.sphere_steps += self.state.spheres() as u64;
         {
             let s = &self.state;
-            let vmax2 = parallel::max(s.spheres(), |i| s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
+            let vmax2 = parallel::max(s.spheres(), |i| {
+                s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]
+            });
             self.max_speed_since_sample = self.max_speed_since_sample.max(vmax2.sqrt());
         }
         growth::grow(&mut self.state, dt);
-        let ev = growth::apply_events(&mut self.state, &mut self.events, &self.growth, &mut self.rng);
+        let ev = growth::apply_events(
+            &mut self.state,
+            &mut self.events,
+            &self.growth,
+            &mut self.rng,
+        );
         if ev.any() {
             // Per-cell geometry follows the cells: daughters inherit the mother's flags.
             let origin = &self.events.origin;
             let g = &mut self.geometry;
             let old_p = std::mem::take(&mut g.peripheral);
             let old_d = std::mem::take(&mut g.cell_disk);
-            g.peripheral.extend(origin.iter().map(|&o| old_p[o as usize]));
-            g.cell_disk.extend(origin.iter().map(|&o| old_d[o as usize]));
+            g.peripheral
+                .extend(origin.iter().map(|&o| old_p[o as usize]));
+            g.cell_disk
+                .extend(origin.iter().map(|&o| old_d[o as usize]));
             self.resize_buffers();
             self.topology_changed = true;
         }
         self.last_events = ev;
-        if self.step_count % self.config.colony.geometry_interval as u64 == 0 {
+        if self
+            .step_count
+            .is_multiple_of(self.config.colony.geometry_interval as u64)
+        {
             self.geometry.refresh(&self.state, &self.geometry_params);
         }
         ev

@@ -50,7 +50,10 @@ fn sliding_rod_decelerates_at_the_coulomb_rate_and_stops() {
     }
     let expected = v0 - decel * steps as f64 * dt;
     let got = com_vx(&sim);
-    assert!((got - expected).abs() / (v0 - expected) < 0.02, "half-way speed {got} vs {expected}");
+    assert!(
+        (got - expected).abs() / (v0 - expected) < 0.02,
+        "half-way speed {got} vs {expected}"
+    );
     for _ in 0..steps + 200 {
         sim.step();
     }
@@ -59,7 +62,13 @@ fn sliding_rod_decelerates_at_the_coulomb_rate_and_stops() {
     for _ in 0..2000 {
         sim.step();
     }
-    let drift = sim.state.x.iter().zip(&x_stop).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let drift = sim
+        .state
+        .x
+        .iter()
+        .zip(&x_stop)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     assert!(drift < 1e-12, "stays stopped: {drift}");
 }
 
@@ -84,7 +93,10 @@ fn rod_holds_below_k_n_and_slides_above() {
             let t = steps as f64 * sim.dt();
             let acc = (factor - 1.0) * caps.iter().sum::<f64>() / (caps.len() as f64 * 1e-6);
             let expected = 0.5 * acc * t * t;
-            assert!((moved - expected).abs() / expected < 0.05, "slides: {moved} vs {expected}");
+            assert!(
+                (moved - expected).abs() / expected < 0.05,
+                "slides: {moved} vs {expected}"
+            );
         } else {
             assert!(moved.abs() < 1e-12, "holds: moved {moved}");
         }
@@ -135,12 +147,23 @@ fn two_cells_stick_below_and_slide_above_mu_cc() {
         let xa: f64 = sim.state.x[..n].iter().sum::<f64>() / n as f64 - xa0;
         let xb: f64 = sim.state.x[n..].iter().sum::<f64>() / n as f64 - xb0;
         let t = steps as f64 * sim.dt();
-        results.push((factor, xa, xb, t, c.cell_friction.mu, f0, c.cell.sphere_mass));
+        results.push((
+            factor,
+            xa,
+            xb,
+            t,
+            c.cell_friction.mu,
+            f0,
+            c.cell.sphere_mass,
+        ));
     }
     let (_, xa, xb, t, mu, f0, m) = results[0];
     let together = 0.5 * (0.6 * 2.0 * mu * f0 / (2.0 * m)) * t * t;
     assert!((xa - xb).abs() < 0.02 * xa, "stick: A {xa}, B {xb}");
-    assert!((xb - together).abs() / together < 0.05, "both accelerate at P/2m: {xb} vs {together}");
+    assert!(
+        (xb - together).abs() / together < 0.05,
+        "both accelerate at P/2m: {xb} vs {together}"
+    );
     let (_, xa, xb, t, mu, f0, m) = results[1];
     let dragged = 0.5 * (mu * f0 / m) * t * t;
     assert!(xa - xb > 0.2 * xa, "slide: A {xa}, B {xb}");
@@ -148,5 +171,8 @@ fn two_cells_stick_below_and_slide_above_mu_cc() {
     // balance holds; the deficit comes from the contact geometry of the corrugated sphere
     // chains and is reported in docs/decisions/0004-cell-friction.md.
     let ratio = xb / dragged;
-    assert!(ratio > 0.75 && ratio < 1.05, "B dragged at the Coulomb rate: {xb} vs {dragged} ({ratio})");
+    assert!(
+        ratio > 0.75 && ratio < 1.05,
+        "B dragged at the Coulomb rate: {xb} vs {dragged} ({ratio})"
+    );
 }

@@ -14,7 +14,14 @@ use rand::SeedableRng;
 /// 8 generations equals τ within 5 %.
 #[test]
 fn population_doubling_time_is_tau() {
-    let p = GrowthParams { resampling: microcolony::config::Resampling::Material, birth_length: 3.47, diameter: 1.4, spheres_at_birth: 8, doubling_time: 20.0 / 60.0, noise: 0.1 };
+    let p = GrowthParams {
+        resampling: microcolony::config::Resampling::Material,
+        birth_length: 3.47,
+        diameter: 1.4,
+        spheres_at_birth: 8,
+        doubling_time: 20.0 / 60.0,
+        noise: 0.1,
+    };
     for seed in 0..3u64 {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut s = State::default();
@@ -40,7 +47,11 @@ fn population_doubling_time_is_tau() {
         let cov: f64 = ts.iter().zip(&ln_n).map(|(t, y)| (t - mt) * (y - my)).sum();
         let var: f64 = ts.iter().map(|t| (t - mt).powi(2)).sum();
         let doubling = std::f64::consts::LN_2 / (cov / var);
-        assert!((doubling - p.doubling_time).abs() / p.doubling_time < 0.05, "seed {seed}: {} min", doubling * 60.0);
+        assert!(
+            (doubling - p.doubling_time).abs() / p.doubling_time < 0.05,
+            "seed {seed}: {} min",
+            doubling * 60.0
+        );
     }
 }
 
@@ -78,13 +89,19 @@ fn insertion_and_division_conserve_and_cause_no_force_spike() {
                 // centre-line of length L carry the strain (L/2 − a)/(ℓ_b − d) − 1, so their end
                 // spheres feel E_b·πa²·|strain|; the force may rise to that, not beyond.
                 let cfg = &sim.config;
-                let (a, d, lb) = (cfg.sphere_radius(), cfg.cell.diameter, cfg.cell.birth_length);
+                let (a, d, lb) = (
+                    cfg.sphere_radius(),
+                    cfg.cell.diameter,
+                    cfg.cell.birth_length,
+                );
                 let ea = cfg.cell.youngs_modulus_kpa * std::f64::consts::PI * a * a;
                 let mut predicted: f64 = 0.0;
                 for c in 0..before.cells() {
                     if before.rest_length[c] + before.growth_rate[c] * sim.dt() >= 2.0 * lb {
                         let r = before.range(c);
-                        let l: f64 = (r.start..r.end - 1).map(|i| (before.position(i + 1) - before.position(i)).length()).sum();
+                        let l: f64 = (r.start..r.end - 1)
+                            .map(|i| (before.position(i + 1) - before.position(i)).length())
+                            .sum();
                         predicted = predicted.max(ea * ((0.5 * l - a) / (lb - d) - 1.0).abs());
                     }
                 }
@@ -92,7 +109,8 @@ fn insertion_and_division_conserve_and_cause_no_force_spike() {
                 worst_division = worst_division.max(ratio);
                 assert_eq!(sim.state.cells(), before.cells() + ev.divisions);
                 let rest: f64 = sim.state.rest_length.iter().sum();
-                let rest0: f64 = before.rest_length.iter().sum::<f64>() + before.growth_rate.iter().sum::<f64>() * sim.dt();
+                let rest0: f64 = before.rest_length.iter().sum::<f64>()
+                    + before.growth_rate.iter().sum::<f64>() * sim.dt();
                 // The mother's length beyond 2ℓ_b (at most one step of growth) is dropped.
                 assert!((rest - rest0).abs() < 1e-3, "{rest} vs {rest0}");
             } else {
@@ -115,7 +133,13 @@ fn insertion_and_division_conserve_and_cause_no_force_spike() {
         }
         history.push(now);
     }
-    assert!(insertions >= 14 && divisions >= 2, "{insertions} insertions, {divisions} divisions");
-    assert!(worst_insertion < 1.25, "insertion spike ×{worst_insertion:.2}");
+    assert!(
+        insertions >= 14 && divisions >= 2,
+        "{insertions} insertions, {divisions} divisions"
+    );
+    assert!(
+        worst_insertion < 1.25,
+        "insertion spike ×{worst_insertion:.2}"
+    );
     assert!(worst_division < 1.5, "division spike ×{worst_division:.2}");
 }

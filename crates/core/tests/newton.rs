@@ -24,7 +24,11 @@ fn random_cells(seeds: &[(f64, f64, f64, f64)], jitter: &[f64]) -> Vec<Vec<DVec3
                 .enumerate()
                 .map(|(j, p)| {
                     let t = jitter[(k * n + j) % jitter.len()];
-                    p + DVec3::new(0.1 * t, bend * (j as f64 - 4.0).powi(2) * 0.01, 0.2 * t * bend)
+                    p + DVec3::new(
+                        0.1 * t,
+                        bend * (j as f64 - 4.0).powi(2) * 0.01,
+                        0.2 * t * bend,
+                    )
                 })
                 .collect()
         })

@@ -108,7 +108,11 @@ mod tests {
 
     #[test]
     fn gradient_matches_finite_difference() {
-        let p = [DVec3::new(0.0, 0.0, 0.0), DVec3::new(0.3, 0.05, 0.02), DVec3::new(0.55, 0.2, -0.04)];
+        let p = [
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(0.3, 0.05, 0.02),
+            DVec3::new(0.55, 0.2, -0.04),
+        ];
         let kappa = 2.7;
         let f = triplet_forces(p[0], p[1], p[2], kappa);
         let h = 1e-6;
@@ -120,7 +124,11 @@ mod tests {
                 q[a][d] -= 2.0 * h;
                 let em = triplet_energy(q[0], q[1], q[2], kappa);
                 let num = -(ep - em) / (2.0 * h);
-                assert!((num - f[a][d]).abs() < 1e-6, "sphere {a} axis {d}: {num} vs {}", f[a][d]);
+                assert!(
+                    (num - f[a][d]).abs() < 1e-6,
+                    "sphere {a} axis {d}: {num} vs {}",
+                    f[a][d]
+                );
             }
         }
         let total = f[0] + f[1] + f[2];
@@ -145,13 +153,22 @@ mod tests {
             ks,
             b,
             kappa,
-            &|j, _| if j == n - 1 { DVec3::new(0.0, -p_load, 0.0) } else { DVec3::ZERO },
+            &|j, _| {
+                if j == n - 1 {
+                    DVec3::new(0.0, -p_load, 0.0)
+                } else {
+                    DVec3::ZERO
+                }
+            },
             150_000,
         );
         let mm = m_bonds as f64;
         let expected = p_load * b.powi(3) * mm * (mm + 1.0) * (2.0 * mm + 1.0) / (6.0 * ei);
         let got = -pos[n - 1].y;
-        assert!((got - expected).abs() / expected < 0.01, "deflection {got} vs {expected}");
+        assert!(
+            (got - expected).abs() / expected < 0.01,
+            "deflection {got} vs {expected}"
+        );
     }
 
     /// Pinned–pinned chain of N bonds under axial load buckles at (4·E_b·I/b²)·sin²(π/2N).

@@ -19,7 +19,9 @@ impl Glass {
     pub fn from_config(c: &Config) -> Self {
         let nu2 = 1.0 - c.cell.poisson_ratio.powi(2);
         let e_star = match c.glass.contact_modulus {
-            GlassContactModulus::Combined => 1.0 / (nu2 / c.cell.youngs_modulus_kpa + nu2 / c.glass.youngs_modulus_kpa),
+            GlassContactModulus::Combined => {
+                1.0 / (nu2 / c.cell.youngs_modulus_kpa + nu2 / c.glass.youngs_modulus_kpa)
+            }
             GlassContactModulus::Glass => c.glass.youngs_modulus_kpa,
         };
         Self {

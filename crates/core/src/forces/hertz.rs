@@ -100,6 +100,9 @@ mod tests {
         let m_red = m / 2.0;
         let rel = 2.0 * v0;
         let expected = (15.0 * m_red * rel * rel / (16.0 * e * (0.5 * a).sqrt())).powf(0.4);
-        assert!((max_overlap - expected).abs() / expected < 1e-3, "{max_overlap} vs {expected}");
+        assert!(
+            (max_overlap - expected).abs() / expected < 1e-3,
+            "{max_overlap} vs {expected}"
+        );
     }
 }

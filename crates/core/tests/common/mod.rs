@@ -8,7 +8,9 @@ use microcolony::Simulation;
 
 /// A straight cell of `n` spheres with spacing `s0`, centred at `c`, along `dir`.
 pub fn straight(c: DVec3, dir: DVec3, n: usize, s0: f64) -> Vec<DVec3> {
-    (0..n).map(|j| c + dir * ((j as f64 - 0.5 * (n - 1) as f64) * s0)).collect()
+    (0..n)
+        .map(|j| c + dir * ((j as f64 - 0.5 * (n - 1) as f64) * s0))
+        .collect()
 }
 
 /// A config with growth switched off (rate 0, no noise), so tests see mechanics alone.

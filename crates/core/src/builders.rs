@@ -1,0 +1,59 @@
+//! Ready-made states for benchmarks and tests: a dense monolayer colony built directly (rows of
+//! straight cells in a disk, neighbours just touching), deterministic for a given size.
+
+use crate::config::Config;
+use crate::state::State;
+use glam::DVec3;
+
+/// A dense single-layer colony of about `cells` cells of 12 spheres in a disk around the origin.
+pub fn dense_colony(config: &Config, cells: usize) -> State {
+    let d = config.cell.diameter;
+    let a = 0.5 * d;
+    let nb = config.cell.spheres_at_birth as f64;
+    let n = 12usize;
+    // Rest length in the middle of the 12-sphere range; rest spacing as the model computes it.
+    let l = config.cell.birth_length * (1.0 + (n as f64 - nb + 0.5) / nb);
+    let s0 = (l - d) / (n - 1) as f64;
+    let pitch_x = l + 0.02;
+    let pitch_y = 0.98 * d;
+    let area = cells as f64 * pitch_x * pitch_y;
+    let radius = (area / std::f64::consts::PI).sqrt() * 1.05;
+    let mut slots = Vec::new();
+    let rows = (radius / pitch_y).ceil() as i64;
+    let cols = (radius / pitch_x).ceil() as i64 + 1;
+    for iy in -rows..=rows {
+        let offset = if iy.rem_euclid(2) == 0 {
+            0.0
+        } else {
+            0.5 * pitch_x
+        };
+        for ix in -cols..=cols {
+            let (x, y) = (ix as f64 * pitch_x + offset, iy as f64 * pitch_y);
+            slots.push((x * x + y * y, x, y));
+        }
+    }
+    slots.sort_by(|p, q| {
+        p.0.total_cmp(&q.0)
+            .then(p.1.total_cmp(&q.1))
+            .then(p.2.total_cmp(&q.2))
+    });
+    let rate = config.cell.birth_length / (config.cell.doubling_time_min / 60.0);
+    let mut s = State::default();
+    for (k, &(_, x, y)) in slots.iter().take(cells).enumerate() {
+        let pts: Vec<DVec3> = (0..n)
+            .map(|j| DVec3::new(x + (j as f64 - 0.5 * (n - 1) as f64) * s0, y, a))
+            .collect();
+        s.push_cell(
+            &pts,
+            &vec![DVec3::ZERO; n],
+            l,
+            rate,
+            k as u64,
+            u64::MAX,
+            0,
+            0.0,
+        );
+    }
+    s.next_id = cells as u64;
+    s
+}
