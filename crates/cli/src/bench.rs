@@ -20,6 +20,9 @@ pub struct BenchArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Steps of W2 (default 2000).
+    #[arg(long, default_value_t = 2000)]
+    pub w2_steps: u64,
     /// Steps of each W3 colony.
     #[arg(long, default_value_t = 50)]
     pub w3_steps: u64,
@@ -116,7 +119,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
             rows.push(w1(threads)?);
         }
         if wants("W2") {
-            rows.push(dense("W2", 2000, 2000, threads)?);
+            rows.push(dense("W2", 2000, args.w2_steps, threads)?);
         }
         if wants("W3") {
             for cells in [1_000, 10_000, 100_000] {

@@ -67,6 +67,15 @@ impl NeighbourList {
         self.counts.len()
     }
 
+    /// Squared displacement of sphere `i` (now at x, y, z) since the last build.
+    #[inline]
+    pub fn displacement2(&self, i: usize, x: f64, y: f64, z: f64) -> f64 {
+        match (self.x0.get(i), self.y0.get(i), self.z0.get(i)) {
+            (Some(a), Some(b), Some(c)) => (x - a).powi(2) + (y - b).powi(2) + (z - c).powi(2),
+            _ => f64::INFINITY,
+        }
+    }
+
     /// Whether some sphere moved more than skin/2 since the last build.
     pub fn is_stale(&self, s: &State) -> bool {
         if self.x0.len() != s.spheres() {

@@ -115,3 +115,124 @@ pub fn max<F: Fn(usize) -> f64 + Sync>(n: usize, f: F) -> f64 {
             .reduce(|| f64::NEG_INFINITY, f64::max)
     }
 }
+
+/// The force pass: for each sphere i, `f(i, contact row j, contact row data)` returns
+/// (force, friction cap, gap, contact count, overflowed); writes them and returns
+/// (largest gap, any overflow).
+#[allow(clippy::too_many_arguments)]
+pub fn force_pass<F>(
+    fx: &mut [f64],
+    fy: &mut [f64],
+    fz: &mut [f64],
+    caps: &mut [f64],
+    cj: &mut [u32],
+    cn: &mut [[f64; 4]],
+    counts: &mut [u32],
+    slots: usize,
+    f: F,
+) -> (f64, bool)
+where
+    F: Fn(usize, &mut [u32], &mut [[f64; 4]]) -> ([f64; 3], f64, f64, u32, bool) + Sync,
+{
+    let n = fx.len();
+    let reduce = |a: (f64, bool), b: (f64, bool)| (a.0.max(b.0), a.1 || b.1);
+    if serial(n) {
+        let mut acc = (f64::NEG_INFINITY, false);
+        for i in 0..n {
+            let (force, cap, gap, count, over) = f(
+                i,
+                &mut cj[i * slots..(i + 1) * slots],
+                &mut cn[i * slots..(i + 1) * slots],
+            );
+            fx[i] = force[0];
+            fy[i] = force[1];
+            fz[i] = force[2];
+            caps[i] = cap;
+            counts[i] = count;
+            acc = reduce(acc, (gap, over));
+        }
+        acc
+    } else {
+        (
+            fx.par_iter_mut(),
+            fy.par_iter_mut(),
+            fz.par_iter_mut(),
+            caps.par_iter_mut(),
+            cj.par_chunks_mut(slots),
+            cn.par_chunks_mut(slots),
+            counts.par_iter_mut(),
+        )
+            .into_par_iter()
+            .with_min_len((chunk() / 4).max(1))
+            .enumerate()
+            .map(|(i, (fx, fy, fz, cap, rj, rn, count))| {
+                let (force, c, gap, k, over) = f(i, rj, rn);
+                *fx = force[0];
+                *fy = force[1];
+                *fz = force[2];
+                *cap = c;
+                *count = k;
+                (gap, over)
+            })
+            .reduce(|| (f64::NEG_INFINITY, false), reduce)
+    }
+}
+
+/// The drift pass: `f(i, &mut position, &mut velocity)` updates sphere i and returns two values
+/// whose maxima over all spheres are returned.
+#[allow(clippy::too_many_arguments)]
+pub fn drift_pass<F>(
+    x: &mut [f64],
+    y: &mut [f64],
+    z: &mut [f64],
+    vx: &mut [f64],
+    vy: &mut [f64],
+    vz: &mut [f64],
+    f: F,
+) -> (f64, f64)
+where
+    F: Fn(usize, &mut [f64; 3], &mut [f64; 3]) -> (f64, f64) + Sync,
+{
+    let n = x.len();
+    let one = |i: usize,
+               x: &mut f64,
+               y: &mut f64,
+               z: &mut f64,
+               vx: &mut f64,
+               vy: &mut f64,
+               vz: &mut f64| {
+        let mut p = [*x, *y, *z];
+        let mut v = [*vx, *vy, *vz];
+        let r = f(i, &mut p, &mut v);
+        (*x, *y, *z) = (p[0], p[1], p[2]);
+        (*vx, *vy, *vz) = (v[0], v[1], v[2]);
+        r
+    };
+    let reduce = |a: (f64, f64), b: (f64, f64)| (a.0.max(b.0), a.1.max(b.1));
+    if serial(n) {
+        let mut acc = (0.0, 0.0);
+        for i in 0..n {
+            acc = reduce(
+                acc,
+                one(
+                    i, &mut x[i], &mut y[i], &mut z[i], &mut vx[i], &mut vy[i], &mut vz[i],
+                ),
+            );
+        }
+        acc
+    } else {
+        (
+            x.par_iter_mut(),
+            y.par_iter_mut(),
+            z.par_iter_mut(),
+            vx.par_iter_mut(),
+            vy.par_iter_mut(),
+            vz.par_iter_mut(),
+        )
+            .into_par_iter()
+            .with_min_len(chunk())
+            .enumerate()
+            .map(|(i, (x, y, z, vx, vy, vz))| one(i, x, y, z, vx, vy, vz))
+            .reduce(|| (0.0, 0.0), reduce)
+    }
+}

@@ -9,13 +9,12 @@ use crate::config::{Config, Founders, FrictionDirection};
 use crate::forces::agarose::{self, Agarose};
 use crate::forces::bending::{self, Bending};
 use crate::forces::glass::Glass;
-use crate::forces::hertz::{self, Hertz};
+use crate::forces::hertz;
 use crate::forces::stretching::{self, Stretching};
 use crate::forces::ForceTerm;
 use crate::friction::{self, Law};
 use crate::geometry::{Geometry, GeometryParams};
 use crate::growth::{self, EventScratch, Events, GrowthParams};
-use crate::integrator;
 use crate::measure::{self, Invasion, Sample};
 use crate::neighbour::NeighbourList;
 use crate::parallel;
@@ -24,19 +23,32 @@ use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// Per-cell quantities of the current step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CellLoad {
+    /// Rest spacing s₀ = (ℓ − d)/(n − 1) (µm).
+    pub rest_spacing: f64,
+    /// k_s = E_b·πa²/s₀ (nN/µm).
+    pub bond_stiffness: f64,
+    /// κ = E_b·I/s₀ (nN·µm).
+    pub bending_stiffness: f64,
+    /// a_cell/n (µm²).
+    pub area_per_sphere: f64,
+    /// Radial edge load per sphere (nN), applied when the cell is peripheral.
+    pub edge_load: f64,
+}
+
 /// Read-only view of the system that force terms see.
 pub struct ForceContext<'a> {
     pub state: &'a State,
     pub neighbours: &'a NeighbourList,
     pub geometry: &'a Geometry,
-    pub rest_spacing: &'a [f64],
-    pub bond_stiffness: &'a [f64],
-    pub bending_stiffness: &'a [f64],
-    /// Agarose vertical load N per sphere (nN).
-    pub normal_load: &'a [f64],
-    /// Radial edge load per sphere of each cell (nN), applied when the cell is peripheral.
-    pub edge_load: &'a [f64],
+    pub cells: &'a [CellLoad],
+    /// Bond i→i+1 of each sphere as (unit vector, length); unused for a cell's last sphere.
+    pub bonds: &'a [[f64; 4]],
     pub radius: f64,
+    pub depth: f64,
+    pub agarose_modulus: f64,
     pub cell_e_star: f64,
 }
 
@@ -78,21 +90,18 @@ pub struct Simulation {
     growth: GrowthParams,
     events: EventScratch,
     rng: ChaCha8Rng,
-    // Per cell.
-    rest_spacing: Vec<f64>,
-    bond_stiffness: Vec<f64>,
-    bending_stiffness: Vec<f64>,
-    area_per_sphere: Vec<f64>,
-    edge_load: Vec<f64>,
+    cell_loads: Vec<CellLoad>,
     // Per sphere.
-    normal_load: Vec<f64>,
+    bonds: Vec<[f64; 4]>,
     friction_cap: Vec<f64>,
-    contacts: Vec<u32>,
+    /// Contacts of the current step, `contact_capacity` slots per sphere: the other sphere and
+    /// (unit normal towards this sphere, Hertz force magnitude).
+    contact_j: Vec<u32>,
+    contact_n: Vec<[f64; 4]>,
+    contact_count: Vec<u32>,
+    contact_capacity: usize,
     /// Externally applied load per sphere (nN): zero in a colony run; tests and users may set it.
     pub external: Vec<[f64; 3]>,
-    ux: Vec<f64>,
-    uy: Vec<f64>,
-    uz: Vec<f64>,
     wx: Vec<f64>,
     wy: Vec<f64>,
     wz: Vec<f64>,
@@ -105,6 +114,10 @@ pub struct Simulation {
     pub step_count: u64,
     pub sphere_steps: u64,
     topology_changed: bool,
+    /// Some sphere moved more than skin/2 since the neighbour list was built.
+    neighbours_stale: bool,
+    /// Largest gap to the glass at the last force evaluation (µm).
+    gap_at_forces: f64,
     /// Largest sphere speed since the last sample (µm/h).
     pub max_speed_since_sample: f64,
     pub invasion: Option<Invasion>,
@@ -175,18 +188,14 @@ impl Simulation {
             growth,
             events: EventScratch::default(),
             rng,
-            rest_spacing: Vec::new(),
-            bond_stiffness: Vec::new(),
-            bending_stiffness: Vec::new(),
-            area_per_sphere: Vec::new(),
-            edge_load: Vec::new(),
-            normal_load: Vec::new(),
+            cell_loads: Vec::new(),
+            bonds: Vec::new(),
             friction_cap: Vec::new(),
-            contacts: Vec::new(),
+            contact_j: Vec::new(),
+            contact_n: Vec::new(),
+            contact_count: Vec::new(),
+            contact_capacity: 16,
             external: Vec::new(),
-            ux: Vec::new(),
-            uy: Vec::new(),
-            uz: Vec::new(),
             wx: Vec::new(),
             wy: Vec::new(),
             wz: Vec::new(),
@@ -198,6 +207,8 @@ impl Simulation {
             step_count: 0,
             sphere_steps: 0,
             topology_changed: true,
+            neighbours_stale: true,
+            gap_at_forces: f64::NEG_INFINITY,
             max_speed_since_sample: 0.0,
             invasion: None,
             founder_positions: founders,
@@ -231,30 +242,21 @@ impl Simulation {
 
     fn resize_buffers(&mut self) {
         let n = self.state.spheres();
-        let nc = self.state.cells();
         for v in [
-            &mut self.normal_load,
             &mut self.friction_cap,
-            &mut self.ux,
-            &mut self.uy,
-            &mut self.uz,
             &mut self.wx,
             &mut self.wy,
             &mut self.wz,
         ] {
             v.resize(n, 0.0);
         }
-        self.contacts.resize(n, 0);
+        self.contact_count.resize(n, 0);
+        self.bonds.resize(n, [0.0; 4]);
+        self.contact_j.resize(n * self.contact_capacity, 0);
+        self.contact_n.resize(n * self.contact_capacity, [0.0; 4]);
         self.external.resize(n, [0.0; 3]);
-        for v in [
-            &mut self.rest_spacing,
-            &mut self.bond_stiffness,
-            &mut self.bending_stiffness,
-            &mut self.area_per_sphere,
-            &mut self.edge_load,
-        ] {
-            v.resize(nc, 0.0);
-        }
+        self.cell_loads
+            .resize(self.state.cells(), CellLoad::default());
     }
 
     /// Per-cell quantities that depend on the rest length and the current shape.
@@ -268,50 +270,24 @@ impl Simulation {
         let lambda = c.agarose.radial_multiplier;
         let e_a = self.e_a;
         let g = &self.geometry;
-        for cell in 0..s.cells() {
+        parallel::map(&mut self.cell_loads, |cell| {
             let r = s.range(cell);
             let n = r.len();
             let s0 = (s.rest_length[cell] - d) / (n - 1) as f64;
-            self.rest_spacing[cell] = s0;
-            self.bond_stiffness[cell] = stretching::stiffness(eb, a, s0);
-            self.bending_stiffness[cell] = ei / s0;
             let mut proj = d;
             for i in r.start..r.end - 1 {
                 proj += ((s.x[i + 1] - s.x[i]).powi(2) + (s.y[i + 1] - s.y[i]).powi(2)).sqrt();
             }
             let aps = agarose::capsule_area(proj, d) / n as f64;
-            self.area_per_sphere[cell] = aps;
             let disk = g.disk_of(g.cell_disk[cell]);
-            self.edge_load[cell] = aps * agarose::edge_stress(e_a, d, disk.radius) * lambda;
-        }
-    }
-
-    /// Agarose vertical load and surface-friction cap of every sphere.
-    fn update_sphere_loads(&mut self) {
-        let s = &self.state;
-        let g = &self.geometry;
-        let d = self.config.cell.diameter;
-        let alpha = self.config.surface_friction.alpha;
-        let (e_a, k) = (self.e_a, self.k);
-        let aps = &self.area_per_sphere;
-        let n = s.spheres();
-        let mut both = std::mem::take(&mut self.normal_load);
-        let mut caps = std::mem::take(&mut self.friction_cap);
-        parallel::map(&mut both, |i| {
-            let c = s.owner[i] as usize;
-            let disk = g.disk_of(g.cell_disk[c]);
-            let r = ((s.x[i] - disk.cx).powi(2) + (s.y[i] - disk.cy).powi(2)).sqrt();
-            aps[c] * agarose::vertical_stress(e_a, d, disk.radius, r)
+            CellLoad {
+                rest_spacing: s0,
+                bond_stiffness: stretching::stiffness(eb, a, s0),
+                bending_stiffness: ei / s0,
+                area_per_sphere: aps,
+                edge_load: aps * agarose::edge_stress(e_a, d, disk.radius) * lambda,
+            }
         });
-        let loads = &both;
-        parallel::map(&mut caps, |i| {
-            let c = s.owner[i] as usize;
-            let f_z = loads[i] / aps[c];
-            agarose::friction_force(aps[c], k, f_z, e_a, alpha)
-        });
-        debug_assert_eq!(both.len(), n);
-        self.normal_load = both;
-        self.friction_cap = caps;
     }
 
     /// The view force terms see (valid after `compute_forces`).
@@ -320,88 +296,141 @@ impl Simulation {
             state: &self.state,
             neighbours: &self.neighbours,
             geometry: &self.geometry,
-            rest_spacing: &self.rest_spacing,
-            bond_stiffness: &self.bond_stiffness,
-            bending_stiffness: &self.bending_stiffness,
-            normal_load: &self.normal_load,
-            edge_load: &self.edge_load,
+            cells: &self.cell_loads,
+            bonds: &self.bonds,
             radius: self.config.sphere_radius(),
+            depth: self.config.cell.diameter,
+            agarose_modulus: self.e_a,
             cell_e_star: self.cell_e_star,
         }
     }
 
-    /// Computes all conservative forces into state.f{x,y,z}.
-    pub fn compute_forces(&mut self) {
+    /// Evaluates every conservative force at the current positions into state.f{x,y,z}, the
+    /// surface-friction caps and the contact list of this step, in one pass over the spheres
+    /// (one scan of the neighbour list). Returns the largest gap to the glass.
+    pub fn compute_forces(&mut self) -> f64 {
         self.update_cell_loads();
-        self.update_sphere_loads();
-        if self.topology_changed || self.neighbours.is_stale(&self.state) {
-            self.neighbours.build(&self.state);
-            self.topology_changed = false;
-        }
-        let mut fx = std::mem::take(&mut self.state.fx);
-        let mut fy = std::mem::take(&mut self.state.fy);
-        let mut fz = std::mem::take(&mut self.state.fz);
         {
-            let ctx = self.context();
-            let glass = self.glass;
-            let ext = &self.external;
-            parallel::map3(&mut fx, &mut fy, &mut fz, |i| {
-                let f = Stretching.on_sphere(i, &ctx)
-                    + Bending.on_sphere(i, &ctx)
-                    + Hertz.on_sphere(i, &ctx)
-                    + glass.on_sphere(i, &ctx)
-                    + Agarose.on_sphere(i, &ctx)
-                    + DVec3::from_array(ext[i]);
-                [f.x, f.y, f.z]
+            let s = &self.state;
+            parallel::map(&mut self.bonds, |i| {
+                let c = s.owner[i] as usize;
+                if i + 1 < s.range(c).end {
+                    let (dx, dy, dz) = (
+                        s.x[i + 1] - s.x[i],
+                        s.y[i + 1] - s.y[i],
+                        s.z[i + 1] - s.z[i],
+                    );
+                    let len = (dx * dx + dy * dy + dz * dz).sqrt();
+                    let inv = if len > 0.0 { 1.0 / len } else { 0.0 };
+                    [dx * inv, dy * inv, dz * inv, len]
+                } else {
+                    [0.0; 4]
+                }
             });
         }
-        self.state.fx = fx;
-        self.state.fy = fy;
-        self.state.fz = fz;
+        if self.topology_changed || self.neighbours_stale {
+            self.neighbours.build(&self.state);
+            self.topology_changed = false;
+            self.neighbours_stale = false;
+        }
+        loop {
+            let cap_slots = self.contact_capacity;
+            let mut fx = std::mem::take(&mut self.state.fx);
+            let mut fy = std::mem::take(&mut self.state.fy);
+            let mut fz = std::mem::take(&mut self.state.fz);
+            let mut cj = std::mem::take(&mut self.contact_j);
+            let mut cn = std::mem::take(&mut self.contact_n);
+            let mut cnt = std::mem::take(&mut self.contact_count);
+            let mut caps = std::mem::take(&mut self.friction_cap);
+            let (gap, overflow) = {
+                let ctx = self.context();
+                let glass = self.glass;
+                let ext = &self.external;
+                let (alpha, k, e_a) = (self.config.surface_friction.alpha, self.k, self.e_a);
+                let kernel = |i: usize,
+                              rj: &mut [u32],
+                              rn: &mut [[f64; 4]]|
+                 -> ([f64; 3], f64, f64, u32, bool) {
+                    let s = ctx.state;
+                    let mut f = Stretching.on_sphere(i, &ctx)
+                        + Bending.on_sphere(i, &ctx)
+                        + Agarose.on_sphere(i, &ctx);
+                    let mut count = 0usize;
+                    hertz::for_each_contact(i, &ctx, |j, n, fmag| {
+                        f += fmag * n;
+                        if count < rj.len() {
+                            rj[count] = j;
+                            rn[count] = [n.x, n.y, n.z, fmag];
+                        }
+                        count += 1;
+                    });
+                    let gap = glass.gap(s.x[i], s.y[i], s.z[i]);
+                    f.z += glass.force(gap);
+                    f += DVec3::from_array(ext[i]);
+                    let aps = ctx.cells[s.owner[i] as usize].area_per_sphere;
+                    let load = agarose::sphere_load(i, &ctx);
+                    let cap = agarose::friction_force(aps, k, load / aps, e_a, alpha);
+                    (
+                        [f.x, f.y, f.z],
+                        cap,
+                        gap,
+                        count.min(rj.len()) as u32,
+                        count > rj.len(),
+                    )
+                };
+                parallel::force_pass(
+                    &mut fx, &mut fy, &mut fz, &mut caps, &mut cj, &mut cn, &mut cnt, cap_slots,
+                    kernel,
+                )
+            };
+            self.contact_j = cj;
+            self.contact_n = cn;
+            self.contact_count = cnt;
+            self.friction_cap = caps;
+            self.state.fx = fx;
+            self.state.fy = fy;
+            self.state.fz = fz;
+            if !overflow {
+                self.gap_at_forces = gap;
+                return gap;
+            }
+            self.contact_capacity *= 2;
+            self.resize_buffers();
+        }
     }
 
-    /// Cell–cell friction: w = u + (dt/m)·Σ_j F_ij, each contact's force from the friction law
-    /// on the relative tangential velocity, with the mass shared among the spheres' contacts
-    /// (a Jacobi step that cannot reverse any relative velocity).
+    /// Cell–cell friction: w = u + (dt/m)·Σ_j F_ij with u = v + (dt/m)·F the kicked velocity,
+    /// each contact's force from the friction law on the relative tangential velocity, the mass
+    /// shared among the spheres' contacts (a Jacobi step that cannot reverse any relative velocity).
     fn cell_friction(&mut self) {
         let cf = &self.config.cell_friction;
         let s = &self.state;
-        let nl = &self.neighbours;
-        let two_a = self.config.cell.diameter;
-        let r_eff = 0.25 * two_a;
-        let e_star = self.cell_e_star;
         let (dt, m) = (self.dt, self.mass);
-        let (ux, uy, uz) = (&self.ux, &self.uy, &self.uz);
-        let contacts = &mut self.contacts;
-        parallel::map(contacts, |i| {
-            let p = s.position(i);
-            nl.of(i)
-                .iter()
-                .filter(|&&j| (p - s.position(j as usize)).length_squared() < two_a * two_a)
-                .count() as u32
-        });
-        let contacts = &self.contacts;
+        let dtm = dt / m;
+        let cc = self.contact_capacity;
+        let (cj, cn, cnt) = (&self.contact_j, &self.contact_n, &self.contact_count);
         let (mu, scheme, drag, vref) = (cf.mu, cf.scheme, cf.drag, cf.stokes_reference_speed);
+        let kicked = |j: usize| {
+            DVec3::new(
+                s.vx[j] + dtm * s.fx[j],
+                s.vy[j] + dtm * s.fy[j],
+                s.vz[j] + dtm * s.fz[j],
+            )
+        };
         parallel::map3(&mut self.wx, &mut self.wy, &mut self.wz, |i| {
-            let pi = s.position(i);
-            let ui = DVec3::new(ux[i], uy[i], uz[i]);
+            let ui = kicked(i);
             let vi = s.velocity(i);
             let mut f = DVec3::ZERO;
-            for &j in nl.of(i) {
-                let j = j as usize;
-                let dvec = pi - s.position(j);
-                let r2 = dvec.length_squared();
-                if r2 >= two_a * two_a || r2 == 0.0 {
-                    continue;
-                }
-                let r = r2.sqrt();
-                let nrm = dvec / r;
-                let fn_ = hertz::force(e_star, r_eff, two_a - r);
-                let du = ui - DVec3::new(ux[j], uy[j], uz[j]);
+            let row = i * cc;
+            for k in 0..cnt[i] as usize {
+                let j = cj[row + k] as usize;
+                let [nx, ny, nz, fn_] = cn[row + k];
+                let nrm = DVec3::new(nx, ny, nz);
+                let du = ui - kicked(j);
                 let dv = vi - s.velocity(j);
                 let ut = du - du.dot(nrm) * nrm;
                 let vt = dv - dv.dot(nrm) * nrm;
-                let m_eff = m / (contacts[i] + contacts[j]) as f64;
+                let m_eff = m / (cnt[i] + cnt[j]) as f64;
                 let law = Law {
                     scheme,
                     cap: mu * fn_,
@@ -410,87 +439,72 @@ impl Simulation {
                 };
                 f += friction::force(&law, ut, vt, m_eff, dt);
             }
-            [
-                ui.x + dt / m * f.x,
-                ui.y + dt / m * f.y,
-                ui.z + dt / m * f.z,
-            ]
+            [ui.x + dtm * f.x, ui.y + dtm * f.y, ui.z + dtm * f.z]
         });
     }
 
-    /// Surface (agarose and glass) friction: v_new = w + (dt/m)·F_s, F_s from the friction law
-    /// opposing the horizontal or the full velocity.
-    fn surface_friction(&mut self) {
+    /// Surface (agarose and glass) friction against the horizontal or the full velocity, then
+    /// the drift, in one pass. Returns (largest speed², largest displacement² since the last
+    /// neighbour build).
+    fn surface_friction_and_drift(&mut self, after_cell_friction: bool) -> (f64, f64) {
         let sf = &self.config.surface_friction;
-        let (scheme, drag, vref) = (sf.scheme, sf.drag, sf.stokes_reference_speed);
+        let law0 = Law {
+            scheme: sf.scheme,
+            cap: 0.0,
+            drag: sf.drag,
+            stokes_speed: sf.stokes_reference_speed,
+        };
         let full = sf.direction == FrictionDirection::Full;
         let (dt, m) = (self.dt, self.mass);
-        let s = &self.state;
+        let dtm = dt / m;
         let caps = &self.friction_cap;
         let (wx, wy, wz) = (&self.wx, &self.wy, &self.wz);
-        parallel::map3(&mut self.ux, &mut self.uy, &mut self.uz, |i| {
-            let w = DVec3::new(wx[i], wy[i], wz[i]);
-            let v = s.velocity(i);
-            let (wf, vf) = if full {
-                (w, v)
+        let nl = &self.neighbours;
+        let s = &mut self.state;
+        let (fx, fy, fz) = (&s.fx, &s.fy, &s.fz);
+        let kernel = |i: usize, x: &mut [f64; 3], v: &mut [f64; 3]| -> (f64, f64) {
+            let w = if after_cell_friction {
+                DVec3::new(wx[i], wy[i], wz[i])
             } else {
-                (DVec3::new(w.x, w.y, 0.0), DVec3::new(v.x, v.y, 0.0))
+                DVec3::new(v[0] + dtm * fx[i], v[1] + dtm * fy[i], v[2] + dtm * fz[i])
+            };
+            let vo = DVec3::from_array(*v);
+            let (wf, vf) = if full {
+                (w, vo)
+            } else {
+                (DVec3::new(w.x, w.y, 0.0), DVec3::new(vo.x, vo.y, 0.0))
             };
             let law = Law {
-                scheme,
                 cap: caps[i],
-                drag,
-                stokes_speed: vref,
+                ..law0
             };
             let f = friction::force(&law, wf, vf, m, dt);
-            [w.x + dt / m * f.x, w.y + dt / m * f.y, w.z + dt / m * f.z]
-        });
+            let vn = w + dtm * f;
+            *v = vn.to_array();
+            for d in 0..3 {
+                x[d] += dt * v[d];
+            }
+            (vn.length_squared(), nl.displacement2(i, x[0], x[1], x[2]))
+        };
+        parallel::drift_pass(
+            &mut s.x, &mut s.y, &mut s.z, &mut s.vx, &mut s.vy, &mut s.vz, kernel,
+        )
     }
 
-    /// One time step. Returns the events that happened in it.
-    pub fn step(&mut self) -> Events {
-        self.compute_forces();
-        let dtm = self.dt / self.mass;
-        {
-            let s = &self.state;
-            integrator::kick(
-                &s.vx,
-                &s.vy,
-                &s.vz,
-                &s.fx,
-                &s.fy,
-                &s.fz,
-                dtm,
-                &mut self.ux,
-                &mut self.uy,
-                &mut self.uz,
-            );
-        }
-        if self.config.cell_friction.mu > 0.0 {
+    /// Advances one time step from forces already evaluated at the current positions.
+    pub fn advance(&mut self) -> Events {
+        let with_cf = self.config.cell_friction.mu > 0.0;
+        if with_cf {
             self.cell_friction();
-        } else {
-            self.wx.copy_from_slice(&self.ux);
-            self.wy.copy_from_slice(&self.uy);
-            self.wz.copy_from_slice(&self.uz);
         }
-        self.surface_friction();
-        std::mem::swap(&mut self.state.vx, &mut self.ux);
-        std::mem::swap(&mut self.state.vy, &mut self.uy);
-        std::mem::swap(&mut self.state.vz, &mut self.uz);
+        let (v2, disp2) = self.surface_friction_and_drift(with_cf);
         let dt = self.dt;
-        integrator::drift(&mut self.state.x, &self.state.vx, dt);
-        integrator::drift(&mut self.state.y, &self.state.vy, dt);
-        integrator::drift(&mut self.state.z, &self.state.vz, dt);
         self.state.time += dt;
         self.step_count += 1;
         self.sphere_steps += self.state.spheres() as u64;
-        {
-            let s = &self.state;
-            let vmax2 = parallel::max(s.spheres(), |i| {
-                s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]
-            });
-            self.max_speed_since_sample = self.max_speed_since_sample.max(vmax2.sqrt());
-        }
+        self.max_speed_since_sample = self.max_speed_since_sample.max(v2.sqrt());
+        let skin = self.config.dynamics.neighbour_skin;
+        self.neighbours_stale |= disp2 > 0.25 * skin * skin;
         growth::grow(&mut self.state, dt);
         let ev = growth::apply_events(
             &mut self.state,
@@ -519,6 +533,12 @@ impl Simulation {
             self.geometry.refresh(&self.state, &self.geometry_params);
         }
         ev
+    }
+
+    /// One time step: forces at the current positions, then `advance`.
+    pub fn step(&mut self) -> Events {
+        self.compute_forces();
+        self.advance()
     }
 
     /// The sphere with the largest gap to the glass: (index, gap).
@@ -552,20 +572,9 @@ impl Simulation {
         let max_h = self.config.run.max_minutes / 60.0;
         let gap_limit = self.config.run.invasion_gap;
         loop {
-            if self.state.time + 1e-12 >= next_sample {
-                let sample = measure::sample(self);
-                self.max_speed_since_sample = 0.0;
-                observer.on_sample(self, &sample);
-                next_sample += sample_h;
-            }
-            if self.state.cells() >= self.config.run.max_cells {
-                return self.outcome(StopReason::MaxCells);
-            }
-            if self.state.time >= max_h {
-                return self.outcome(StopReason::MaxMinutes);
-            }
-            self.step();
-            let g = self.max_gap();
+            // Forces at the current state give its largest gap: invasion is detected on the
+            // state the previous step produced, before it is advanced.
+            let g = self.compute_forces();
             if !g.is_finite() {
                 return self.outcome(StopReason::NonFinite);
             }
@@ -579,6 +588,19 @@ impl Simulation {
                     return self.outcome(StopReason::Invasion);
                 }
             }
+            if self.state.time + 1e-12 >= next_sample {
+                let sample = measure::sample(self);
+                self.max_speed_since_sample = 0.0;
+                observer.on_sample(self, &sample);
+                next_sample += sample_h;
+            }
+            if self.state.cells() >= self.config.run.max_cells {
+                return self.outcome(StopReason::MaxCells);
+            }
+            if self.state.time >= max_h {
+                return self.outcome(StopReason::MaxMinutes);
+            }
+            self.advance();
         }
     }
 
@@ -591,24 +613,24 @@ impl Simulation {
         }
     }
 
-    /// Per-cell rest spacing s₀ of the last step (µm).
-    pub fn rest_spacing(&self) -> &[f64] {
-        &self.rest_spacing
+    /// Per-cell loads of the last force evaluation.
+    pub fn cell_loads(&self) -> &[CellLoad] {
+        &self.cell_loads
     }
 
-    /// Per-cell bond stiffness of the last step (nN/µm).
-    pub fn bond_stiffness(&self) -> &[f64] {
-        &self.bond_stiffness
-    }
-
-    /// Agarose vertical load per sphere of the last step (nN).
-    pub fn normal_load(&self) -> &[f64] {
-        &self.normal_load
-    }
-
-    /// Surface-friction cap per sphere of the last step (nN).
+    /// Surface-friction cap per sphere of the last force evaluation (nN).
     pub fn friction_cap(&self) -> &[f64] {
         &self.friction_cap
+    }
+
+    /// Contacts of sphere `i` at the last force evaluation: (other sphere, [n_x, n_y, n_z, F_n]).
+    pub fn contacts_of(&self, i: usize) -> impl Iterator<Item = (u32, [f64; 4])> + '_ {
+        let row = i * self.contact_capacity;
+        let n = self.contact_count[i] as usize;
+        self.contact_j[row..row + n]
+            .iter()
+            .copied()
+            .zip(self.contact_n[row..row + n].iter().copied())
     }
 
     /// Replaces the state (tests and benchmarks build special configurations).
@@ -617,5 +639,6 @@ impl Simulation {
         self.geometry.refresh(&self.state, &self.geometry_params);
         self.resize_buffers();
         self.topology_changed = true;
+        self.neighbours_stale = true;
     }
 }

@@ -36,6 +36,17 @@ pub fn friction_force(area_per_sphere: f64, k: f64, f_z: f64, e_a: f64, alpha: f
     }
 }
 
+/// Vertical agarose load N on sphere `i` (nN), from its cell's area per sphere and disk.
+#[inline]
+pub fn sphere_load(i: usize, ctx: &ForceContext) -> f64 {
+    let s = ctx.state;
+    let c = s.owner[i] as usize;
+    let g = ctx.geometry;
+    let disk = g.disk_of(g.cell_disk[c]);
+    let r = ((s.x[i] - disk.cx).powi(2) + (s.y[i] - disk.cy).powi(2)).sqrt();
+    ctx.cells[c].area_per_sphere * vertical_stress(ctx.agarose_modulus, ctx.depth, disk.radius, r)
+}
+
 pub struct Agarose;
 
 impl ForceTerm for Agarose {
@@ -45,7 +56,7 @@ impl ForceTerm for Agarose {
 
     #[inline]
     fn on_sphere(&self, i: usize, ctx: &ForceContext) -> DVec3 {
-        let mut f = DVec3::new(0.0, 0.0, -ctx.normal_load[i]);
+        let mut f = DVec3::new(0.0, 0.0, -sphere_load(i, ctx));
         let c = ctx.state.owner[i] as usize;
         if ctx.geometry.peripheral[c] {
             let disk = ctx.geometry.disk_of(ctx.geometry.cell_disk[c]);
@@ -53,7 +64,7 @@ impl ForceTerm for Agarose {
             let dy = ctx.state.y[i] - disk.cy;
             let r = (dx * dx + dy * dy).sqrt();
             if r > 0.0 {
-                let mag = ctx.edge_load[c];
+                let mag = ctx.cells[c].edge_load;
                 f.x -= mag * dx / r;
                 f.y -= mag * dy / r;
             }

@@ -35,6 +35,17 @@ pub fn triplet_energy(p0: DVec3, p1: DVec3, p2: DVec3, kappa: f64) -> f64 {
     kappa * (1.0 - u.dot(w) / (u.length() * w.length()))
 }
 
+/// Forces on (p0, p1, p2) from κ·(1 − cos θ), given the two bonds as unit vectors and lengths.
+#[inline]
+pub fn triplet_forces_from_bonds(u: [f64; 4], w: [f64; 4], kappa: f64) -> [DVec3; 3] {
+    let uh = DVec3::new(u[0], u[1], u[2]);
+    let wh = DVec3::new(w[0], w[1], w[2]);
+    let cos = uh.dot(wh);
+    let gu = (wh - cos * uh) / u[3];
+    let gw = (uh - cos * wh) / w[3];
+    [-kappa * gu, kappa * (gu - gw), kappa * gw]
+}
+
 pub struct Bending;
 
 impl ForceTerm for Bending {
@@ -47,17 +58,18 @@ impl ForceTerm for Bending {
         let s = ctx.state;
         let c = s.owner[i] as usize;
         let r = s.range(c);
-        let kappa = ctx.bending_stiffness[c];
+        let kappa = ctx.cells[c].bending_stiffness;
         let mut f = DVec3::ZERO;
         // Triplets centred at i−1, i, i+1 that lie inside the cell.
         let lo = i.saturating_sub(1).max(r.start + 1);
         let hi = (i + 1).min(r.end.saturating_sub(2));
         let mut k = lo;
         while k <= hi {
-            let fs = triplet_forces(s.position(k - 1), s.position(k), s.position(k + 1), kappa);
+            let fs = triplet_forces_from_bonds(ctx.bonds[k - 1], ctx.bonds[k], kappa);
             f += fs[i + 1 - k];
             k += 1;
         }
+        let _ = s;
         f
     }
 }
@@ -133,6 +145,15 @@ mod tests {
         }
         let total = f[0] + f[1] + f[2];
         assert!(total.length() < 1e-12);
+        let bond = |a: DVec3, b: DVec3| {
+            let d = b - a;
+            let l = d.length();
+            [d.x / l, d.y / l, d.z / l, l]
+        };
+        let g = triplet_forces_from_bonds(bond(p[0], p[1]), bond(p[1], p[2]), kappa);
+        for k in 0..3 {
+            assert!((g[k] - f[k]).length() < 1e-9, "bond form agrees");
+        }
     }
 
     /// Cantilever: first bond clamped (spheres 0 and 1 fixed), M free bonds, tip load P.

@@ -28,6 +28,34 @@ pub fn energy(e_star: f64, r_eff: f64, overlap: f64) -> f64 {
     }
 }
 
+/// Calls `visit(j, unit normal from j to i, Hertz force magnitude)` for every sphere j of another
+/// cell that overlaps sphere `i`; the one scan of the neighbour list per step goes through here.
+#[inline]
+pub fn for_each_contact(i: usize, ctx: &ForceContext, mut visit: impl FnMut(u32, DVec3, f64)) {
+    let s = ctx.state;
+    let (xs, ys, zs) = (&s.x[..], &s.y[..], &s.z[..]);
+    let (xi, yi, zi) = (xs[i], ys[i], zs[i]);
+    let two_a = 2.0 * ctx.radius;
+    let limit = two_a * two_a;
+    // (4/3)·E*·√(a/2), so that F = pre·δ^(3/2).
+    let pre = 4.0 / 3.0 * ctx.cell_e_star * (0.5 * ctx.radius).sqrt();
+    for &j in ctx.neighbours.of(i) {
+        let ju = j as usize;
+        let (dx, dy, dz) = (xi - xs[ju], yi - ys[ju], zi - zs[ju]);
+        let r2 = dx * dx + dy * dy + dz * dz;
+        if r2 < limit && r2 > 0.0 {
+            let r = r2.sqrt();
+            let overlap = two_a - r;
+            let inv = 1.0 / r;
+            visit(
+                j,
+                DVec3::new(dx * inv, dy * inv, dz * inv),
+                pre * overlap * overlap.sqrt(),
+            );
+        }
+    }
+}
+
 pub struct Hertz;
 
 impl ForceTerm for Hertz {
@@ -37,18 +65,8 @@ impl ForceTerm for Hertz {
 
     #[inline]
     fn on_sphere(&self, i: usize, ctx: &ForceContext) -> DVec3 {
-        let s = ctx.state;
-        let pi = s.position(i);
-        let two_a = 2.0 * ctx.radius;
         let mut f = DVec3::ZERO;
-        for &j in ctx.neighbours.of(i) {
-            let d = pi - s.position(j as usize);
-            let r2 = d.length_squared();
-            if r2 < two_a * two_a && r2 > 0.0 {
-                let r = r2.sqrt();
-                f += force(ctx.cell_e_star, 0.5 * ctx.radius, two_a - r) / r * d;
-            }
-        }
+        for_each_contact(i, ctx, |_, n, fmag| f += fmag * n);
         f
     }
 }

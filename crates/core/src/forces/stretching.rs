@@ -32,15 +32,17 @@ impl ForceTerm for Stretching {
         let s = ctx.state;
         let c = s.owner[i] as usize;
         let r = s.range(c);
-        let s0 = ctx.rest_spacing[c];
-        let k = ctx.bond_stiffness[c];
-        let p = s.position(i);
+        let s0 = ctx.cells[c].rest_spacing;
+        let k = ctx.cells[c].bond_stiffness;
         let mut f = DVec3::ZERO;
+        // Bond i−1→i pulls i back along its direction when stretched; bond i→i+1 pulls forward.
         if i > r.start {
-            f += force_on_b(s.position(i - 1), p, k, s0);
+            let [ux, uy, uz, len] = ctx.bonds[i - 1];
+            f -= k * (len - s0) * DVec3::new(ux, uy, uz);
         }
         if i + 1 < r.end {
-            f += force_on_b(s.position(i + 1), p, k, s0);
+            let [ux, uy, uz, len] = ctx.bonds[i];
+            f += k * (len - s0) * DVec3::new(ux, uy, uz);
         }
         f
     }
