@@ -140,13 +140,14 @@ impl Summary {
     }
 }
 
-/// Writes everything into `out` via a temporary sibling folder.
+/// Writes everything into `out` via a temporary sibling folder; `extra` writes the figure and any
+/// further files into the temporary folder.
 pub fn write_all(
     out: &Path,
     summary: &Summary,
     samples: &[Sample],
     snapshot: &[SphereRow],
-    figure: impl FnOnce(&Path) -> Result<()>,
+    extra: impl FnOnce(&Path) -> Result<()>,
 ) -> Result<()> {
     let parent = out
         .parent()
@@ -176,7 +177,7 @@ pub fn write_all(
             w.serialize(r)?;
         }
         w.flush()?;
-        figure(&tmp.join("colony.png"))?;
+        extra(&tmp)?;
         Ok(())
     })();
     if let Err(e) = result {
@@ -185,9 +186,19 @@ pub fn write_all(
     }
     std::fs::create_dir_all(out)
         .with_context(|| format!("could not create the output folder {}", out.display()))?;
-    for f in ["summary.json", "timeseries.csv", "cells.csv", "colony.png"] {
-        std::fs::rename(tmp.join(f), out.join(f))
-            .with_context(|| format!("could not move {f} into {}", out.display()))?;
+    for entry in std::fs::read_dir(&tmp)? {
+        let entry = entry?;
+        let target = out.join(entry.file_name());
+        if target.is_dir() {
+            std::fs::remove_dir_all(&target)?;
+        }
+        std::fs::rename(entry.path(), &target).with_context(|| {
+            format!(
+                "could not move {} into {}",
+                entry.file_name().to_string_lossy(),
+                out.display()
+            )
+        })?;
     }
     std::fs::remove_dir_all(&tmp).ok();
     Ok(())

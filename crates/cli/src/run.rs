@@ -7,6 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use microcolony::config::{Config, Founders, DOCS};
 use microcolony::measure::{self, Invasion, Sample, SphereRow};
 use microcolony::{Observer, Simulation};
+use microcolony_analysis::{render_colony, CellShape, GrayFrame, ImageSize, RenderOptions};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -51,6 +52,21 @@ pub struct RunArgs {
     /// Keep growing after the first invasion, up to a limit.
     #[arg(long)]
     pub continue_after_invasion: bool,
+    /// Also render a synthetic bright-field frame every N simulated minutes into <out>/brightfield/.
+    #[arg(long, value_name = "N")]
+    pub brightfield_every: Option<u64>,
+    /// Pixel size of the bright-field frames (µm).
+    #[arg(long, default_value_t = 0.2)]
+    pub brightfield_pixel: f64,
+    /// Width and height of the bright-field frames (px), centred on the founders.
+    #[arg(long, default_value_t = 512)]
+    pub brightfield_size: u32,
+    /// Gaussian blur of the frames (px).
+    #[arg(long, default_value_t = 1.0)]
+    pub brightfield_blur: f64,
+    /// Additive noise of the frames (fraction of full scale).
+    #[arg(long, default_value_t = 0.01)]
+    pub brightfield_noise: f64,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -70,6 +86,11 @@ impl Default for RunArgs {
             max_cells: None,
             max_minutes: None,
             continue_after_invasion: false,
+            brightfield_every: None,
+            brightfield_pixel: 0.2,
+            brightfield_size: 512,
+            brightfield_blur: 1.0,
+            brightfield_noise: 0.01,
             quiet: false,
         }
     }
@@ -124,10 +145,31 @@ struct RunObserver {
     samples: Vec<Sample>,
     invasion_snapshot: Option<Vec<SphereRow>>,
     bar: ProgressBar,
+    brightfield: Option<(u64, RenderOptions)>,
+    frames: Vec<(f64, GrayFrame)>,
 }
 
 impl Observer for RunObserver {
-    fn on_sample(&mut self, _sim: &Simulation, s: &Sample) {
+    fn on_sample(&mut self, sim: &Simulation, s: &Sample) {
+        if let Some((every, opts)) = &self.brightfield {
+            if (self.samples.len() as u64).is_multiple_of(*every) {
+                let st = &sim.state;
+                let centres: Vec<[f64; 3]> = (0..st.spheres())
+                    .map(|i| [st.x[i], st.y[i], st.z[i]])
+                    .collect();
+                let a = sim.config.sphere_radius();
+                let shapes: Vec<CellShape> = (0..st.cells())
+                    .map(|c| CellShape {
+                        centres: &centres[st.range(c)],
+                        radius: a,
+                    })
+                    .collect();
+                let mut o = opts.clone();
+                o.seed = opts.seed.wrapping_add(self.frames.len() as u64);
+                self.frames
+                    .push((s.time_min, render_colony(&shapes, &o).frame));
+            }
+        }
         self.bar.set_position(s.time_min.floor() as u64);
         self.bar
             .set_message(format!("{} cells, {} spheres", s.cells, s.spheres));
@@ -177,10 +219,36 @@ pub fn run(args: &RunArgs) -> Result<()> {
         );
         b
     };
+    let brightfield = match args.brightfield_every {
+        Some(0) => {
+            bail!("--brightfield-every must be at least 1 (simulated minutes between frames)")
+        }
+        Some(n) => {
+            let (cx, cy) = centre_of_founders(&sim);
+            Some((
+                n,
+                RenderOptions {
+                    pixel_size_um: args.brightfield_pixel,
+                    size: ImageSize::Fixed {
+                        width: args.brightfield_size,
+                        height: args.brightfield_size,
+                    },
+                    centre_um: Some([cx, cy]),
+                    blur_sigma_px: args.brightfield_blur,
+                    noise_sigma: args.brightfield_noise,
+                    seed: config.seed,
+                    ..RenderOptions::default()
+                },
+            ))
+        }
+        None => None,
+    };
     let mut obs = RunObserver {
         samples: Vec::new(),
         invasion_snapshot: None,
         bar,
+        brightfield,
+        frames: Vec::new(),
     };
     let started = Instant::now();
     let outcome = pool.install(|| sim.run(&mut obs));
@@ -191,8 +259,32 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .take()
         .unwrap_or_else(|| measure::snapshot(&sim));
     let summary = output::Summary::new(&sim, &outcome, &obs.samples, wall, threads);
-    output::write_all(&args.out, &summary, &obs.samples, &snapshot, |path| {
-        figure::colony_png(path, &snapshot, &sim, outcome.invasion.as_ref())
+    let frames = std::mem::take(&mut obs.frames);
+    output::write_all(&args.out, &summary, &obs.samples, &snapshot, |dir| {
+        figure::colony_png(
+            &dir.join("colony.png"),
+            &snapshot,
+            &sim,
+            outcome.invasion.as_ref(),
+        )?;
+        if !frames.is_empty() {
+            let bf = dir.join("brightfield");
+            std::fs::create_dir_all(&bf)?;
+            let mut index = csv::Writer::from_path(bf.join("frames.csv"))?;
+            index.write_record(["frame", "file", "time_min", "pixel_size_um"])?;
+            for (k, (t, frame)) in frames.iter().enumerate() {
+                let name = format!("frame_{k:05}.png");
+                frame.save_png(&bf.join(&name))?;
+                index.write_record([
+                    k.to_string(),
+                    name,
+                    format!("{t}"),
+                    format!("{}", args.brightfield_pixel),
+                ])?;
+            }
+            index.flush()?;
+        }
+        Ok(())
     })?;
     println!("{}", summary.readable());
     println!(
@@ -200,6 +292,15 @@ pub fn run(args: &RunArgs) -> Result<()> {
         args.out.display()
     );
     Ok(())
+}
+
+fn centre_of_founders(sim: &Simulation) -> (f64, f64) {
+    let f = &sim.founder_positions;
+    let n = f.len() as f64;
+    (
+        f.iter().map(|p| p.0).sum::<f64>() / n,
+        f.iter().map(|p| p.1).sum::<f64>() / n,
+    )
 }
 
 pub fn print_config(_args: &ConfigArgs) -> Result<()> {
