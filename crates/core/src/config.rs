@@ -69,6 +69,18 @@ pub enum Resampling {
     ArcLength,
 }
 
+/// How a mother's centre-line is shared between her daughters (MODEL.md M3; decision 0006).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Division {
+    /// MODEL.md M3: daughters evenly on [0, L/2 − a] and [L/2 + a, L]; facing spheres just touch.
+    Touching,
+    /// Each daughter takes the mother's material for its rest length and keeps the mother's
+    /// strain there; a compressed mother's facing end spheres overlap and the new end-to-end
+    /// contact takes over the middle bond's load.
+    KeepStrain,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Founders {
@@ -88,6 +100,7 @@ pub struct CellConfig {
     pub youngs_modulus_kpa: f64,
     pub poisson_ratio: f64,
     pub resampling: Resampling,
+    pub division: Division,
 }
 
 impl Default for CellConfig {
@@ -102,6 +115,7 @@ impl Default for CellConfig {
             youngs_modulus_kpa: 375.0,
             poisson_ratio: 0.5,
             resampling: Resampling::Material,
+            division: Division::Touching,
         }
     }
 }
@@ -355,7 +369,12 @@ pub const DOCS: &[(&str, &str, &str)] = &[
     (
         "cell.resampling",
         "material|arc_length",
-        "placement of sphere centres at insertion and division (material keeps the strain profile)",
+        "placement of sphere centres at insertion (material keeps the strain profile)",
+    ),
+    (
+        "cell.division",
+        "touching|keep_strain",
+        "daughters' placement: facing spheres touching (M3) or keeping the mother's strain",
     ),
     (
         "glass.amplitude",
