@@ -147,6 +147,7 @@ pub struct AgaroseConfig {
     pub modulus_slope_kpa: f64,
     pub modulus_offset_kpa: f64,
     pub radial_multiplier: f64,
+    pub normal_drag: f64,
 }
 
 impl Default for AgaroseConfig {
@@ -156,6 +157,7 @@ impl Default for AgaroseConfig {
             modulus_slope_kpa: 216.0,
             modulus_offset_kpa: -176.0,
             radial_multiplier: 1.0,
+            normal_drag: 0.0,
         }
     }
 }
@@ -411,6 +413,11 @@ pub const DOCS: &[(&str, &str, &str)] = &[
         "agarose.radial_multiplier",
         "-",
         "λ_rad, multiplier of the radial edge compression (10: radial-dominant)",
+    ),
+    (
+        "agarose.normal_drag",
+        "nN·h/µm",
+        "viscous drag γ_n·v_z per sphere against vertical motion (0: none, the paper's model)",
     ),
     (
         "surface_friction.scheme",
@@ -700,6 +707,7 @@ impl Config {
             ),
         )?;
         non_negative("agarose.radial_multiplier", self.agarose.radial_multiplier)?;
+        non_negative("agarose.normal_drag", self.agarose.normal_drag)?;
         let sf = &self.surface_friction;
         non_negative("surface_friction.k0", sf.k0)?;
         check(

@@ -457,6 +457,8 @@ impl Simulation {
         let full = sf.direction == FrictionDirection::Full;
         let (dt, m) = (self.dt, self.mass);
         let dtm = dt / m;
+        // Implicit vertical drag: v_z ← v_z / (1 + dt·γ_n/m).
+        let normal_damp = 1.0 / (1.0 + dt * self.config.agarose.normal_drag / m);
         let caps = &self.friction_cap;
         let (wx, wy, wz) = (&self.wx, &self.wy, &self.wz);
         let nl = &self.neighbours;
@@ -479,7 +481,8 @@ impl Simulation {
                 ..law0
             };
             let f = friction::force(&law, wf, vf, m, dt);
-            let vn = w + dtm * f;
+            let mut vn = w + dtm * f;
+            vn.z *= normal_damp;
             *v = vn.to_array();
             for d in 0..3 {
                 x[d] += dt * v[d];
