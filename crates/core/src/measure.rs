@@ -161,15 +161,9 @@ pub fn invasion(sim: &Simulation) -> Invasion {
     let r_a = g.area_radius;
     let d_inv = ((s.x[i] - cx).powi(2) + (s.y[i] - cy).powi(2)).sqrt() / r_a;
     let d = sim.config.cell.diameter;
-    let mut cell_area = 0.0;
-    for cell in 0..s.cells() {
-        let r = s.range(cell);
-        let mut proj = d;
-        for k in r.start..r.end - 1 {
-            proj += ((s.x[k + 1] - s.x[k]).powi(2) + (s.y[k + 1] - s.y[k]).powi(2)).sqrt();
-        }
-        cell_area += crate::forces::agarose::capsule_area(proj, d);
-    }
+    let cell_area: f64 = (0..s.cells())
+        .map(|cell| crate::forces::agarose::capsule_area(d + s.projected_centreline(cell), d))
+        .sum();
     let bins = (PROFILE_EXTENT / PROFILE_BIN).round() as usize;
     let mut counts = vec![0usize; bins];
     for cell in 0..s.cells() {

@@ -274,11 +274,7 @@ impl Simulation {
             let r = s.range(cell);
             let n = r.len();
             let s0 = (s.rest_length[cell] - d) / (n - 1) as f64;
-            let mut proj = d;
-            for i in r.start..r.end - 1 {
-                proj += ((s.x[i + 1] - s.x[i]).powi(2) + (s.y[i + 1] - s.y[i]).powi(2)).sqrt();
-            }
-            let aps = agarose::capsule_area(proj, d) / n as f64;
+            let aps = agarose::capsule_area(d + s.projected_centreline(cell), d) / n as f64;
             let disk = g.disk_of(g.cell_disk[cell]);
             CellLoad {
                 rest_spacing: s0,

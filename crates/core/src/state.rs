@@ -124,6 +124,14 @@ impl State {
         self.founder.clear();
     }
 
+    /// Projected (x, y) length of cell `c`'s centre-line polyline (µm).
+    pub fn projected_centreline(&self, c: usize) -> f64 {
+        let r = self.range(c);
+        (r.start..r.end - 1)
+            .map(|i| ((self.x[i + 1] - self.x[i]).powi(2) + (self.y[i + 1] - self.y[i]).powi(2)).sqrt())
+            .sum()
+    }
+
     /// Centre of mass (x, y) of cell `c`.
     pub fn cell_centre(&self, c: usize) -> (f64, f64) {
         let r = self.range(c);
