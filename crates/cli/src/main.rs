@@ -27,6 +27,12 @@ enum Command {
     Config(run::ConfigArgs),
     /// Standard speed workloads: spheres, steps, ns per sphere-step.
     Bench(bench::BenchArgs),
+    /// Run a set of runs (a sweep file or a built-in set: fig4, figA1, figA2, fig3, fig2) in parallel, resumable.
+    Sweep(microcolony_sweep::SweepArgs),
+    /// Aggregate a sweep folder into points.csv (mean, SEM, SD, n, failures) and figures.
+    Aggregate(microcolony_sweep::AggregateArgs),
+    /// Run every experiment of the paper (MODEL.md M11) and write report/REPORT.md.
+    Reproduce(microcolony_sweep::ReproduceArgs),
     /// The experimental side: colony area from bright-field frames, invasion time from the growth curve.
     #[command(subcommand)]
     Analyze(microcolony_analysis::AnalyzeCommand),
@@ -38,6 +44,9 @@ fn main() {
         Command::Run(args) => run::run(&args),
         Command::Config(args) => run::print_config(&args),
         Command::Bench(args) => bench::bench(&args),
+        Command::Sweep(args) => microcolony_sweep::run_sweep_cmd(&args),
+        Command::Aggregate(args) => microcolony_sweep::run_aggregate_cmd(&args),
+        Command::Reproduce(args) => microcolony_sweep::run_reproduce_cmd(&args),
         Command::Analyze(cmd) => microcolony_analysis::run(&cmd).map_err(anyhow::Error::from),
     };
     if let Err(e) = result {

@@ -144,3 +144,30 @@ fn config_prints_a_documented_default_that_runs() {
     assert_eq!(s["invaded"], false);
     assert_eq!(s["stop_reason"], "max_minutes");
 }
+
+/// `reproduce --quick`: the whole path of the paper's experiments once (CI's smoke test).
+#[test]
+fn reproduce_quick_writes_a_report() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("repro");
+    let st = bin()
+        .args(["reproduce", "--quick", "--quiet", "-j", "2", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let report = std::fs::read_to_string(out.join("report").join("REPORT.md")).unwrap();
+    assert!(report.contains("## Claims of the paper and what was measured"));
+    assert!(report.contains("Wall time of this report"));
+    for set in ["fig4", "figA1", "figA2", "fig3", "fig2"] {
+        assert!(
+            out.join(set).join("points.csv").exists(),
+            "{set}/points.csv"
+        );
+    }
+    assert!(out.join("report").join("figures").join("fig4.png").exists());
+}

@@ -1,0 +1,250 @@
+//! Command-line glue: `microcolony sweep`, `microcolony aggregate`, `microcolony reproduce`.
+//! The CLI crate mounts these argument structs as subcommands and calls the `run_*_cmd`
+//! functions.
+
+use crate::builtin::{builtin, builtin_name, BUILTIN_NAMES};
+use crate::reproduce::{reproduce, ReproduceOptions};
+use crate::runner::{effective_jobs, run_sweep_with, SweepOptions};
+use crate::spec::SweepSpec;
+use anyhow::{bail, Result};
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct SweepArgs {
+    /// Sweep file (TOML, format in crates/sweep/README.md) or the name of a built-in set:
+    /// fig4, figA1, figA2, fig3, fig2.
+    #[arg(value_name = "FILE|NAME")]
+    pub file: Option<String>,
+    /// Print the sweep (a built-in set or a file, after --set and --replicates) as TOML and exit.
+    #[arg(long, value_name = "FILE|NAME", conflicts_with = "file")]
+    pub print: Option<String>,
+    /// List the built-in sets and exit.
+    #[arg(long)]
+    pub list: bool,
+    /// Output folder (default: sweeps/<name>). Rerunning into the same folder does only the
+    /// missing runs.
+    #[arg(long, short = 'o')]
+    pub out: Option<PathBuf>,
+    /// Runs at once, each on one thread (default: one per core).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
+    /// Replicates per point (overrides the file).
+    #[arg(long)]
+    pub replicates: Option<usize>,
+    /// Sweep seed (overrides the file).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Change the base configuration of every point, e.g. --set surface_friction.scheme=explicit
+    /// (repeatable; axes and variants still override it).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Redo runs that are recorded as failed.
+    #[arg(long)]
+    pub retry_failed: bool,
+    /// Redo runs whose stored result came from a different configuration.
+    #[arg(long)]
+    pub rerun_changed: bool,
+    /// Do not draw figures.
+    #[arg(long)]
+    pub no_figures: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct AggregateArgs {
+    /// The folder a sweep wrote to (contains runs/ and sweep.toml).
+    #[arg(value_name = "OUT")]
+    pub out: PathBuf,
+    /// Do not draw figures.
+    #[arg(long)]
+    pub no_figures: bool,
+}
+
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ReproduceArgs {
+    /// Replicates per point for every set (default: the paper's, 10 and 50 for Fig. 3).
+    #[arg(long)]
+    pub replicates: Option<usize>,
+    /// A few minutes' check: 2 replicates (6 for fig3), C_a in {1.5, 2.5, 3, 4},
+    /// run.max_cells = 300 (32 for fig2), run.max_minutes = 200.
+    #[arg(long)]
+    pub quick: bool,
+    /// Output folder (default: reproduce, or reproduce-quick with --quick).
+    #[arg(long, short = 'o')]
+    pub out: Option<PathBuf>,
+    /// Runs at once, each on one thread (default: one per core).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
+    /// Change the base configuration of every set, e.g. --set surface_friction.scheme=explicit
+    /// (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Run only these sets (repeatable): fig4, figA1, figA2, fig3, fig2.
+    #[arg(long, value_name = "NAME")]
+    pub only: Vec<String>,
+    /// Redo runs that are recorded as failed.
+    #[arg(long)]
+    pub retry_failed: bool,
+    /// Redo runs whose stored result came from a different configuration.
+    #[arg(long)]
+    pub rerun_changed: bool,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Loads a sweep by built-in name or file, then applies --set, --replicates and --seed.
+pub fn load_spec(
+    what: &str,
+    set: &[String],
+    replicates: Option<usize>,
+    seed: Option<u64>,
+) -> Result<SweepSpec> {
+    let path = PathBuf::from(what);
+    let mut spec = if path.exists() {
+        SweepSpec::from_file(&path)?
+    } else if let Some(name) = builtin_name(what) {
+        builtin(name)?
+    } else {
+        bail!(
+            "`{what}` is neither a sweep file nor a built-in set; give the path of a TOML sweep file or one of {} (`microcolony sweep --list`)",
+            BUILTIN_NAMES.join(", ")
+        );
+    };
+    for s in set {
+        if s.split('=').next().map(str::trim) == Some("seed") {
+            bail!("--set seed=... is not used by sweeps: run seeds are derived from the sweep seed; use --seed N");
+        }
+        spec.base = spec.base.with_override(s).map_err(anyhow::Error::msg)?;
+    }
+    if let Some(r) = replicates {
+        spec.replicates = r;
+    }
+    if let Some(s) = seed {
+        spec.seed = s;
+    }
+    spec.check()?;
+    Ok(spec)
+}
+
+/// `microcolony sweep`.
+pub fn run_sweep_cmd(args: &SweepArgs) -> Result<()> {
+    if args.list {
+        for name in BUILTIN_NAMES {
+            let s = builtin(name)?;
+            println!(
+                "{name:6} {} points x {} replicates: {}",
+                s.points().len(),
+                s.replicates,
+                s.description
+            );
+        }
+        return Ok(());
+    }
+    if let Some(what) = &args.print {
+        let spec = load_spec(what, &args.set, args.replicates, args.seed)?;
+        print!("{}", spec.to_toml_string());
+        return Ok(());
+    }
+    let Some(what) = &args.file else {
+        bail!(
+            "give a sweep file or a built-in set, e.g. `microcolony sweep fig4` or `microcolony sweep my-sweep.toml`; `microcolony sweep --print fig4` shows the format"
+        );
+    };
+    let spec = load_spec(what, &args.set, args.replicates, args.seed)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("sweeps").join(&spec.name));
+    let jobs = effective_jobs(args.jobs.unwrap_or(0));
+    if !args.quiet {
+        eprintln!(
+            "sweep {}: {} points x {} replicates = {} runs into {} on {jobs} job(s)",
+            spec.name,
+            spec.points().len(),
+            spec.replicates,
+            spec.run_count(),
+            out.display()
+        );
+    }
+    let summary = run_sweep_with(
+        &spec,
+        &out,
+        &SweepOptions {
+            jobs,
+            progress: !args.quiet,
+            retry_failed: args.retry_failed,
+            rerun_changed: args.rerun_changed,
+            aggregate: true,
+            figures: !args.no_figures,
+        },
+    )?;
+    println!(
+        "{}: {} runs, {} already done, {} run now ({} failed) in {:.1} s; results in {}",
+        summary.name,
+        summary.total,
+        summary.skipped,
+        summary.ran.len(),
+        summary.failed.len(),
+        summary.wall_time_s,
+        out.join("points.csv").display()
+    );
+    for (id, msg) in summary.failed.iter().take(5) {
+        println!("  failed {id}: {msg}");
+    }
+    if summary.failed.len() > 5 {
+        println!("  ... and {} more (see runs.csv)", summary.failed.len() - 5);
+    }
+    Ok(())
+}
+
+/// `microcolony aggregate`.
+pub fn run_aggregate_cmd(args: &AggregateArgs) -> Result<()> {
+    let points = crate::aggregate::aggregate(&args.out)?;
+    if points.is_empty() {
+        bail!(
+            "{} holds no run results; run a sweep into it first (`microcolony sweep FILE --out {}`)",
+            args.out.display(),
+            args.out.display()
+        );
+    }
+    println!(
+        "{} points from {} -> {}",
+        points.len(),
+        args.out.join("runs").display(),
+        args.out.join("points.csv").display()
+    );
+    if !args.no_figures {
+        let files = crate::figures::draw_all(&args.out)?;
+        for f in files {
+            println!("  {}", f.display());
+        }
+    }
+    Ok(())
+}
+
+/// `microcolony reproduce`.
+pub fn run_reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from(if args.quick {
+            "reproduce-quick"
+        } else {
+            "reproduce"
+        })
+    });
+    let report = reproduce(&ReproduceOptions {
+        replicates: args.replicates,
+        quick: args.quick,
+        out,
+        jobs: args.jobs.unwrap_or(0),
+        set: args.set.clone(),
+        only: args.only.clone(),
+        progress: !args.quiet,
+        retry_failed: args.retry_failed,
+        rerun_changed: args.rerun_changed,
+    })?;
+    println!("report: {}", report.display());
+    Ok(())
+}

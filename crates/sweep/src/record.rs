@@ -1,0 +1,203 @@
+//! One run's result file, `<out>/runs/<run-id>.json`, written atomically.
+
+use anyhow::{Context, Result};
+use microcolony::measure::Invasion;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Version of the run-file layout.
+pub const RECORD_FORMAT: u32 = 1;
+
+/// ok or failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    Ok,
+    Failed,
+}
+
+/// The colony's area and cell count over time (one row per `run.sample_interval_min`, plus the
+/// moment of stopping).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Series {
+    pub time_min: Vec<f64>,
+    pub cells: Vec<usize>,
+    pub area_um2: Vec<f64>,
+}
+
+/// The two-segment fit of ln(area) against time (microcolony-analysis), times in minutes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GrowthFit {
+    /// "two_segment" (the paper's fit) or "single_line" (fallback: a straight line through
+    /// ln(area) before invasion, used when the two-segment fit is impossible).
+    pub method: String,
+    pub doubling_time_min: f64,
+    /// Growth rate of ln(area) before the crossover (1/min).
+    pub pre_rate_per_min: f64,
+    /// Two-segment fit only: the crossover (the "invasion time" of the area curve) and the
+    /// slope after it.
+    pub crossover_min: Option<f64>,
+    pub post_rate_per_min: Option<f64>,
+    pub ln_area_at_crossover: Option<f64>,
+    pub points: usize,
+    /// Why the straight-line fit was used.
+    pub note: Option<String>,
+}
+
+/// Everything a run leaves behind.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    pub format: u32,
+    pub id: String,
+    pub sweep: String,
+    /// Canonical key of the point (sorted `key=value` pairs).
+    pub point_key: String,
+    /// The point's settings in sweep order (key, TOML literal).
+    pub params: Vec<(String, String)>,
+    pub variant: Option<String>,
+    pub replicate: usize,
+    pub seed: u64,
+    /// Hash of the complete configuration; a rerun with another fingerprint is a different run.
+    pub config_fingerprint: String,
+    pub status: Status,
+    /// Why the run failed (failed runs only).
+    pub message: Option<String>,
+    pub invaded: bool,
+    /// invasion, max_cells, max_minutes or non_finite (absent when the run could not start).
+    pub stop_reason: Option<String>,
+    /// The M9 record at the first invasion.
+    pub invasion: Option<Invasion>,
+    /// Convenience copies of the M9 measures (null without invasion).
+    pub t_inv_min: Option<f64>,
+    pub cells_at_invasion: Option<usize>,
+    pub area_at_invasion_um2: Option<f64>,
+    pub d_inv: Option<f64>,
+    pub density_per_um2: Option<f64>,
+    pub mean_cell_area_um2: Option<f64>,
+    /// Two founders: distance of the invader from the contact point (the founders' midpoint), µm.
+    pub distance_from_contact_um: Option<f64>,
+    /// Doubling time of the colony area from the fit (min).
+    pub doubling_time_min: Option<f64>,
+    pub fit: Option<GrowthFit>,
+    /// Why no doubling time could be fitted.
+    pub fit_error: Option<String>,
+    pub final_time_min: Option<f64>,
+    pub final_cells: Option<usize>,
+    pub steps: u64,
+    pub wall_time_s: f64,
+    /// Names the variant of the model that produced the result (friction schemes etc.).
+    pub model_variant: String,
+    pub series: Series,
+    /// The complete configuration of the run (JSON of the TOML configuration).
+    pub config: Option<serde_json::Value>,
+}
+
+/// A short description of the model choices that change results (MODEL.md M13).
+pub fn model_variant(c: &microcolony::Config) -> String {
+    format!(
+        "surface_friction.scheme={}, direction={}, law={}, k0={}, alpha={}; cell_friction.scheme={}; colony.radius={}, min_radius={}; glass.contact_modulus={}; cell.resampling={}; dt=2^{:.1} h, m={}",
+        name(&c.surface_friction.scheme),
+        name(&c.surface_friction.direction),
+        name(&c.surface_friction.law),
+        c.surface_friction.k0,
+        c.surface_friction.alpha,
+        name(&c.cell_friction.scheme),
+        name(&c.colony.radius),
+        c.colony.min_radius,
+        name(&c.glass.contact_modulus),
+        name(&c.cell.resampling),
+        c.dynamics.dt.log2(),
+        c.cell.sphere_mass,
+    )
+}
+
+/// The serde (TOML) spelling of an enum value.
+pub fn name<T: Serialize>(v: &T) -> String {
+    match toml::Value::try_from(v) {
+        Ok(toml::Value::String(s)) => s,
+        Ok(v) => v.to_string(),
+        Err(_) => "?".into(),
+    }
+}
+
+/// `<out>/runs`.
+pub fn runs_dir(out: &Path) -> PathBuf {
+    out.join("runs")
+}
+
+/// `<out>/runs/<id>.json`.
+pub fn record_path(out: &Path, id: &str) -> PathBuf {
+    runs_dir(out).join(format!("{id}.json"))
+}
+
+/// Writes `bytes` to `path` atomically: a uniquely named temporary file in the same folder,
+/// flushed to disk, then renamed over `path` (a killed process leaves at most a `.tmp` file).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_else(|| "file".into());
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    {
+        let mut f = std::fs::File::create(&tmp)
+            .with_context(|| format!("could not create {}", tmp.display()))?;
+        f.write_all(bytes)
+            .with_context(|| format!("could not write {}", tmp.display()))?;
+        f.sync_all().ok();
+    }
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("could not move {} to {}", tmp.display(), path.display()))?;
+    Ok(())
+}
+
+/// Writes a record to `<out>/runs/<id>.json`.
+pub fn write_record(out: &Path, rec: &RunRecord) -> Result<()> {
+    let json = serde_json::to_vec_pretty(rec).context("could not serialise a run record")?;
+    write_atomic(&record_path(out, &rec.id), &json)
+}
+
+/// Reads one record.
+pub fn read_record(path: &Path) -> Result<RunRecord> {
+    let text = std::fs::read(path).with_context(|| format!("could not read {}", path.display()))?;
+    serde_json::from_slice(&text).with_context(|| {
+        format!(
+            "{} is not a run record of this program (delete it to have the run redone)",
+            path.display()
+        )
+    })
+}
+
+/// True for the leftovers of an interrupted write.
+pub fn is_temporary(path: &Path) -> bool {
+    path.file_name()
+        .map(|n| n.to_string_lossy().ends_with(".tmp"))
+        .unwrap_or(false)
+}
+
+/// Run files that could not be read: (path, why).
+pub type Unreadable = Vec<(PathBuf, String)>;
+
+/// Every record in `<out>/runs` (temporary files skipped), with the files that could not be read.
+pub fn read_all(out: &Path) -> Result<(Vec<RunRecord>, Unreadable)> {
+    let dir = runs_dir(out);
+    let mut recs = Vec::new();
+    let mut bad = Vec::new();
+    if !dir.is_dir() {
+        return Ok((recs, bad));
+    }
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .with_context(|| format!("could not list {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().map(|e| e == "json").unwrap_or(false) && !is_temporary(p))
+        .collect();
+    paths.sort();
+    for p in paths {
+        match read_record(&p) {
+            Ok(r) => recs.push(r),
+            Err(e) => bad.push((p, format!("{e:#}"))),
+        }
+    }
+    Ok((recs, bad))
+}

@@ -1,0 +1,706 @@
+//! Running a sweep: every missing run, `jobs` at a time, each on one thread, each result written
+//! atomically to `<out>/runs/<id>.json`; failures (invalid configuration, non-finite numerics,
+//! panics) are recorded, never fatal.
+
+use crate::aggregate::{self, PointStats};
+use crate::record::{self, GrowthFit, RunRecord, Series, Status, RECORD_FORMAT};
+use crate::spec::{plain, Point, RunTask, SweepSpec};
+use anyhow::{anyhow, bail, Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use microcolony::measure::{Invasion, Sample};
+use microcolony::{Observer, Simulation, StopReason};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// How to run a sweep.
+#[derive(Clone, Debug)]
+pub struct SweepOptions {
+    /// Runs at once (each single-threaded). 0: one per core.
+    pub jobs: usize,
+    /// Show a progress bar on stderr.
+    pub progress: bool,
+    /// Redo runs recorded as failed (by default they count as finished).
+    pub retry_failed: bool,
+    /// Redo runs whose stored result came from a different configuration (by default that is an
+    /// error: the base, the defaults or the seed changed, and the folder would mix both).
+    pub rerun_changed: bool,
+    /// Aggregate and draw the figures at the end.
+    pub aggregate: bool,
+    pub figures: bool,
+}
+
+impl Default for SweepOptions {
+    fn default() -> Self {
+        Self {
+            jobs: 0,
+            progress: false,
+            retry_failed: false,
+            rerun_changed: false,
+            aggregate: true,
+            figures: true,
+        }
+    }
+}
+
+/// What a call of [`run_sweep`] did.
+#[derive(Clone, Debug)]
+pub struct SweepSummary {
+    pub name: String,
+    pub out: PathBuf,
+    /// Runs of the sweep.
+    pub total: usize,
+    /// Runs already finished before this call (skipped).
+    pub skipped: usize,
+    /// Ids of the runs done by this call, in the order they finished.
+    pub ran: Vec<String>,
+    /// Of those, (id, message) of the failed ones.
+    pub failed: Vec<(String, String)>,
+    /// Leftover temporary files of an interrupted earlier call, removed.
+    pub stray_temporaries: usize,
+    pub wall_time_s: f64,
+    /// Aggregated statistics (empty when aggregation was switched off).
+    pub points: Vec<PointStats>,
+}
+
+/// Number of worker threads for `jobs` (0: available parallelism).
+pub fn effective_jobs(jobs: usize) -> usize {
+    if jobs > 0 {
+        jobs
+    } else {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    }
+}
+
+/// Runs every missing run of `spec` into `out` (resumable), aggregates, draws the figures.
+pub fn run_sweep(
+    spec: &SweepSpec,
+    out: &Path,
+    jobs: usize,
+    progress: bool,
+) -> Result<SweepSummary> {
+    run_sweep_with(
+        spec,
+        out,
+        &SweepOptions {
+            jobs,
+            progress,
+            ..SweepOptions::default()
+        },
+    )
+}
+
+/// [`run_sweep`] with all options.
+pub fn run_sweep_with(spec: &SweepSpec, out: &Path, opts: &SweepOptions) -> Result<SweepSummary> {
+    run_sweep_using(spec, out, opts, &|task, point, name| {
+        run_one(task, point, name)
+    })
+}
+
+/// The runner with a replaceable executor (tests force panics through it).
+pub(crate) fn run_sweep_using(
+    spec: &SweepSpec,
+    out: &Path,
+    opts: &SweepOptions,
+    exec: &(dyn Fn(&RunTask, &Point, &str) -> RunRecord + Sync),
+) -> Result<SweepSummary> {
+    let start = Instant::now();
+    spec.check()?;
+    let runs = record::runs_dir(out);
+    std::fs::create_dir_all(&runs).with_context(|| {
+        format!(
+            "could not create the output folder {}; choose another with --out",
+            runs.display()
+        )
+    })?;
+    let _lock = Lock::take(out)?;
+    record::write_atomic(&out.join("sweep.toml"), spec.to_toml_string().as_bytes())?;
+    let stray = remove_temporaries(&runs)?;
+
+    let points = spec.points();
+    let tasks = spec.tasks();
+    let mut pending: Vec<&RunTask> = Vec::new();
+    let mut changed: Vec<&str> = Vec::new();
+    let mut skipped = 0;
+    for t in &tasks {
+        let path = record::record_path(out, &t.id);
+        if !path.exists() {
+            pending.push(t);
+            continue;
+        }
+        match record::read_record(&path) {
+            Ok(rec) if rec.config_fingerprint != t.fingerprint => {
+                if opts.rerun_changed {
+                    pending.push(t);
+                } else {
+                    changed.push(&t.id);
+                }
+            }
+            Ok(rec) if rec.status == Status::Failed && opts.retry_failed => pending.push(t),
+            Ok(_) => skipped += 1,
+            Err(e) => {
+                eprintln!("warning: {e:#}; running it again");
+                pending.push(t);
+            }
+        }
+    }
+    if !changed.is_empty() {
+        bail!(
+            "{} stored result(s) in {} were made with a different configuration than this sweep now gives (e.g. {}): the [base], the program's defaults or the sweep seed changed. Use a new --out folder, or pass --rerun-changed to redo them",
+            changed.len(),
+            runs.display(),
+            changed[0]
+        );
+    }
+    // Replicate-major order: an interrupted sweep has covered every point a few times.
+    pending.sort_by_key(|t| (t.replicate, t.point));
+
+    let jobs = effective_jobs(opts.jobs).min(pending.len().max(1));
+    if opts.progress && skipped > 0 {
+        eprintln!(
+            "{}: {skipped} of {} runs already done in {}, {} to run on {jobs} job(s)",
+            spec.name,
+            tasks.len(),
+            out.display(),
+            pending.len()
+        );
+    }
+    let bar = if opts.progress && !pending.is_empty() {
+        let b =
+            ProgressBar::with_draw_target(Some(pending.len() as u64), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template(
+                "{prefix} [{bar:30}] {pos}/{len} runs, {msg}, {elapsed_precise} elapsed, ETA {eta}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        b.set_prefix(spec.name.clone());
+        b.set_message("0 failed");
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+
+    let next = AtomicUsize::new(0);
+    let ran: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let failed: Mutex<Vec<(String, String)>> = Mutex::new(Vec::new());
+    let fatal: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| {
+                let pool = match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
+                    Ok(p) => p,
+                    Err(e) => {
+                        *fatal.lock().unwrap() = Some(anyhow!("could not start a worker: {e}"));
+                        return;
+                    }
+                };
+                loop {
+                    if fatal.lock().unwrap().is_some() {
+                        return;
+                    }
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(task) = pending.get(i) else {
+                        return;
+                    };
+                    let point = &points[task.point];
+                    let t0 = Instant::now();
+                    let rec = match catch_unwind(AssertUnwindSafe(|| {
+                        pool.install(|| exec(task, point, &spec.name))
+                    })) {
+                        Ok(r) => r,
+                        Err(payload) => {
+                            let msg = panic_message(&payload);
+                            let mut r = failed_record(
+                                task,
+                                point,
+                                &spec.name,
+                                format!("the simulation panicked: {msg}"),
+                            );
+                            r.wall_time_s = t0.elapsed().as_secs_f64();
+                            r
+                        }
+                    };
+                    if let Err(e) = record::write_record(out, &rec) {
+                        *fatal.lock().unwrap() = Some(e);
+                        return;
+                    }
+                    if rec.status == Status::Failed {
+                        let mut f = failed.lock().unwrap();
+                        f.push((rec.id.clone(), rec.message.clone().unwrap_or_default()));
+                        bar.set_message(format!("{} failed", f.len()));
+                    }
+                    ran.lock().unwrap().push(rec.id.clone());
+                    bar.inc(1);
+                }
+            });
+        }
+    });
+    bar.finish();
+    if let Some(e) = fatal.into_inner().unwrap() {
+        return Err(e.context("the sweep stopped; rerun the same command to continue"));
+    }
+    let points_stats = if opts.aggregate {
+        let stats = aggregate::aggregate(out)?;
+        if opts.figures {
+            if let Err(e) = crate::figures::draw_all(out) {
+                eprintln!("warning: the figures could not be drawn: {e:#}");
+            }
+        }
+        stats
+    } else {
+        Vec::new()
+    };
+    Ok(SweepSummary {
+        name: spec.name.clone(),
+        out: out.to_path_buf(),
+        total: tasks.len(),
+        skipped,
+        ran: ran.into_inner().unwrap(),
+        failed: failed.into_inner().unwrap(),
+        stray_temporaries: stray,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        points: points_stats,
+    })
+}
+
+fn panic_message(payload: &Box<dyn std::any::Any + Send>) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "(no message)".to_string()
+    }
+}
+
+/// Removes `*.tmp` files left by an interrupted write.
+fn remove_temporaries(runs: &Path) -> Result<usize> {
+    let mut n = 0;
+    for e in
+        std::fs::read_dir(runs).with_context(|| format!("could not list {}", runs.display()))?
+    {
+        let p = e?.path();
+        if record::is_temporary(&p) {
+            std::fs::remove_file(&p)
+                .with_context(|| format!("could not remove the stale file {}", p.display()))?;
+            n += 1;
+        }
+    }
+    Ok(n)
+}
+
+/// `<out>/.lock`: one sweep process per folder.
+struct Lock(PathBuf);
+
+impl Lock {
+    fn take(out: &Path) -> Result<Lock> {
+        let path = out.join(".lock");
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    use std::io::Write;
+                    let _ = write!(f, "{}", std::process::id());
+                    return Ok(Lock(path));
+                }
+                Err(_) => {
+                    let pid = std::fs::read_to_string(&path).unwrap_or_default();
+                    let pid = pid.trim();
+                    let alive = !pid.is_empty()
+                        && pid != std::process::id().to_string()
+                        && Path::new("/proc").join(pid).exists();
+                    if alive {
+                        bail!(
+                            "another sweep (process {pid}) is writing to {}; wait for it to finish, or use another --out folder",
+                            out.display()
+                        );
+                    }
+                    if pid == std::process::id().to_string() {
+                        bail!(
+                            "{} is already in use by this process (two sweeps into one folder at once); use separate folders",
+                            out.display()
+                        );
+                    }
+                    // Stale lock of a killed process.
+                    let _ = std::fs::remove_file(&path);
+                }
+            }
+        }
+        bail!(
+            "could not lock {}; remove {} if no sweep is running",
+            out.display(),
+            path.display()
+        )
+    }
+}
+
+impl Drop for Lock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+/// Collects the (time, cells, area) series.
+#[derive(Default)]
+struct Collector {
+    series: Series,
+}
+
+impl Observer for Collector {
+    fn on_sample(&mut self, _sim: &Simulation, s: &Sample) {
+        let t = &mut self.series;
+        if t.time_min.last().is_some_and(|&last| s.time_min <= last) {
+            return;
+        }
+        t.time_min.push(s.time_min);
+        t.cells.push(s.cells);
+        t.area_um2.push(s.area_um2);
+    }
+}
+
+fn params_text(point: &Point) -> Vec<(String, String)> {
+    point
+        .params
+        .iter()
+        .map(|(k, v)| (k.clone(), crate::spec::literal(v)))
+        .collect()
+}
+
+/// A record of a run that did not produce results (also the template of every record).
+pub fn failed_record(task: &RunTask, point: &Point, sweep: &str, message: String) -> RunRecord {
+    RunRecord {
+        format: RECORD_FORMAT,
+        id: task.id.clone(),
+        sweep: sweep.to_string(),
+        point_key: point.key.clone(),
+        params: params_text(point),
+        variant: point.variant.clone(),
+        replicate: task.replicate,
+        seed: task.seed,
+        config_fingerprint: task.fingerprint.clone(),
+        status: Status::Failed,
+        message: Some(message),
+        invaded: false,
+        stop_reason: None,
+        invasion: None,
+        t_inv_min: None,
+        cells_at_invasion: None,
+        area_at_invasion_um2: None,
+        d_inv: None,
+        density_per_um2: None,
+        mean_cell_area_um2: None,
+        distance_from_contact_um: None,
+        doubling_time_min: None,
+        fit: None,
+        fit_error: None,
+        final_time_min: None,
+        final_cells: None,
+        steps: 0,
+        wall_time_s: 0.0,
+        model_variant: task
+            .config
+            .as_ref()
+            .map(record::model_variant)
+            .unwrap_or_default(),
+        series: Series::default(),
+        config: task
+            .config
+            .as_ref()
+            .ok()
+            .and_then(|c| serde_json::to_value(c).ok()),
+    }
+}
+
+/// Least-squares line through (t, ln a): (slope, points).
+fn line_rate(t: &[f64], a: &[f64]) -> Option<(f64, usize)> {
+    let pts: Vec<(f64, f64)> = t
+        .iter()
+        .zip(a)
+        .filter(|(t, a)| t.is_finite() && a.is_finite() && **a > 0.0)
+        .map(|(&t, &a)| (t, a.ln()))
+        .collect();
+    let n = pts.len();
+    if n < 3 {
+        return None;
+    }
+    let mt = pts.iter().map(|p| p.0).sum::<f64>() / n as f64;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n as f64;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum();
+    if sxx <= 0.0 {
+        return None;
+    }
+    Some((sxy / sxx, n))
+}
+
+/// Samples after invasion needed before the two-segment fit is used: the paper's fit finds the
+/// bend of ln(area) at invasion, so it needs the curve after it; a series that stops at invasion
+/// has no bend, and the fit then puts its crossover anywhere (doubling times of 10^9 min were seen).
+pub const MIN_POST_INVASION_SAMPLES: usize = 4;
+
+/// The doubling time of a series. With at least [`MIN_POST_INVASION_SAMPLES`] samples after the
+/// invasion: the paper's two-segment fit of ln(area) (microcolony-analysis), doubling time
+/// ln 2 / pre-invasion slope. Otherwise (the run stopped at invasion, or never invaded), or when
+/// that fit fails: a straight line through ln(area) up to the invasion (the whole series when
+/// there was none).
+pub fn fit_growth(
+    series: &Series,
+    t_inv: Option<f64>,
+    seed: u64,
+) -> (Option<GrowthFit>, Option<String>) {
+    let post = match t_inv {
+        Some(t) => series.time_min.iter().filter(|&&x| x > t).count(),
+        None => 0,
+    };
+    let two = if post >= MIN_POST_INVASION_SAMPLES {
+        microcolony_analysis::fit_series(&series.time_min, &series.area_um2, 0, seed)
+            .map_err(|e| e.to_string())
+    } else {
+        Err(format!(
+            "{post} sample(s) after invasion (the two-segment fit needs {MIN_POST_INVASION_SAMPLES}): straight-line fit up to invasion"
+        ))
+    };
+    let reason;
+    match two {
+        Ok(f) if f.doubling_time.is_finite() && f.doubling_time > 0.0 => {
+            return (
+                Some(GrowthFit {
+                    method: "two_segment".into(),
+                    doubling_time_min: f.doubling_time,
+                    pre_rate_per_min: f.pre_rate,
+                    crossover_min: Some(f.invasion_time),
+                    post_rate_per_min: Some(f.post_rate),
+                    ln_area_at_crossover: Some(f.ln_area_at_invasion),
+                    points: f.n_points,
+                    note: None,
+                }),
+                None,
+            )
+        }
+        Ok(f) => {
+            reason = Some(format!(
+                "the two-segment fit gave a non-positive growth rate ({:.3e} /min)",
+                f.pre_rate
+            ))
+        }
+        Err(e) => reason = Some(e),
+    }
+    let limit = t_inv.unwrap_or(f64::INFINITY);
+    let (t, a): (Vec<f64>, Vec<f64>) = series
+        .time_min
+        .iter()
+        .zip(&series.area_um2)
+        .filter(|(t, _)| **t <= limit)
+        .map(|(t, a)| (*t, *a))
+        .unzip();
+    match line_rate(&t, &a) {
+        Some((rate, n)) if rate > 0.0 => (
+            Some(GrowthFit {
+                method: "single_line".into(),
+                doubling_time_min: std::f64::consts::LN_2 / rate,
+                pre_rate_per_min: rate,
+                crossover_min: None,
+                post_rate_per_min: None,
+                ln_area_at_crossover: None,
+                points: n,
+                note: reason,
+            }),
+            None,
+        ),
+        _ => (
+            None,
+            Some(format!(
+                "{}; too few growing samples for a straight-line fit either",
+                reason.unwrap_or_default()
+            )),
+        ),
+    }
+}
+
+/// Runs one simulation (on the calling thread's rayon pool) and builds its record.
+pub fn run_one(task: &RunTask, point: &Point, sweep: &str) -> RunRecord {
+    let t0 = Instant::now();
+    let config = match &task.config {
+        Ok(c) => c.clone(),
+        Err(e) => {
+            return failed_record(
+                task,
+                point,
+                sweep,
+                format!("invalid configuration for this point: {e}"),
+            )
+        }
+    };
+    let mut sim = match Simulation::new(config) {
+        Ok(s) => s,
+        Err(e) => {
+            let mut r = failed_record(
+                task,
+                point,
+                sweep,
+                format!("invalid configuration for this point: {e}"),
+            );
+            r.wall_time_s = t0.elapsed().as_secs_f64();
+            return r;
+        }
+    };
+    let mut obs = Collector::default();
+    let outcome = sim.run(&mut obs);
+    let series = obs.series;
+    let mut rec = failed_record(task, point, sweep, String::new());
+    rec.status = Status::Ok;
+    rec.message = None;
+    rec.stop_reason = Some(record::name(&outcome.stop));
+    rec.steps = outcome.steps;
+    rec.final_time_min = Some(sim.minutes());
+    rec.final_cells = Some(sim.state.cells());
+    let inv: Option<Invasion> = outcome.invasion.clone();
+    if let Some(i) = &inv {
+        rec.invaded = true;
+        rec.t_inv_min = Some(i.t_inv_min);
+        rec.cells_at_invasion = Some(i.cells);
+        rec.area_at_invasion_um2 = Some(i.area_um2);
+        rec.d_inv = Some(i.d_inv);
+        rec.density_per_um2 = Some(i.density_per_um2);
+        rec.mean_cell_area_um2 = Some(i.mean_cell_area_um2);
+        rec.distance_from_contact_um = i.distance_from_contact_um;
+    }
+    rec.invasion = inv;
+    if outcome.stop == StopReason::NonFinite {
+        rec.status = Status::Failed;
+        rec.message = Some(format!(
+            "the numerics became non-finite at t = {:.2} min with {} cells (step {}); reduce dynamics.dt or raise cell.sphere_mass for this point",
+            sim.minutes(),
+            sim.state.cells(),
+            outcome.steps
+        ));
+    } else {
+        let (fit, err) = fit_growth(&series, rec.t_inv_min, task.seed);
+        rec.doubling_time_min = fit.as_ref().map(|f| f.doubling_time_min);
+        rec.fit = fit;
+        rec.fit_error = err;
+    }
+    rec.series = series;
+    rec.wall_time_s = t0.elapsed().as_secs_f64();
+    rec
+}
+
+/// A short description of a point for messages: `C_a=1.5, alpha=1.0`.
+pub fn describe_point(point: &Point) -> String {
+    if point.params.is_empty() {
+        return "base".into();
+    }
+    point
+        .params
+        .iter()
+        .map(|(k, v)| format!("{k}={}", plain(v)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use toml::Value;
+
+    #[test]
+    fn a_panicking_run_is_recorded_and_the_sweep_goes_on() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("p");
+        let mut base = microcolony::Config::default();
+        base.run.max_minutes = 5.0;
+        let spec = SweepSpec::new(
+            "p",
+            base,
+            vec![(
+                "agarose.concentration".into(),
+                vec![Value::Float(1.5), Value::Float(2.0)],
+            )],
+            2,
+            1,
+        );
+        let exec = |task: &RunTask, point: &Point, name: &str| {
+            if task.point == 1 && task.replicate == 0 {
+                panic!("forced failure for the test");
+            }
+            run_one(task, point, name)
+        };
+        let s = run_sweep_using(
+            &spec,
+            &out,
+            &SweepOptions {
+                jobs: 2,
+                ..SweepOptions::default()
+            },
+            &exec,
+        )
+        .unwrap();
+        assert_eq!(s.ran.len(), 4);
+        assert_eq!(s.failed.len(), 1);
+        assert!(
+            s.failed[0].1.contains("panicked: forced failure"),
+            "{:?}",
+            s.failed
+        );
+        let id = &s.failed[0].0;
+        let rec = record::read_record(&record::record_path(&out, id)).unwrap();
+        assert_eq!(rec.status, Status::Failed);
+        assert_eq!(rec.replicate, 0);
+        let p = &s.points[1];
+        assert_eq!(p.failed, 1);
+        assert_eq!(p.ok, 1);
+        assert_eq!(s.points[0].failed, 0);
+        let csv = std::fs::read_to_string(out.join("points.csv")).unwrap();
+        assert!(
+            csv.lines()
+                .any(|l| l.starts_with("2.0,invaded_fraction,") && l.ends_with(",1,0")),
+            "{csv}"
+        );
+    }
+
+    #[test]
+    fn growth_fit_uses_the_two_segment_fit_only_with_data_after_invasion() {
+        // ln(area) rises at ln2/20 per minute, then at a quarter of that after t = 40.
+        let mut s = Series::default();
+        for i in 0..=60 {
+            let t = i as f64;
+            let la = if t <= 40.0 {
+                t * std::f64::consts::LN_2 / 20.0
+            } else {
+                40.0 * std::f64::consts::LN_2 / 20.0 + (t - 40.0) * std::f64::consts::LN_2 / 80.0
+            };
+            s.time_min.push(t);
+            s.cells.push(1);
+            s.area_um2.push(5.0 * la.exp());
+        }
+        let (fit, err) = fit_growth(&s, Some(40.0), 1);
+        let fit = fit.unwrap();
+        assert!(err.is_none());
+        assert_eq!(fit.method, "two_segment");
+        assert!((fit.doubling_time_min - 20.0).abs() < 0.1, "{fit:?}");
+        assert!((fit.crossover_min.unwrap() - 40.0).abs() < 0.5);
+        // Stopped at invasion: a straight line up to it.
+        let (fit, _) = fit_growth(&s, Some(58.0), 1);
+        let fit = fit.unwrap();
+        assert_eq!(fit.method, "single_line");
+        assert!(fit.note.is_some());
+        let (fit, _) = fit_growth(&s, None, 1);
+        assert_eq!(fit.unwrap().method, "single_line");
+        let short = Series {
+            time_min: vec![0.0, 1.0],
+            cells: vec![1, 1],
+            area_um2: vec![1.0, 1.1],
+        };
+        let (fit, err) = fit_growth(&short, None, 1);
+        assert!(fit.is_none() && err.is_some());
+    }
+}

@@ -1,0 +1,562 @@
+//! Sweeps end to end: resuming after an interruption, failures kept, aggregation against hand
+//! computation, stable seeds, built-in sets.
+
+use microcolony::Config;
+use microcolony_sweep::record::{self, RunRecord, Status};
+use microcolony_sweep::{
+    aggregate, builtin, failed_record, run_sweep, run_sweep_with, SweepOptions, SweepSpec,
+    BUILTIN_NAMES,
+};
+use std::collections::BTreeSet;
+use std::path::Path;
+use toml::Value;
+
+fn tiny_base() -> Config {
+    let mut c = Config::default();
+    c.run.max_minutes = 30.0;
+    c.run.max_cells = 8;
+    c
+}
+
+fn tiny_spec() -> SweepSpec {
+    SweepSpec::new(
+        "tiny",
+        tiny_base(),
+        vec![(
+            "agarose.concentration".into(),
+            vec![Value::Float(1.5), Value::Float(3.0)],
+        )],
+        2,
+        7,
+    )
+}
+
+fn ids_in(out: &Path) -> BTreeSet<String> {
+    std::fs::read_dir(out.join("runs"))
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            let name = p.file_name()?.to_string_lossy().to_string();
+            name.strip_suffix(".json")
+                .filter(|_| !name.starts_with('.'))
+                .map(String::from)
+        })
+        .collect()
+}
+
+/// (params..., measure) -> row of points.csv as a map.
+fn points_csv(out: &Path) -> Vec<std::collections::HashMap<String, String>> {
+    let mut r = csv::Reader::from_path(out.join("points.csv")).unwrap();
+    let headers = r.headers().unwrap().clone();
+    r.records()
+        .map(|row| {
+            let row = row.unwrap();
+            headers
+                .iter()
+                .zip(row.iter())
+                .map(|(h, v)| (h.to_string(), v.to_string()))
+                .collect()
+        })
+        .collect()
+}
+
+fn row<'a>(
+    rows: &'a [std::collections::HashMap<String, String>],
+    key: &str,
+    value: &str,
+    measure: &str,
+) -> &'a std::collections::HashMap<String, String> {
+    rows.iter()
+        .find(|r| r[key] == value && r["measure"] == measure)
+        .unwrap_or_else(|| panic!("no row {key}={value} {measure}"))
+}
+
+#[test]
+fn interrupted_sweep_resumes_with_exactly_the_missing_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tiny");
+    let spec = tiny_spec();
+    let first = run_sweep(&spec, &out, 2, false).unwrap();
+    assert_eq!(first.total, 4);
+    assert_eq!(first.ran.len(), 4);
+    assert_eq!(first.skipped, 0);
+    let all: BTreeSet<String> = spec.tasks().iter().map(|t| t.id.clone()).collect();
+    assert_eq!(ids_in(&out), all);
+    for id in &all {
+        let rec = record::read_record(&record::record_path(&out, id)).unwrap();
+        assert_eq!(rec.status, Status::Ok, "{id}: {:?}", rec.message);
+        assert!(!rec.series.time_min.is_empty());
+        assert_eq!(rec.series.time_min.len(), rec.series.area_um2.len());
+        assert_eq!(rec.params[0].0, "agarose.concentration");
+        assert!(rec.config.is_some());
+    }
+    assert!(out.join("points.csv").exists());
+    assert!(out.join("figures/tiny-measures.png").exists());
+    assert!(out.join("figures/tiny-measures.svg").exists());
+
+    // Interrupt: one result lost, and a killed writer's temporary file left behind.
+    let lost = spec.tasks()[1].id.clone();
+    std::fs::remove_file(record::record_path(&out, &lost)).unwrap();
+    let stray = out.join("runs").join(format!(".{lost}.json.99999.tmp"));
+    std::fs::write(&stray, b"{\"half\": ").unwrap();
+    let kept = record::read_record(&record::record_path(&out, &spec.tasks()[0].id)).unwrap();
+
+    let second = run_sweep(&spec, &out, 2, false).unwrap();
+    assert_eq!(second.ran, vec![lost.clone()]);
+    assert_eq!(second.skipped, 3);
+    assert_eq!(second.stray_temporaries, 1);
+    assert!(!stray.exists());
+    assert_eq!(ids_in(&out), all);
+    // Untouched results are not rewritten.
+    let again = record::read_record(&record::record_path(&out, &spec.tasks()[0].id)).unwrap();
+    assert_eq!(again, kept);
+
+    // Nothing left to do.
+    let third = run_sweep(&spec, &out, 1, false).unwrap();
+    assert!(third.ran.is_empty());
+    assert_eq!(third.skipped, 4);
+
+    // Reruns are reproducible: the redone run equals what a fresh folder gives.
+    let other = dir.path().join("fresh");
+    run_sweep(&spec, &other, 1, false).unwrap();
+    let a = record::read_record(&record::record_path(&out, &lost)).unwrap();
+    let b = record::read_record(&record::record_path(&other, &lost)).unwrap();
+    assert_eq!(a.invasion, b.invasion);
+    assert_eq!(a.series, b.series);
+    assert_eq!(a.seed, b.seed);
+}
+
+#[test]
+fn a_changed_base_is_not_mixed_with_old_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    let mut spec = tiny_spec();
+    spec.replicates = 1;
+    spec.axes[0].1.truncate(1);
+    run_sweep(&spec, &out, 1, false).unwrap();
+    let mut changed = spec.clone();
+    changed.base.run.max_minutes = 20.0;
+    let e = run_sweep(&changed, &out, 1, false).unwrap_err().to_string();
+    assert!(
+        e.contains("different configuration") && e.contains("--rerun-changed"),
+        "{e}"
+    );
+    let redo = run_sweep_with(
+        &changed,
+        &out,
+        &SweepOptions {
+            jobs: 1,
+            rerun_changed: true,
+            ..SweepOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(redo.ran.len(), 1);
+}
+
+#[test]
+fn failed_points_are_recorded_not_lost() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bad");
+    let spec = SweepSpec::new(
+        "bad",
+        tiny_base(),
+        vec![(
+            "surface_friction.alpha".into(),
+            vec![Value::Float(1.0), Value::Float(1.5)],
+        )],
+        2,
+        1,
+    );
+    let s = run_sweep(&spec, &out, 2, false).unwrap();
+    assert_eq!(s.ran.len(), 4);
+    assert_eq!(s.failed.len(), 2);
+    for (id, msg) in &s.failed {
+        assert!(id.starts_with("alpha1.5"), "{id}");
+        assert!(msg.contains("surface_friction.alpha"), "{msg}");
+        let rec = record::read_record(&record::record_path(&out, id)).unwrap();
+        assert_eq!(rec.status, Status::Failed);
+        assert!(rec.message.unwrap().contains("(0, 1]"));
+        assert!(!rec.invaded);
+    }
+    let rows = points_csv(&out);
+    let bad = row(&rows, "surface_friction.alpha", "1.5", "d_inv");
+    assert_eq!(bad["failed"], "2");
+    assert_eq!(bad["n"], "0");
+    assert_eq!(bad["mean"], "");
+    let good = row(&rows, "surface_friction.alpha", "1.0", "invaded_fraction");
+    assert_eq!(good["failed"], "0");
+    assert_eq!(good["n"], "2");
+    // Failed runs count as done; --retry-failed redoes them.
+    assert!(run_sweep(&spec, &out, 2, false).unwrap().ran.is_empty());
+    let retry = run_sweep_with(
+        &spec,
+        &out,
+        &SweepOptions {
+            jobs: 2,
+            retry_failed: true,
+            figures: false,
+            ..SweepOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(retry.ran.len(), 2);
+}
+
+fn fabricate(
+    spec: &SweepSpec,
+    point: usize,
+    replicate: usize,
+    f: impl FnOnce(&mut RunRecord),
+) -> RunRecord {
+    let points = spec.points();
+    let task = spec
+        .tasks()
+        .into_iter()
+        .find(|t| t.point == point && t.replicate == replicate)
+        .unwrap();
+    let mut r = failed_record(&task, &points[point], &spec.name, String::new());
+    r.status = Status::Ok;
+    r.message = None;
+    f(&mut r);
+    r
+}
+
+fn invaded(r: &mut RunRecord, area: f64, d: f64, cells: usize, t: f64, dt: f64) {
+    r.invaded = true;
+    r.area_at_invasion_um2 = Some(area);
+    r.d_inv = Some(d);
+    r.cells_at_invasion = Some(cells);
+    r.density_per_um2 = Some(cells as f64 / area);
+    r.t_inv_min = Some(t);
+    r.mean_cell_area_um2 = Some(4.0);
+    r.doubling_time_min = Some(dt);
+}
+
+fn close(a: &str, b: f64) {
+    let a: f64 = a
+        .parse()
+        .unwrap_or_else(|_| panic!("`{a}` is not a number"));
+    assert!((a - b).abs() < 1e-9 * b.abs().max(1.0), "{a} != {b}");
+}
+
+#[test]
+fn aggregation_matches_hand_computation() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fab");
+    std::fs::create_dir_all(out.join("runs")).unwrap();
+    let spec = SweepSpec::new(
+        "fab",
+        Config::default(),
+        vec![(
+            "agarose.concentration".into(),
+            vec![Value::Float(1.5), Value::Float(2.0)],
+        )],
+        4,
+        3,
+    );
+    std::fs::write(out.join("sweep.toml"), spec.to_toml_string()).unwrap();
+    let recs = vec![
+        // Point 1.5: two invaded (areas 100, 130), one failed, replicate 3 missing.
+        fabricate(&spec, 0, 0, |r| invaded(r, 100.0, 0.2, 20, 100.0, 20.0)),
+        fabricate(&spec, 0, 1, |r| invaded(r, 130.0, 0.4, 26, 110.0, 22.0)),
+        fabricate(&spec, 0, 2, |r| {
+            r.status = Status::Failed;
+            r.message = Some("boom".into());
+        }),
+        // Point 2.0: two invaded, one not invaded (its doubling time counts), replicate 3 missing.
+        fabricate(&spec, 1, 0, |r| invaded(r, 50.0, 0.1, 10, 80.0, 20.0)),
+        fabricate(&spec, 1, 1, |r| invaded(r, 70.0, 0.3, 14, 90.0, 22.0)),
+        fabricate(&spec, 1, 2, |r| {
+            r.invaded = false;
+            r.doubling_time_min = Some(27.0);
+        }),
+    ];
+    for r in &recs {
+        record::write_record(&out, r).unwrap();
+    }
+    let stats = aggregate(&out).unwrap();
+    assert_eq!(stats.len(), 2);
+    assert_eq!(stats[0].failed, 1);
+    assert_eq!(stats[0].missing, 1);
+    assert_eq!(stats[1].missing, 1);
+    let rows = points_csv(&out);
+    // Area at 1.5: values 100, 130 → mean 115, sd √450 = 21.2132, sem 15.
+    let a = row(
+        &rows,
+        "agarose.concentration",
+        "1.5",
+        "area_at_invasion_um2",
+    );
+    close(&a["mean"], 115.0);
+    close(&a["sd"], 450f64.sqrt());
+    close(&a["sem"], 15.0);
+    assert_eq!(a["n"], "2");
+    assert_eq!(a["failed"], "1");
+    assert_eq!(a["missing"], "1");
+    // d_inv at 2.0: 0.1, 0.3 (the run without invasion does not count).
+    let d = row(&rows, "agarose.concentration", "2.0", "d_inv");
+    close(&d["mean"], 0.2);
+    close(&d["sem"], 0.1);
+    assert_eq!(d["n"], "2");
+    // Doubling time at 2.0 counts all three successful runs: 20, 22, 27 → mean 23, sd √13.
+    let t = row(&rows, "agarose.concentration", "2.0", "doubling_time_min");
+    close(&t["mean"], 23.0);
+    close(&t["sd"], 13f64.sqrt());
+    close(&t["sem"], (13f64 / 3.0).sqrt());
+    assert_eq!(t["n"], "3");
+    // Invaded fraction 2/3 over the three successful runs.
+    let f = row(&rows, "agarose.concentration", "2.0", "invaded_fraction");
+    close(&f["mean"], 2.0 / 3.0);
+    close(&f["sd"], (1f64 / 3.0).sqrt());
+    assert_eq!(f["n"], "3");
+    // Cells at 1.5: 20, 26 → 23 ± 3.
+    let c = row(&rows, "agarose.concentration", "1.5", "cells_at_invasion");
+    close(&c["mean"], 23.0);
+    close(&c["sem"], 3.0);
+    // The figures draw from fabricated data too.
+    microcolony_sweep::figures::draw_all(&out).unwrap();
+    assert!(
+        out.join("figures/fab-measures.png")
+            .metadata()
+            .unwrap()
+            .len()
+            > 1000
+    );
+}
+
+#[test]
+fn adding_points_or_replicates_keeps_ids_and_seeds() {
+    let small = SweepSpec::new(
+        "s",
+        Config::default(),
+        vec![
+            (
+                "agarose.concentration".into(),
+                vec![Value::Float(1.5), Value::Float(2.0)],
+            ),
+            ("surface_friction.alpha".into(), vec![Value::Float(1.0)]),
+        ],
+        2,
+        11,
+    );
+    let mut big = small.clone();
+    big.axes[0].1 = vec![Value::Float(2.5), Value::Float(2.0), Value::Float(1.5)];
+    big.axes[1].1.push(Value::Float(0.4));
+    big.replicates = 5;
+    let bigs: Vec<_> = big.tasks();
+    assert_eq!(bigs.len(), 3 * 2 * 5);
+    for t in small.tasks() {
+        let u = bigs
+            .iter()
+            .find(|u| u.id == t.id)
+            .unwrap_or_else(|| panic!("{} disappeared", t.id));
+        assert_eq!(u.seed, t.seed);
+        assert_eq!(u.replicate, t.replicate);
+        assert_eq!(u.fingerprint, t.fingerprint);
+    }
+    // A different sweep seed changes every seed.
+    let mut reseeded = small.clone();
+    reseeded.seed = 12;
+    for (a, b) in small.tasks().iter().zip(reseeded.tasks()) {
+        assert_ne!(a.seed, b.seed);
+    }
+    // Pinned: the hash must not change between program or Rust versions.
+    assert_eq!(
+        microcolony_sweep::hash::run_seed(1, "agarose.concentration=1.5", 0),
+        PINNED_SEED
+    );
+}
+
+const PINNED_SEED: u64 = 1_869_920_426_321_903_969;
+
+#[test]
+fn builtin_sets_parse_validate_and_print_round_trip() {
+    for name in BUILTIN_NAMES {
+        let spec = builtin(name).unwrap();
+        spec.check().unwrap();
+        for t in spec.tasks() {
+            let c = t
+                .config
+                .unwrap_or_else(|e| panic!("{name}: point of {} invalid: {e}", t.id));
+            c.validate()
+                .unwrap_or_else(|e| panic!("{name}: {} does not validate: {e}", t.id));
+        }
+        let text = spec.to_toml_string();
+        let back = SweepSpec::from_toml_str(&text)
+            .unwrap_or_else(|e| panic!("{name}: printed file does not parse: {e:#}\n{text}"));
+        assert_eq!(back, spec, "{name}: round trip\n{text}");
+        let ids: Vec<_> = spec.tasks().into_iter().map(|t| t.id).collect();
+        let ids_back: Vec<_> = back.tasks().into_iter().map(|t| t.id).collect();
+        assert_eq!(ids, ids_back);
+    }
+    let fig3 = builtin("fig3").unwrap();
+    assert_eq!(fig3.replicates, 50);
+    assert_eq!(fig3.points().len(), 2);
+    let fig4 = builtin("fig4").unwrap();
+    assert_eq!(fig4.points().len(), 12);
+    assert!(builtin("fig9").unwrap_err().to_string().contains("fig4"));
+}
+
+#[test]
+fn quick_plan_is_small_and_valid() {
+    let opts = microcolony_sweep::reproduce::ReproduceOptions {
+        replicates: None,
+        quick: true,
+        out: "unused".into(),
+        jobs: 1,
+        set: vec!["surface_friction.scheme=explicit".into()],
+        only: vec![],
+        progress: false,
+        retry_failed: false,
+        rerun_changed: false,
+    };
+    let plan = microcolony_sweep::reproduce::plan(&opts).unwrap();
+    assert_eq!(plan.len(), 5);
+    let runs: usize = plan.iter().map(|s| s.run_count()).sum();
+    assert!(runs <= 120, "{runs} runs");
+    for s in &plan {
+        assert!(s.base.run.max_cells <= 300);
+        assert!(s.base.run.max_minutes <= 200.0);
+        for t in s.tasks() {
+            let c = t.config.unwrap();
+            // --set reaches every set, except where a set pins the key itself (Stokes rows).
+            if !t.id.contains("sfstokes") {
+                assert_eq!(
+                    record::name(&c.surface_friction.scheme),
+                    "explicit",
+                    "{}",
+                    t.id
+                );
+            }
+        }
+    }
+    let mut bad = opts.clone();
+    bad.only = vec!["fig7".into()];
+    assert!(microcolony_sweep::reproduce::plan(&bad)
+        .unwrap_err()
+        .to_string()
+        .contains("fig4"));
+}
+
+#[test]
+fn paper_figures_are_drawn_for_fig3_and_fig2() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut fig3 = builtin("fig3").unwrap();
+    fig3.replicates = 2;
+    fig3.base.run.max_minutes = 60.0;
+    fig3.base.run.max_cells = 16;
+    let out3 = dir.path().join("fig3");
+    let s = run_sweep(&fig3, &out3, 2, false).unwrap();
+    assert!(s.failed.is_empty(), "{:?}", s.failed);
+    assert!(out3.join("figures/fig3.png").exists());
+    assert!(out3.join("figures/fig3.svg").exists());
+    for t in fig3.tasks() {
+        let r = record::read_record(&record::record_path(&out3, &t.id)).unwrap();
+        if r.invaded {
+            assert!(r.distance_from_contact_um.is_some());
+        }
+    }
+    let rows = points_csv(&out3);
+    assert!(rows
+        .iter()
+        .any(|r| r["measure"] == "distance_from_contact_um"));
+
+    let mut fig2 = builtin("fig2").unwrap();
+    fig2.replicates = 1;
+    fig2.axes[0].1.truncate(2);
+    fig2.base.run.max_cells = 6;
+    fig2.base.run.max_minutes = 90.0;
+    let out2 = dir.path().join("fig2");
+    let s = run_sweep(&fig2, &out2, 2, false).unwrap();
+    assert!(s.failed.is_empty(), "{:?}", s.failed);
+    assert!(out2.join("figures/fig2.png").exists());
+    for t in fig2.tasks() {
+        let r = record::read_record(&record::record_path(&out2, &t.id)).unwrap();
+        // Continued past invasion: the series runs beyond t_inv.
+        if let Some(ti) = r.t_inv_min {
+            assert!(r.series.time_min.last().unwrap() > &ti);
+        }
+        assert!(r.doubling_time_min.is_some(), "{:?}", r.fit);
+    }
+}
+
+#[test]
+fn sweep_files_with_variants() {
+    let text = r#"
+name = "zip"
+replicates = 3
+seed = 5
+[base]
+run.max_minutes = 30
+[axes]
+"agarose.concentration" = [1.5, 2.5]
+[[variants]]
+label = "soft"
+"cell.youngs_modulus_kpa" = 375.0
+"surface_friction.k0" = 0.1
+[[variants]]
+label = "stiff"
+"cell.youngs_modulus_kpa" = 750.0
+"surface_friction.k0" = 0.1
+"dynamics.dt" = 3.814697265625e-6
+"#;
+    let spec = SweepSpec::from_toml_str(text).unwrap();
+    let pts = spec.points();
+    assert_eq!(pts.len(), 4);
+    assert_eq!(pts[0].variant.as_deref(), Some("soft"));
+    assert_eq!(pts[3].variant.as_deref(), Some("stiff"));
+    let c = pts[3].config.as_ref().unwrap();
+    assert_eq!(c.cell.youngs_modulus_kpa, 750.0);
+    assert_eq!(c.agarose.concentration, 2.5);
+    assert_eq!(c.surface_friction.k0, 0.1);
+    assert_eq!(c.run.max_minutes, 30.0);
+    c.validate().unwrap();
+    assert_eq!(spec.tasks().len(), 12);
+    assert_eq!(
+        SweepSpec::from_toml_str(&spec.to_toml_string()).unwrap(),
+        spec
+    );
+    // A key both zipped and an axis is refused with a sentence.
+    let bad = text.replace(
+        "\"surface_friction.k0\" = 0.1\n\"dynamics",
+        "\"agarose.concentration\" = 2.0\n\"dynamics",
+    );
+    let e = SweepSpec::from_toml_str(&bad).unwrap_err().to_string();
+    assert!(e.contains("both an axis"), "{e}");
+}
+
+#[test]
+fn cli_errors_tell_the_user_what_to_do() {
+    use microcolony_sweep::cli::load_spec;
+    let e = load_spec("no-such-file.toml", &[], None, None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("built-in") && e.contains("fig4"), "{e}");
+    let e = load_spec("fig4", &["seed=3".into()], None, None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--seed"), "{e}");
+    let e = load_spec("fig4", &["cell.nonsense=3".into()], None, None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("cell.nonsense"), "{e}");
+    let s = load_spec(
+        "FIGA1",
+        &["surface_friction.scheme=explicit".into()],
+        Some(3),
+        Some(9),
+    )
+    .unwrap();
+    assert_eq!(s.name, "figA1");
+    assert_eq!(s.replicates, 3);
+    assert_eq!(s.seed, 9);
+    let dir = tempfile::tempdir().unwrap();
+    let e = microcolony_sweep::run_aggregate_cmd(&microcolony_sweep::AggregateArgs {
+        out: dir.path().join("nothing"),
+        no_figures: true,
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("does not exist"), "{e}");
+}
