@@ -164,7 +164,7 @@ impl Observer for RunObserver {
                         radius: a,
                     })
                     .collect();
-                let mut o = opts.clone();
+                let mut o = *opts;
                 o.seed = opts.seed.wrapping_add(self.frames.len() as u64);
                 self.frames
                     .push((s.time_min, render_colony(&shapes, &o).frame));
