@@ -33,6 +33,8 @@ enum Command {
     Aggregate(microcolony_sweep::AggregateArgs),
     /// Run every experiment of the paper (MODEL.md M11) and write report/REPORT.md.
     Reproduce(microcolony_sweep::ReproduceArgs),
+    /// Fit free parameters (e.g. E_b, k0) to targets at one concentration: grid, then refinement.
+    Calibrate(microcolony_sweep::CalibrateArgs),
     /// The experimental side: colony area from bright-field frames, invasion time from the growth curve.
     #[command(subcommand)]
     Analyze(microcolony_analysis::AnalyzeCommand),
@@ -47,6 +49,7 @@ fn main() {
         Command::Sweep(args) => microcolony_sweep::run_sweep_cmd(&args),
         Command::Aggregate(args) => microcolony_sweep::run_aggregate_cmd(&args),
         Command::Reproduce(args) => microcolony_sweep::run_reproduce_cmd(&args),
+        Command::Calibrate(args) => microcolony_sweep::run_calibrate_cmd(&args),
         Command::Analyze(cmd) => microcolony_analysis::run(&cmd).map_err(anyhow::Error::from),
     };
     if let Err(e) = result {

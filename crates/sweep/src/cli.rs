@@ -248,3 +248,69 @@ pub fn run_reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
     println!("report: {}", report.display());
     Ok(())
 }
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct CalibrateArgs {
+    /// A quantity to match at the calibration concentration, MEASURE=VALUE with MEASURE one of
+    /// cells, density (cells/µm²), area (µm²), d_inv (repeatable), e.g. --target cells=250.
+    #[arg(long = "target", value_name = "MEASURE=VALUE", required = true)]
+    pub targets: Vec<String>,
+    /// A free parameter and its range, KEY=LO:HI (repeatable), e.g. --param surface_friction.k0=0.3:1.2.
+    #[arg(long = "param", value_name = "KEY=LO:HI", required = true)]
+    pub params: Vec<String>,
+    /// Agarose concentration of the calibration (%wt; the paper calibrated at 1.5 %).
+    #[arg(long, default_value_t = 1.5)]
+    pub agarose: f64,
+    /// Grid points per parameter in each stage.
+    #[arg(long, default_value_t = 4)]
+    pub grid: usize,
+    /// Seeds per point.
+    #[arg(long, default_value_t = 3)]
+    pub replicates: usize,
+    /// Rounds of local refinement around the best point.
+    #[arg(long, default_value_t = 1)]
+    pub refine: usize,
+    /// Change the base configuration, e.g. --set surface_friction.scheme=regularized (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Output folder.
+    #[arg(short, long, default_value = "calibration")]
+    pub out: PathBuf,
+    /// Runs at once, each on one thread (default: one per core).
+    #[arg(short, long)]
+    pub jobs: Option<usize>,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `microcolony calibrate`.
+pub fn run_calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
+    let mut base = microcolony::Config::default();
+    base.agarose.concentration = args.agarose;
+    for s in &args.set {
+        base = base.with_override(s).map_err(anyhow::Error::msg)?;
+    }
+    base.validate()?;
+    let targets = args.targets.iter().map(|t| crate::calibrate::parse_target(t)).collect::<Result<Vec<_>>>()?;
+    let params = args.params.iter().map(|p| crate::calibrate::parse_param(p)).collect::<Result<Vec<_>>>()?;
+    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let cal = crate::calibrate::calibrate(
+        &base,
+        &targets,
+        &params,
+        args.grid,
+        args.replicates,
+        args.refine,
+        &args.out,
+        jobs,
+        !args.quiet,
+    )?;
+    println!("calibration at C_a = {} % ({:.0} s):", args.agarose, cal.wall_time_s);
+    for (p, (b, lo, hi)) in cal.params.iter().zip(&cal.uncertainty) {
+        println!("  {:<40} {b:.4}   (compatible {lo:.4} – {hi:.4})", p.key);
+    }
+    println!("  objective J = {:.4} ± {:.4}", cal.best.objective, cal.best.objective_sd);
+    println!("wrote {}/calibration.md, calibration.json, landscape.png/.svg", args.out.display());
+    Ok(())
+}

@@ -27,6 +27,7 @@
 
 pub mod aggregate;
 pub mod builtin;
+pub mod calibrate;
 pub mod cli;
 pub mod figures;
 pub mod hash;
@@ -39,6 +40,7 @@ pub mod spec;
 pub use aggregate::{aggregate, MeasureStats, PointStats, ProfileStats};
 pub use builtin::{builtin, builtin_on, BUILTIN_NAMES};
 pub use cli::{
+    run_calibrate_cmd, CalibrateArgs,
     run_aggregate_cmd, run_reproduce_cmd, run_sweep_cmd, AggregateArgs, ReproduceArgs, SweepArgs,
 };
 pub use record::{RunRecord, Series, Status};
