@@ -128,7 +128,9 @@ impl State {
     pub fn projected_centreline(&self, c: usize) -> f64 {
         let r = self.range(c);
         (r.start..r.end - 1)
-            .map(|i| ((self.x[i + 1] - self.x[i]).powi(2) + (self.y[i + 1] - self.y[i]).powi(2)).sqrt())
+            .map(|i| {
+                ((self.x[i + 1] - self.x[i]).powi(2) + (self.y[i + 1] - self.y[i]).powi(2)).sqrt()
+            })
             .sum()
     }
 

@@ -64,35 +64,58 @@ pub struct Calibration {
 
 /// Parses `measure=value` (measures: cells, density, area, d_inv).
 pub fn parse_target(s: &str) -> Result<Target> {
-    let (m, v) = s.split_once('=').ok_or_else(|| anyhow!("--target expects MEASURE=VALUE, got `{s}`"))?;
+    let (m, v) = s
+        .split_once('=')
+        .ok_or_else(|| anyhow!("--target expects MEASURE=VALUE, got `{s}`"))?;
     let m = m.trim();
     if !["cells", "density", "area", "d_inv"].contains(&m) {
         bail!("--target {s}: the measure `{m}` is unknown; use cells, density (cells/µm²), area (µm²) or d_inv");
     }
-    let value: f64 = v.trim().parse().map_err(|_| anyhow!("--target {s}: `{v}` is not a number"))?;
+    let value: f64 = v
+        .trim()
+        .parse()
+        .map_err(|_| anyhow!("--target {s}: `{v}` is not a number"))?;
     if !(value > 0.0 && value.is_finite()) {
         bail!("--target {s}: the target must be a positive number");
     }
-    Ok(Target { measure: m.into(), value })
+    Ok(Target {
+        measure: m.into(),
+        value,
+    })
 }
 
 /// Parses `key=lo:hi`.
 pub fn parse_param(s: &str) -> Result<FreeParam> {
-    let (k, r) = s.split_once('=').ok_or_else(|| anyhow!("--param expects KEY=LO:HI, got `{s}`"))?;
-    let (lo, hi) = r.split_once(':').ok_or_else(|| anyhow!("--param {s}: give the range as LO:HI"))?;
-    let lo: f64 = lo.trim().parse().map_err(|_| anyhow!("--param {s}: `{lo}` is not a number"))?;
-    let hi: f64 = hi.trim().parse().map_err(|_| anyhow!("--param {s}: `{hi}` is not a number"))?;
-    if !(lo < hi) {
+    let (k, r) = s
+        .split_once('=')
+        .ok_or_else(|| anyhow!("--param expects KEY=LO:HI, got `{s}`"))?;
+    let (lo, hi) = r
+        .split_once(':')
+        .ok_or_else(|| anyhow!("--param {s}: give the range as LO:HI"))?;
+    let lo: f64 = lo
+        .trim()
+        .parse()
+        .map_err(|_| anyhow!("--param {s}: `{lo}` is not a number"))?;
+    let hi: f64 = hi
+        .trim()
+        .parse()
+        .map_err(|_| anyhow!("--param {s}: `{hi}` is not a number"))?;
+    if lo >= hi || lo.is_nan() || hi.is_nan() {
         bail!("--param {s}: the range must have LO < HI");
     }
-    Ok(FreeParam { key: k.trim().into(), lo, hi })
+    Ok(FreeParam {
+        key: k.trim().into(),
+        lo,
+        hi,
+    })
 }
 
 fn measure_of(r: &RunRecord, measure: &str) -> Option<f64> {
     match measure {
         "cells" => r.cells_at_invasion.map(|c| c as f64).or_else(|| {
             // Censored: stopped by the cell limit without invading.
-            (r.stop_reason.as_deref() == Some("max_cells")).then(|| r.final_cells.unwrap_or(0) as f64)
+            (r.stop_reason.as_deref() == Some("max_cells"))
+                .then(|| r.final_cells.unwrap_or(0) as f64)
         }),
         "density" => r.density_per_um2,
         "area" => r.area_at_invasion_um2,
@@ -114,7 +137,12 @@ fn grid_values(lo: f64, hi: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-fn evaluate(dir: &Path, stage: &str, params: &[FreeParam], targets: &[Target]) -> Result<Vec<Evaluated>> {
+fn evaluate(
+    dir: &Path,
+    stage: &str,
+    params: &[FreeParam],
+    targets: &[Target],
+) -> Result<Vec<Evaluated>> {
     let (records, _) = read_all(dir)?;
     let mut by_point: BTreeMap<String, Vec<RunRecord>> = BTreeMap::new();
     for r in records.into_iter().filter(|r| r.status == Status::Ok) {
@@ -124,19 +152,32 @@ fn evaluate(dir: &Path, stage: &str, params: &[FreeParam], targets: &[Target]) -
     for runs in by_point.values() {
         let values: Option<Vec<f64>> = params
             .iter()
-            .map(|p| runs[0].params.iter().find(|(k, _)| *k == p.key).and_then(|(_, v)| v.trim().parse().ok()))
+            .map(|p| {
+                runs[0]
+                    .params
+                    .iter()
+                    .find(|(k, _)| *k == p.key)
+                    .and_then(|(_, v)| v.trim().parse().ok())
+            })
             .collect();
         let Some(values) = values else { continue };
         let mut measured = Vec::new();
         let (mut j, mut var) = (0.0, 0.0);
         for t in targets {
-            let xs: Vec<f64> = runs.iter().filter_map(|r| measure_of(r, &t.measure)).collect();
+            let xs: Vec<f64> = runs
+                .iter()
+                .filter_map(|r| measure_of(r, &t.measure))
+                .collect();
             let n = xs.len();
             let (mean, sem) = if n == 0 {
                 (0.0, 0.0)
             } else {
                 let m = xs.iter().sum::<f64>() / n as f64;
-                let sd = if n > 1 { (xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt() } else { 0.0 };
+                let sd = if n > 1 {
+                    (xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+                } else {
+                    0.0
+                };
                 (m, sd / (n as f64).sqrt())
             };
             let r = (mean - t.value) / t.value;
@@ -158,11 +199,26 @@ fn evaluate(dir: &Path, stage: &str, params: &[FreeParam], targets: &[Target]) -
     Ok(out)
 }
 
-fn sweep_for(name: &str, base: &Config, params: &[FreeParam], ranges: &[(f64, f64)], grid: usize, replicates: usize) -> SweepSpec {
+fn sweep_for(
+    name: &str,
+    base: &Config,
+    params: &[FreeParam],
+    ranges: &[(f64, f64)],
+    grid: usize,
+    replicates: usize,
+) -> SweepSpec {
     let axes = params
         .iter()
         .zip(ranges)
-        .map(|(p, &(lo, hi))| (p.key.clone(), grid_values(lo, hi, grid).into_iter().map(toml::Value::Float).collect()))
+        .map(|(p, &(lo, hi))| {
+            (
+                p.key.clone(),
+                grid_values(lo, hi, grid)
+                    .into_iter()
+                    .map(toml::Value::Float)
+                    .collect(),
+            )
+        })
         .collect();
     SweepSpec::new(name, base.clone(), axes, replicates, 1)
 }
@@ -186,15 +242,28 @@ pub fn calibrate(
     }
     let started = std::time::Instant::now();
     for p in params {
-        base.with_override(&format!("{}={}", p.key, p.lo)).map_err(|e| anyhow!("--param {}: {e}", p.key))?;
+        base.with_override(&format!("{}={}", p.key, p.lo))
+            .map_err(|e| anyhow!("--param {}: {e}", p.key))?;
     }
     let mut ranges: Vec<(f64, f64)> = params.iter().map(|p| (p.lo, p.hi)).collect();
     let mut all = Vec::new();
     for stage in 0..=refine {
-        let name = if stage == 0 { "coarse".to_string() } else { format!("refine-{stage}") };
+        let name = if stage == 0 {
+            "coarse".to_string()
+        } else {
+            format!("refine-{stage}")
+        };
         let dir = out.join(&name);
-        let spec = sweep_for(&format!("calibrate-{name}"), base, params, &ranges, grid, replicates);
-        run_sweep(&spec, &dir, jobs, progress).with_context(|| format!("the {name} sweep failed"))?;
+        let spec = sweep_for(
+            &format!("calibrate-{name}"),
+            base,
+            params,
+            &ranges,
+            grid,
+            replicates,
+        );
+        run_sweep(&spec, &dir, jobs, progress)
+            .with_context(|| format!("the {name} sweep failed"))?;
         let ev = evaluate(&dir, &name, params, targets)?;
         all.extend(ev);
         let best = all
@@ -212,15 +281,22 @@ pub fn calibrate(
             })
             .collect();
     }
-    let best = all.iter().min_by(|a, b| a.objective.total_cmp(&b.objective)).cloned().expect("non-empty");
+    let best = all
+        .iter()
+        .min_by(|a, b| a.objective.total_cmp(&b.objective))
+        .cloned()
+        .expect("non-empty");
     let uncertainty = params
         .iter()
         .enumerate()
         .map(|(k, _)| {
             let compatible = all.iter().filter(|e| {
-                e.objective - best.objective <= 2.0 * (best.objective_sd.powi(2) + e.objective_sd.powi(2)).sqrt()
+                e.objective - best.objective
+                    <= 2.0 * (best.objective_sd.powi(2) + e.objective_sd.powi(2)).sqrt()
             });
-            let (lo, hi) = compatible.fold((f64::MAX, f64::MIN), |(lo, hi), e| (lo.min(e.values[k]), hi.max(e.values[k])));
+            let (lo, hi) = compatible.fold((f64::MAX, f64::MIN), |(lo, hi), e| {
+                (lo.min(e.values[k]), hi.max(e.values[k]))
+            });
             (best.values[k], lo, hi)
         })
         .collect();
@@ -236,7 +312,10 @@ pub fn calibrate(
         base_variant: crate::record::model_variant(base),
     };
     std::fs::create_dir_all(out)?;
-    std::fs::write(out.join("calibration.json"), serde_json::to_string_pretty(&cal)?)?;
+    std::fs::write(
+        out.join("calibration.json"),
+        serde_json::to_string_pretty(&cal)?,
+    )?;
     std::fs::write(out.join("calibration.md"), markdown(&cal))?;
     landscape(&cal, &out.join("landscape"))?;
     Ok(cal)
@@ -249,17 +328,32 @@ fn markdown(c: &Calibration) -> String {
         c.base_variant, c.replicates, c.grid, c.wall_time_s
     ));
     s.push_str("Targets: ");
-    s.push_str(&c.targets.iter().map(|t| format!("{} = {}", t.measure, t.value)).collect::<Vec<_>>().join(", "));
+    s.push_str(
+        &c.targets
+            .iter()
+            .map(|t| format!("{} = {}", t.measure, t.value))
+            .collect::<Vec<_>>()
+            .join(", "),
+    );
     s.push_str("\n\n| parameter | best | compatible range (J within 2σ of the best) | searched |\n|---|---|---|---|\n");
     for (p, (b, lo, hi)) in c.params.iter().zip(&c.uncertainty) {
-        s.push_str(&format!("| `{}` | {:.4} | {:.4} – {:.4} | {} – {} |\n", p.key, b, lo, hi, p.lo, p.hi));
+        s.push_str(&format!(
+            "| `{}` | {:.4} | {:.4} – {:.4} | {} – {} |\n",
+            p.key, b, lo, hi, p.lo, p.hi
+        ));
     }
     s.push_str(&format!(
         "\nBest objective J = {:.4} ± {:.4} (mean squared relative error over the targets; 0 is a perfect match).\n\n",
         c.best.objective, c.best.objective_sd
     ));
     s.push_str("## Every point\n\n| stage | ");
-    s.push_str(&c.params.iter().map(|p| format!("`{}`", p.key)).collect::<Vec<_>>().join(" | "));
+    s.push_str(
+        &c.params
+            .iter()
+            .map(|p| format!("`{}`", p.key))
+            .collect::<Vec<_>>()
+            .join(" | "),
+    );
     for t in &c.targets {
         s.push_str(&format!(" | {} (target {})", t.measure, t.value));
     }
@@ -272,11 +366,20 @@ fn markdown(c: &Calibration) -> String {
     pts.sort_by(|a, b| a.objective.total_cmp(&b.objective));
     for e in &pts {
         s.push_str(&format!("| {} | ", e.stage));
-        s.push_str(&e.values.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(" | "));
+        s.push_str(
+            &e.values
+                .iter()
+                .map(|v| format!("{v:.4}"))
+                .collect::<Vec<_>>()
+                .join(" | "),
+        );
         for (m, sem, n) in &e.measured {
             s.push_str(&format!(" | {m:.4} ± {sem:.2} ({n})"));
         }
-        s.push_str(&format!(" | {}/{} | {:.4} ± {:.4} |\n", e.invaded, e.runs, e.objective, e.objective_sd));
+        s.push_str(&format!(
+            " | {}/{} | {:.4} ± {:.4} |\n",
+            e.invaded, e.runs, e.objective, e.objective_sd
+        ));
     }
     s
 }
@@ -298,9 +401,19 @@ fn landscape(c: &Calibration, stem: &Path) -> Result<Vec<PathBuf>> {
                     .filter(|(i, _)| *i != k)
                     .map(|(i, q)| format!("{} = {:.3}", q.key, e.values[i]))
                     .collect();
-                groups.entry(others.join(", ")).or_default().push((e.values[k], y, Some(e.objective_sd)));
+                groups.entry(others.join(", ")).or_default().push((
+                    e.values[k],
+                    y,
+                    Some(e.objective_sd),
+                ));
             } else {
-                marks.push(Mark { x: e.values[k], y, label: None, color: PALETTE[7], kind: MarkKind::Cross });
+                marks.push(Mark {
+                    x: e.values[k],
+                    y,
+                    label: None,
+                    color: PALETTE[7],
+                    kind: MarkKind::Cross,
+                });
             }
         }
         marks.push(Mark {
@@ -315,7 +428,15 @@ fn landscape(c: &Calibration, stem: &Path) -> Result<Vec<PathBuf>> {
             .enumerate()
             .map(|(g, (label, mut pts))| {
                 pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                let mut l = Line::new(if label.is_empty() { "coarse grid".to_string() } else { label }, PALETTE[g % 8], Dash::Solid);
+                let mut l = Line::new(
+                    if label.is_empty() {
+                        "coarse grid".to_string()
+                    } else {
+                        label
+                    },
+                    PALETTE[g % 8],
+                    Dash::Solid,
+                );
                 l.points = pts;
                 l.markers = true;
                 l
@@ -334,7 +455,11 @@ fn landscape(c: &Calibration, stem: &Path) -> Result<Vec<PathBuf>> {
     let fig = Figure {
         title: format!(
             "Calibration landscape: {}",
-            c.targets.iter().map(|t| format!("{} = {}", t.measure, t.value)).collect::<Vec<_>>().join(", ")
+            c.targets
+                .iter()
+                .map(|t| format!("{} = {}", t.measure, t.value))
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
         cols: c.params.len().min(3),
         panels,
@@ -352,7 +477,10 @@ mod tests {
         let t = parse_target("cells=250").unwrap();
         assert_eq!((t.measure.as_str(), t.value), ("cells", 250.0));
         assert!(parse_target("cells").is_err());
-        assert!(parse_target("speed=3").unwrap_err().to_string().contains("unknown"));
+        assert!(parse_target("speed=3")
+            .unwrap_err()
+            .to_string()
+            .contains("unknown"));
         let p = parse_param("surface_friction.k0=0.2:1.4").unwrap();
         assert_eq!((p.lo, p.hi), (0.2, 1.4));
         assert!(parse_param("k0=2:1").is_err());

@@ -292,9 +292,21 @@ pub fn run_calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
         base = base.with_override(s).map_err(anyhow::Error::msg)?;
     }
     base.validate()?;
-    let targets = args.targets.iter().map(|t| crate::calibrate::parse_target(t)).collect::<Result<Vec<_>>>()?;
-    let params = args.params.iter().map(|p| crate::calibrate::parse_param(p)).collect::<Result<Vec<_>>>()?;
-    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let targets = args
+        .targets
+        .iter()
+        .map(|t| crate::calibrate::parse_target(t))
+        .collect::<Result<Vec<_>>>()?;
+    let params = args
+        .params
+        .iter()
+        .map(|p| crate::calibrate::parse_param(p))
+        .collect::<Result<Vec<_>>>()?;
+    let jobs = args.jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
     let cal = crate::calibrate::calibrate(
         &base,
         &targets,
@@ -306,11 +318,20 @@ pub fn run_calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
         jobs,
         !args.quiet,
     )?;
-    println!("calibration at C_a = {} % ({:.0} s):", args.agarose, cal.wall_time_s);
+    println!(
+        "calibration at C_a = {} % ({:.0} s):",
+        args.agarose, cal.wall_time_s
+    );
     for (p, (b, lo, hi)) in cal.params.iter().zip(&cal.uncertainty) {
         println!("  {:<40} {b:.4}   (compatible {lo:.4} – {hi:.4})", p.key);
     }
-    println!("  objective J = {:.4} ± {:.4}", cal.best.objective, cal.best.objective_sd);
-    println!("wrote {}/calibration.md, calibration.json, landscape.png/.svg", args.out.display());
+    println!(
+        "  objective J = {:.4} ± {:.4}",
+        cal.best.objective, cal.best.objective_sd
+    );
+    println!(
+        "wrote {}/calibration.md, calibration.json, landscape.png/.svg",
+        args.out.display()
+    );
     Ok(())
 }

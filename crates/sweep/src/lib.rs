@@ -40,8 +40,8 @@ pub mod spec;
 pub use aggregate::{aggregate, MeasureStats, PointStats, ProfileStats};
 pub use builtin::{builtin, builtin_on, BUILTIN_NAMES};
 pub use cli::{
-    run_calibrate_cmd, CalibrateArgs,
-    run_aggregate_cmd, run_reproduce_cmd, run_sweep_cmd, AggregateArgs, ReproduceArgs, SweepArgs,
+    run_aggregate_cmd, run_calibrate_cmd, run_reproduce_cmd, run_sweep_cmd, AggregateArgs,
+    CalibrateArgs, ReproduceArgs, SweepArgs,
 };
 pub use record::{RunRecord, Series, Status};
 pub use runner::{failed_record, run_sweep, run_sweep_with, SweepOptions, SweepSummary};
