@@ -139,17 +139,19 @@ impl Geometry {
             }
         }
         // Footprint area, split between the disks.
-        let centres: Vec<(f64, f64)> = match p.founder_centres {
-            Some(c) => c.to_vec(),
-            None => vec![self.centre],
+        // One or two disks; fixed-size arrays so that a refresh allocates nothing.
+        let (centre_buf, n_disks) = match p.founder_centres {
+            Some(c) => (c, 2),
+            None => ([self.centre, self.centre], 1),
         };
-        let mut pix = vec![0usize; centres.len()];
+        let centres = &centre_buf[..n_disks];
+        let mut pix = [0usize; 2];
         for iy in 0..ny {
             for ix in 0..nx {
                 if self.raster[ix + nx * iy] != OUTSIDE {
                     let x = self.x0 + (ix as f64 + 0.5) * px;
                     let y = self.y0 + (iy as f64 + 0.5) * px;
-                    pix[nearest(&centres, x, y)] += 1;
+                    pix[nearest(centres, x, y)] += 1;
                 }
             }
         }
@@ -160,10 +162,10 @@ impl Geometry {
         let cells = s.cells();
         self.cell_disk.resize(cells, 0);
         self.peripheral.resize(cells, false);
-        let mut extent = vec![0.0f64; centres.len()];
+        let mut extent = [0.0f64; 2];
         for c in 0..cells {
             let (cx, cy) = s.cell_centre(c);
-            let k = nearest(&centres, cx, cy);
+            let k = nearest(centres, cx, cy);
             self.cell_disk[c] = k as u8;
             let mut edge = false;
             for i in s.range(c) {

@@ -21,6 +21,7 @@ pub struct NeighbourList {
     bin_start: Vec<u32>,
     sorted: Vec<u32>,
     bin_of: Vec<u32>,
+    fill: Vec<u32>,
     nx: usize,
     ny: usize,
     x_min: f64,
@@ -44,6 +45,7 @@ impl NeighbourList {
             bin_start: Vec::new(),
             sorted: Vec::new(),
             bin_of: Vec::new(),
+            fill: Vec::new(),
             nx: 0,
             ny: 0,
             x_min: 0.0,
@@ -125,11 +127,12 @@ impl NeighbourList {
         self.sorted.resize(n, 0);
         {
             // Stable counting sort: spheres of a bin stay in index order (determinism).
-            let mut fill: Vec<u32> = self.bin_start[..bins].to_vec();
+            self.fill.clear();
+            self.fill.extend_from_slice(&self.bin_start[..bins]);
             for i in 0..n {
                 let b = self.bin_of[i] as usize;
-                self.sorted[fill[b] as usize] = i as u32;
-                fill[b] += 1;
+                self.sorted[self.fill[b] as usize] = i as u32;
+                self.fill[b] += 1;
             }
         }
         loop {

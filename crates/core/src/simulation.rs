@@ -105,6 +105,8 @@ pub struct Simulation {
     wx: Vec<f64>,
     wy: Vec<f64>,
     wz: Vec<f64>,
+    remap_peripheral: Vec<bool>,
+    remap_disk: Vec<u8>,
     // Constants of the run.
     dt: f64,
     mass: f64,
@@ -199,6 +201,8 @@ impl Simulation {
             wx: Vec::new(),
             wy: Vec::new(),
             wz: Vec::new(),
+            remap_peripheral: Vec::new(),
+            remap_disk: Vec::new(),
             dt: c.dynamics.dt,
             mass: c.cell.sphere_mass,
             e_a: c.agarose_modulus(),
@@ -515,12 +519,15 @@ impl Simulation {
             // Per-cell geometry follows the cells: daughters inherit the mother's flags.
             let origin = &self.events.origin;
             let g = &mut self.geometry;
-            let old_p = std::mem::take(&mut g.peripheral);
-            let old_d = std::mem::take(&mut g.cell_disk);
-            g.peripheral
-                .extend(origin.iter().map(|&o| old_p[o as usize]));
-            g.cell_disk
-                .extend(origin.iter().map(|&o| old_d[o as usize]));
+            // Rebuilt into kept scratch vectors, then swapped: no allocation once warm.
+            self.remap_peripheral.clear();
+            self.remap_peripheral
+                .extend(origin.iter().map(|&o| g.peripheral[o as usize]));
+            self.remap_disk.clear();
+            self.remap_disk
+                .extend(origin.iter().map(|&o| g.cell_disk[o as usize]));
+            std::mem::swap(&mut g.peripheral, &mut self.remap_peripheral);
+            std::mem::swap(&mut g.cell_disk, &mut self.remap_disk);
             self.resize_buffers();
             self.topology_changed = true;
         }
