@@ -39,19 +39,6 @@ pub struct Summary {
     pub config: Config,
 }
 
-pub fn variant_name(c: &Config) -> String {
-    format!(
-        "surface_friction={:?}/{:?}, cell_friction={:?}, radius={:?}, min_radius={}, glass={:?}",
-        c.surface_friction.scheme,
-        c.surface_friction.direction,
-        c.cell_friction.scheme,
-        c.colony.radius,
-        c.colony.min_radius,
-        c.glass.contact_modulus
-    )
-    .to_lowercase()
-}
-
 impl Summary {
     pub fn new(
         sim: &Simulation,
@@ -86,7 +73,7 @@ impl Summary {
             invaded: inv.is_some(),
             stop_reason: outcome.stop,
             seed: sim.config.seed,
-            variant: variant_name(&sim.config),
+            variant: sim.config.variant(),
             agarose_modulus_kpa: sim.agarose_modulus(),
             friction_coefficient: sim.friction_coefficient(),
             invasion: inv,

@@ -600,6 +600,27 @@ impl Config {
         toml::to_string(self).expect("a Config always serialises")
     }
 
+    /// One line naming every choice of MODEL.md M13 and the numerics that produced a result.
+    pub fn variant(&self) -> String {
+        format!(
+            "surface_friction.scheme={}, direction={}, law={}, k0={}, alpha={}; cell_friction.scheme={}; colony.radius={}, min_radius={}; glass.contact_modulus={}; cell.resampling={}, division={}; agarose.normal_drag={}; dt=2^{:.1} h, m={}",
+            name(&self.surface_friction.scheme),
+            name(&self.surface_friction.direction),
+            name(&self.surface_friction.law),
+            self.surface_friction.k0,
+            self.surface_friction.alpha,
+            name(&self.cell_friction.scheme),
+            name(&self.colony.radius),
+            self.colony.min_radius,
+            name(&self.glass.contact_modulus),
+            name(&self.cell.resampling),
+            name(&self.cell.division),
+            self.agarose.normal_drag,
+            self.dynamics.dt.log2(),
+            self.cell.sphere_mass,
+        )
+    }
+
     /// Agarose Young's modulus E_a(C_a) (kPa).
     pub fn agarose_modulus(&self) -> f64 {
         self.agarose.modulus_slope_kpa * self.agarose.concentration
@@ -834,6 +855,15 @@ impl Config {
         }
         root.try_into::<Config>()
             .map_err(|e| format!("--set {key}={raw}: {e}"))
+    }
+}
+
+/// The serde (TOML) spelling of an enum value.
+pub fn name<T: Serialize>(v: &T) -> String {
+    match toml::Value::try_from(v) {
+        Ok(toml::Value::String(s)) => s,
+        Ok(v) => v.to_string(),
+        Err(_) => "?".into(),
     }
 }
 

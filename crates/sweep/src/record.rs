@@ -95,31 +95,10 @@ pub struct RunRecord {
 
 /// A short description of the model choices that change results (MODEL.md M13).
 pub fn model_variant(c: &microcolony::Config) -> String {
-    format!(
-        "surface_friction.scheme={}, direction={}, law={}, k0={}, alpha={}; cell_friction.scheme={}; colony.radius={}, min_radius={}; glass.contact_modulus={}; cell.resampling={}; dt=2^{:.1} h, m={}",
-        name(&c.surface_friction.scheme),
-        name(&c.surface_friction.direction),
-        name(&c.surface_friction.law),
-        c.surface_friction.k0,
-        c.surface_friction.alpha,
-        name(&c.cell_friction.scheme),
-        name(&c.colony.radius),
-        c.colony.min_radius,
-        name(&c.glass.contact_modulus),
-        name(&c.cell.resampling),
-        c.dynamics.dt.log2(),
-        c.cell.sphere_mass,
-    )
+    c.variant()
 }
 
-/// The serde (TOML) spelling of an enum value.
-pub fn name<T: Serialize>(v: &T) -> String {
-    match toml::Value::try_from(v) {
-        Ok(toml::Value::String(s)) => s,
-        Ok(v) => v.to_string(),
-        Err(_) => "?".into(),
-    }
-}
+pub use microcolony::config::name;
 
 /// `<out>/runs`.
 pub fn runs_dir(out: &Path) -> PathBuf {
