@@ -255,6 +255,7 @@ impl Default for DynamicsConfig {
 pub struct StartConfig {
     pub founders: Founders,
     pub separation: f64,
+    pub load_ramp_min: f64,
 }
 
 impl Default for StartConfig {
@@ -262,6 +263,7 @@ impl Default for StartConfig {
         Self {
             founders: Founders::One,
             separation: 10.0,
+            load_ramp_min: 0.0,
         }
     }
 }
@@ -524,6 +526,11 @@ pub const DOCS: &[(&str, &str, &str)] = &[
         "start.separation",
         "µm",
         "distance between the two founders along x",
+    ),
+    (
+        "start.load_ramp_min",
+        "min",
+        "agarose loads ramped linearly from 0 over this time at the start (0: applied at once, the paper's model)",
     ),
     (
         "run.max_cells",
@@ -814,6 +821,7 @@ impl Config {
                 ),
             )?;
         }
+        non_negative("start.load_ramp_min", self.start.load_ramp_min)?;
         check(
             "run.max_cells",
             self.run.max_cells as f64,

@@ -234,6 +234,17 @@ impl Simulation {
         self.dt
     }
 
+    /// E_a the agarose loads use now: E_a, ramped from 0 over `start.load_ramp_min` (all agarose
+    /// loads — vertical, radial edge and friction cap — are proportional to it).
+    fn loading_modulus(&self) -> f64 {
+        let ramp_h = self.config.start.load_ramp_min / 60.0;
+        if ramp_h > 0.0 {
+            self.e_a * (self.state.time / ramp_h).min(1.0)
+        } else {
+            self.e_a
+        }
+    }
+
     /// E_a of this run (kPa).
     pub fn agarose_modulus(&self) -> f64 {
         self.e_a
@@ -272,7 +283,7 @@ impl Simulation {
         let eb = c.cell.youngs_modulus_kpa;
         let ei = eb * bending::second_moment(a);
         let lambda = c.agarose.radial_multiplier;
-        let e_a = self.e_a;
+        let e_a = self.loading_modulus();
         let g = &self.geometry;
         parallel::map(&mut self.cell_loads, |cell| {
             let r = s.range(cell);
@@ -300,7 +311,7 @@ impl Simulation {
             bonds: &self.bonds,
             radius: self.config.sphere_radius(),
             depth: self.config.cell.diameter,
-            agarose_modulus: self.e_a,
+            agarose_modulus: self.loading_modulus(),
             cell_e_star: self.cell_e_star,
         }
     }
@@ -346,7 +357,11 @@ impl Simulation {
                 let ctx = self.context();
                 let glass = self.glass;
                 let ext = &self.external;
-                let (alpha, k, e_a) = (self.config.surface_friction.alpha, self.k, self.e_a);
+                let (alpha, k, e_a) = (
+                    self.config.surface_friction.alpha,
+                    self.k,
+                    ctx.agarose_modulus,
+                );
                 let kernel = |i: usize,
                               rj: &mut [u32],
                               rn: &mut [[f64; 4]]|
