@@ -2,11 +2,8 @@
 //! go through `analyze images`; the areas must match the simulated footprint and the fitted break
 //! of ln(area) the one fitted on the simulation's own area series.
 
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_microcolony"))
-}
+mod common;
+use common::{bin, read_json};
 
 fn column(path: &std::path::Path, name: &str) -> Vec<f64> {
     let mut r = csv::Reader::from_path(path).unwrap();
@@ -75,11 +72,8 @@ fn simulated_frames_recover_the_footprint_and_the_break() {
         let tol = if *t < 10.0 { 0.06 } else { 0.03 };
         assert!((m - t).abs() / t < tol, "frame {k}: {m} vs {t} µm²");
     }
-    let fit: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(ana.join("fit.json")).unwrap()).unwrap();
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(sim_out.join("summary.json")).unwrap())
-            .unwrap();
+    let fit = read_json(&ana.join("fit.json"));
+    let summary = read_json(&sim_out.join("summary.json"));
     let from_images = fit["invasion_time"].as_f64().unwrap();
     let from_sim = summary["curve_fit"]["invasion_time"].as_f64().unwrap();
     assert!(

@@ -1,15 +1,11 @@
 //! The `microcolony` program as a user runs it.
 
+mod common;
+use common::{bin, read_json};
 use std::path::Path;
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_microcolony"))
-}
 
 fn summary(dir: &Path) -> serde_json::Value {
-    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
-    serde_json::from_str(&text).unwrap()
+    read_json(&dir.join("summary.json"))
 }
 
 #[test]

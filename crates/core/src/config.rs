@@ -677,7 +677,7 @@ impl Config {
         let a = self.sphere_radius();
         let ks =
             self.cell.youngs_modulus_kpa * std::f64::consts::PI * a * a / self.min_rest_spacing();
-        (4.0 * ks / self.cell.sphere_mass).sqrt()
+        crate::integrator::omega_chain(ks, self.cell.sphere_mass)
     }
 
     /// Fastest bending (zig-zag) mode ω = √(16·κ/(b²·m)), κ = E_b·I/b (1/h).

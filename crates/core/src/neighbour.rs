@@ -1,7 +1,8 @@
 //! O(N) neighbour search: a uniform 2-d grid (cell list) over x, y with bins of the interaction
 //! range plus a Verlet skin, giving for each sphere the spheres of *other* cells within
 //! 2a + skin. The list is rebuilt only when some sphere has moved more than skin/2 since the last
-//! build, or when spheres were inserted or renumbered (growth events), so between builds every
+//! build (the drift pass reports the largest displacement via [`NeighbourList::displacement2`]),
+//! or when spheres were inserted or renumbered (growth events), so between builds every
 //! overlapping pair is guaranteed to be in the list.
 
 use crate::parallel;
@@ -76,20 +77,6 @@ impl NeighbourList {
             (Some(a), Some(b), Some(c)) => (x - a).powi(2) + (y - b).powi(2) + (z - c).powi(2),
             _ => f64::INFINITY,
         }
-    }
-
-    /// Whether some sphere moved more than skin/2 since the last build.
-    pub fn is_stale(&self, s: &State) -> bool {
-        if self.x0.len() != s.spheres() {
-            return true;
-        }
-        let lim = 0.25 * self.skin * self.skin;
-        parallel::any(s.spheres(), |i| {
-            let dx = s.x[i] - self.x0[i];
-            let dy = s.y[i] - self.y0[i];
-            let dz = s.z[i] - self.z0[i];
-            dx * dx + dy * dy + dz * dz > lim
-        })
     }
 
     /// Rebuilds the grid and the lists from the current positions.

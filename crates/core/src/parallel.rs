@@ -94,15 +94,6 @@ pub fn fill_rows<F: Fn(usize, &mut [u32]) -> (u32, bool) + Sync>(
     }
 }
 
-/// Whether f(i) holds for some i.
-pub fn any<F: Fn(usize) -> bool + Sync>(n: usize, f: F) -> bool {
-    if serial(n) {
-        (0..n).any(f)
-    } else {
-        (0..n).into_par_iter().with_min_len(chunk()).any(&f)
-    }
-}
-
 /// max over i of f(i) (max is exact and associative, so the result is thread-independent).
 pub fn max<F: Fn(usize) -> f64 + Sync>(n: usize, f: F) -> f64 {
     if serial(n) {

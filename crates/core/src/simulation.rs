@@ -15,6 +15,7 @@ use crate::forces::ForceTerm;
 use crate::friction::{self, Law};
 use crate::geometry::{Geometry, GeometryParams};
 use crate::growth::{self, EventScratch, Events, GrowthParams};
+use crate::integrator;
 use crate::measure::{self, Invasion, Sample};
 use crate::neighbour::NeighbourList;
 use crate::parallel;
@@ -425,13 +426,8 @@ impl Simulation {
         let cc = self.contact_capacity;
         let (cj, cn, cnt) = (&self.contact_j, &self.contact_n, &self.contact_count);
         let (mu, scheme, drag, vref) = (cf.mu, cf.scheme, cf.drag, cf.stokes_reference_speed);
-        let kicked = |j: usize| {
-            DVec3::new(
-                s.vx[j] + dtm * s.fx[j],
-                s.vy[j] + dtm * s.fy[j],
-                s.vz[j] + dtm * s.fz[j],
-            )
-        };
+        let kicked =
+            |j: usize| integrator::kick(s.velocity(j), DVec3::new(s.fx[j], s.fy[j], s.fz[j]), dtm);
         parallel::map3(&mut self.wx, &mut self.wy, &mut self.wz, |i| {
             let ui = kicked(i);
             let vi = s.velocity(i);
@@ -483,7 +479,7 @@ impl Simulation {
             let w = if after_cell_friction {
                 DVec3::new(wx[i], wy[i], wz[i])
             } else {
-                DVec3::new(v[0] + dtm * fx[i], v[1] + dtm * fy[i], v[2] + dtm * fz[i])
+                integrator::kick(DVec3::from_array(*v), DVec3::new(fx[i], fy[i], fz[i]), dtm)
             };
             let vo = DVec3::from_array(*v);
             let (wf, vf) = if full {
@@ -499,9 +495,7 @@ impl Simulation {
             let mut vn = w + dtm * f;
             vn.z *= normal_damp;
             *v = vn.to_array();
-            for d in 0..3 {
-                x[d] += dt * v[d];
-            }
+            *x = integrator::drift(DVec3::from_array(*x), vn, dt).to_array();
             (vn.length_squared(), nl.displacement2(i, x[0], x[1], x[2]))
         };
         parallel::drift_pass(
