@@ -4,7 +4,7 @@ use crate::{figure, output};
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use microcolony::config::{Config, Founders, DOCS};
+use microcolony::config::{Config, Founders, Preset, DOCS};
 use microcolony::measure::{self, Invasion, Sample, SphereRow};
 use microcolony::{Observer, Simulation};
 use microcolony_analysis::{render_colony, CellShape, GrayFrame, ImageSize, RenderOptions};
@@ -19,7 +19,10 @@ pub enum FoundersArg {
 
 #[derive(Args, Debug, Clone)]
 pub struct RunArgs {
-    /// TOML configuration file (keys not given keep the built-in paper preset).
+    /// Starting point: `calibrated` (default; decision 0007) or `literal` (MODEL.md as written).
+    #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
+    pub preset: Option<Preset>,
+    /// TOML configuration file (keys not given keep the preset's values; it may name a `preset`).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Override any configuration key, e.g. --set surface_friction.scheme=explicit (repeatable).
@@ -75,6 +78,7 @@ pub struct RunArgs {
 impl Default for RunArgs {
     fn default() -> Self {
         Self {
+            preset: None,
             config: None,
             set: Vec::new(),
             agarose: None,
@@ -97,18 +101,36 @@ impl Default for RunArgs {
 }
 
 #[derive(Args, Debug, Clone)]
-pub struct ConfigArgs {}
+pub struct ConfigArgs {
+    /// Print this preset instead of the default (`calibrated` or `literal`).
+    #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
+    pub preset: Option<Preset>,
+}
 
 /// Resolves the configuration: preset, then file, then --set, then the explicit flags.
 pub fn resolve_config(args: &RunArgs) -> Result<Config> {
+    let preset = args.preset.unwrap_or(Preset::Calibrated);
     let mut config = match &args.config {
         Some(path) => {
             let text = std::fs::read_to_string(path).with_context(|| {
                 format!("could not read the configuration file {}", path.display())
             })?;
-            Config::from_toml_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
+            let c = Config::from_toml_str_on(preset, &text)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+            if let (Some(p), Ok(t)) = (args.preset, toml::from_str::<toml::Table>(&text)) {
+                if let Some(named) = t.get("preset").and_then(|v| v.as_str()) {
+                    if named != microcolony::config::name(&p) {
+                        bail!(
+                            "--preset {} disagrees with `preset = \"{named}\"` in {}; give one of them",
+                            microcolony::config::name(&p),
+                            path.display()
+                        );
+                    }
+                }
+            }
+            c
         }
-        None => Config::default(),
+        None => preset.config(),
     };
     for s in &args.set {
         config = config.with_override(s).map_err(anyhow::Error::msg)?;
@@ -303,14 +325,17 @@ fn centre_of_founders(sim: &Simulation) -> (f64, f64) {
     )
 }
 
-pub fn print_config(_args: &ConfigArgs) -> Result<()> {
-    print!("{}", documented_default_config());
+pub fn print_config(args: &ConfigArgs) -> Result<()> {
+    print!(
+        "{}",
+        documented_config(args.preset.unwrap_or(Preset::Calibrated))
+    );
     Ok(())
 }
 
-/// The default configuration as TOML with a comment (unit, meaning) on every key.
-pub fn documented_default_config() -> String {
-    let value = toml::Value::try_from(Config::default()).expect("serialises");
+/// A preset as TOML with a comment (unit, meaning) on every key.
+pub fn documented_config(preset: Preset) -> String {
+    let value = toml::Value::try_from(preset.config()).expect("serialises");
     let table = value.as_table().expect("a table");
     let doc = |key: &str| {
         DOCS.iter()
@@ -318,8 +343,14 @@ pub fn documented_default_config() -> String {
             .map(|d| format!("[{}] {}", d.1, d.2))
             .unwrap_or_default()
     };
-    let mut out = String::from(
-        "# microcolony default configuration: the paper's preset (Grant et al. 2014, MODEL.md).\n# Units: µm, h, kPa; forces nN. Every key may be given in a --config file or with --set key=value.\n\n",
+    let about = match preset {
+        Preset::Calibrated => "the default: the paper's model (Grant et al. 2014, MODEL.md) with its low-speed surface friction calibrated (docs/decisions/0007)",
+        Preset::Literal => "MODEL.md read literally (Coulomb stick; invades at a few cells, ../shared/FINDINGS.md)",
+    };
+    let mut out = format!(
+        "# microcolony configuration, preset `{}`: {about}.\n# Units: µm, h, kPa; forces nN. Every key may be given in a --config file or with --set key=value.\npreset = \"{}\"  # [-] starting point (calibrated|literal); every key below overrides it\n\n",
+        microcolony::config::name(&preset),
+        microcolony::config::name(&preset),
     );
     for (k, v) in table {
         if !v.is_table() {
@@ -345,11 +376,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn documented_config_parses_back_to_the_default() {
-        let text = documented_default_config();
-        assert_eq!(Config::from_toml_str(&text).unwrap(), Config::default());
-        for line in text.lines().filter(|l| l.contains(" = ")) {
-            assert!(line.contains("# ["), "undocumented line: {line}");
+    fn documented_config_parses_back_to_its_preset() {
+        for p in Preset::ALL {
+            let text = documented_config(p);
+            assert_eq!(Config::from_toml_str(&text).unwrap(), p.config());
+            for line in text.lines().filter(|l| l.contains(" = ")) {
+                assert!(line.contains("# ["), "undocumented line: {line}");
+            }
         }
     }
 }

@@ -141,13 +141,23 @@ fn config_prints_a_documented_default_that_runs() {
     assert_eq!(s["stop_reason"], "max_minutes");
 }
 
-/// `reproduce --quick`: the whole path of the paper's experiments once (CI's smoke test).
+/// `reproduce --quick`: the whole path of the paper's experiments once (CI's smoke test), on the
+/// literal preset, whose colonies invade at a few cells, to keep it to a minute.
 #[test]
 fn reproduce_quick_writes_a_report() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("repro");
     let st = bin()
-        .args(["reproduce", "--quick", "--quiet", "-j", "2", "-o"])
+        .args([
+            "reproduce",
+            "--preset",
+            "literal",
+            "--quick",
+            "--quiet",
+            "-j",
+            "2",
+            "-o",
+        ])
         .arg(&out)
         .output()
         .unwrap();

@@ -179,7 +179,8 @@ pub struct SurfaceFrictionConfig {
 impl Default for SurfaceFrictionConfig {
     fn default() -> Self {
         Self {
-            scheme: FrictionScheme::Coulomb,
+            // The calibrated preset (decision 0007): capped viscous law, γ from `calibrate` at 1.5 %.
+            scheme: FrictionScheme::Regularized,
             direction: FrictionDirection::Horizontal,
             law: FrictionLaw::Piecewise,
             k0: 0.7,
@@ -187,7 +188,7 @@ impl Default for SurfaceFrictionConfig {
             reference_modulus_kpa: 148.0,
             breakpoint_concentration: 2.5,
             stokes_reference_speed: 10.0,
-            drag: 0.13,
+            drag: CALIBRATED_SURFACE_DRAG,
         }
     }
 }
@@ -290,7 +291,50 @@ impl Default for RunConfig {
     }
 }
 
-/// The complete model and run description. `Config::default()` is the paper's preset (MODEL.md).
+/// γ of the calibrated preset, nN·h/µm per sphere: `microcolony calibrate` at C_a = 1.5 % with
+/// E_b = 375 kPa and k₀ = 0.7 kept (docs/results/calibration.md, decision 0007).
+pub const CALIBRATED_SURFACE_DRAG: f64 = 0.07;
+
+/// A named starting point for a configuration; a file's `preset = "…"` key or `--preset` picks one,
+/// every other key then overrides it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// The default: the paper's model with the one detail it leaves open (the low-speed surface
+    /// friction) fixed by a converged, physical law calibrated as the paper calibrated (0007).
+    Calibrated,
+    /// MODEL.md read literally: Coulomb friction with true stick everywhere (invades at 1–4 cells).
+    Literal,
+}
+
+impl Preset {
+    pub const ALL: [Preset; 2] = [Preset::Calibrated, Preset::Literal];
+
+    pub fn config(self) -> Config {
+        let mut c = Config::default();
+        if self == Preset::Literal {
+            c.surface_friction.scheme = FrictionScheme::Coulomb;
+        }
+        c
+    }
+
+    /// Reads a preset name; the error lists the names there are.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|p| crate::config::name(p) == name)
+            .ok_or_else(|| {
+                let names: Vec<String> = Self::ALL.iter().map(crate::config::name).collect();
+                format!(
+                    "preset `{name}` does not exist; the presets are {}",
+                    names.join(", ")
+                )
+            })
+    }
+}
+
+/// The complete model and run description. `Config::default()` is the calibrated preset
+/// ([`Preset::Calibrated`]); [`Preset::Literal`] is MODEL.md read literally.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
@@ -424,7 +468,7 @@ pub const DOCS: &[(&str, &str, &str)] = &[
     (
         "surface_friction.scheme",
         "coulomb|explicit|regularized|stokes",
-        "low-speed law of the agarose/glass friction (M13)",
+        "low-speed law of the agarose/glass friction (M13); calibrated preset: regularized, literal: coulomb",
     ),
     (
         "surface_friction.direction",
@@ -464,7 +508,7 @@ pub const DOCS: &[(&str, &str, &str)] = &[
     (
         "surface_friction.drag",
         "nN·h/µm",
-        "γ per sphere of the regularized scheme (drag capped at the Coulomb force)",
+        "γ per sphere of the regularized scheme (drag capped at the Coulomb force); calibrated at 1.5 %",
     ),
     (
         "cell_friction.scheme",
@@ -596,9 +640,29 @@ fn non_negative(key: &str, v: f64) -> Result<(), ConfigError> {
 }
 
 impl Config {
-    /// Parses a TOML document on top of the defaults (keys not given keep their default).
+    /// Parses a TOML document on top of a preset: its `preset = "…"` key if it has one, else the
+    /// default; keys not given keep the preset's value.
     pub fn from_toml_str(text: &str) -> Result<Self, String> {
-        toml::from_str::<Config>(text)
+        Self::from_toml_str_on(Preset::Calibrated, text)
+    }
+
+    /// As [`Config::from_toml_str`] with `preset` as the starting point when the document names none.
+    pub fn from_toml_str_on(preset: Preset, text: &str) -> Result<Self, String> {
+        let mut table: toml::Table = toml::from_str(text)
+            .map_err(|e| format!("the configuration could not be read: {e}"))?;
+        let preset = match table.remove("preset") {
+            None => preset,
+            Some(toml::Value::String(s)) => Preset::parse(&s)?,
+            Some(v) => return Err(format!("`preset` must be a name in quotes, got {v}")),
+        };
+        // Strict parse of the document alone first: serde names unknown keys and bad types with
+        // their line; then the same keys laid over the preset.
+        let own = toml::to_string(&table).map_err(|e| e.to_string())?;
+        toml::from_str::<Config>(&own)
+            .map_err(|e| format!("the configuration could not be read: {e}"))?;
+        let mut root = toml::Value::try_from(preset.config()).map_err(|e| e.to_string())?;
+        merge(&mut root, toml::Value::Table(table));
+        root.try_into::<Config>()
             .map_err(|e| format!("the configuration could not be read: {e}"))
     }
 
@@ -610,8 +674,12 @@ impl Config {
     /// One line naming every choice of MODEL.md M13 and the numerics that produced a result.
     pub fn variant(&self) -> String {
         format!(
-            "surface_friction.scheme={}, direction={}, law={}, k0={}, alpha={}; cell_friction.scheme={}; colony.radius={}, min_radius={}; glass.contact_modulus={}; cell.resampling={}, division={}; agarose.normal_drag={}; dt=2^{:.1} h, m={}",
+            "surface_friction.scheme={}{}, direction={}, law={}, k0={}, alpha={}; cell_friction.scheme={}; colony.radius={}, min_radius={}; glass.contact_modulus={}; cell.resampling={}, division={}; agarose.normal_drag={}; dt=2^{:.1} h, m={}",
             name(&self.surface_friction.scheme),
+            match self.surface_friction.scheme {
+                FrictionScheme::Regularized => format!(" (drag {})", self.surface_friction.drag),
+                _ => String::new(),
+            },
             name(&self.surface_friction.direction),
             name(&self.surface_friction.law),
             self.surface_friction.k0,
@@ -866,6 +934,23 @@ impl Config {
     }
 }
 
+/// Lays `top` over `base`, table by table.
+fn merge(base: &mut toml::Value, top: toml::Value) {
+    match (base, top) {
+        (toml::Value::Table(b), toml::Value::Table(t)) => {
+            for (k, v) in t {
+                match b.get_mut(&k) {
+                    Some(slot) => merge(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v,
+    }
+}
+
 /// The serde (TOML) spelling of an enum value.
 pub fn name<T: Serialize>(v: &T) -> String {
     match toml::Value::try_from(v) {
@@ -884,6 +969,33 @@ fn unknown_key_message(key: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn presets_differ_only_in_the_low_speed_surface_friction() {
+        let lit = Preset::Literal.config();
+        let cal = Preset::Calibrated.config();
+        assert_eq!(cal, Config::default());
+        assert_eq!(lit.surface_friction.scheme, FrictionScheme::Coulomb);
+        assert_eq!(cal.surface_friction.scheme, FrictionScheme::Regularized);
+        assert_eq!(cal.surface_friction.drag, CALIBRATED_SURFACE_DRAG);
+        let mut back = cal.clone();
+        back.surface_friction.scheme = FrictionScheme::Coulomb;
+        assert_eq!(back, lit);
+        let c = Config::from_toml_str("preset = \"literal\"\n[cell]\ndiameter = 1.2\n").unwrap();
+        assert_eq!(c.surface_friction.scheme, FrictionScheme::Coulomb);
+        assert_eq!(c.cell.diameter, 1.2);
+        let c = Config::from_toml_str("[surface_friction]\nk0 = 0.5\n").unwrap();
+        assert_eq!(c.surface_friction.scheme, FrictionScheme::Regularized);
+        let c =
+            Config::from_toml_str_on(Preset::Literal, "[surface_friction]\nk0 = 0.5\n").unwrap();
+        assert_eq!(c.surface_friction.scheme, FrictionScheme::Coulomb);
+        assert_eq!(c.surface_friction.k0, 0.5);
+        let e = Config::from_toml_str("preset = \"paper\"\n").unwrap_err();
+        assert!(
+            e.contains("paper") && e.contains("calibrated, literal"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn paper_values_are_the_defaults() {
@@ -950,7 +1062,9 @@ mod tests {
 
     #[test]
     fn toml_round_trip() {
-        let c = Config::default();
-        assert_eq!(Config::from_toml_str(&c.to_toml_string()).unwrap(), c);
+        for p in Preset::ALL {
+            let c = p.config();
+            assert_eq!(Config::from_toml_str(&c.to_toml_string()).unwrap(), c);
+        }
     }
 }

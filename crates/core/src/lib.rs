@@ -23,5 +23,5 @@ pub mod parallel;
 pub mod simulation;
 pub mod state;
 
-pub use config::Config;
+pub use config::{Config, Preset};
 pub use simulation::{Observer, Outcome, Simulation, StopReason};

@@ -2,11 +2,12 @@
 //! The CLI crate mounts these argument structs as subcommands and calls the `run_*_cmd`
 //! functions.
 
-use crate::builtin::{builtin, builtin_name, BUILTIN_NAMES};
+use crate::builtin::{builtin, builtin_name, builtin_on, BUILTIN_NAMES, CONCENTRATIONS};
 use crate::reproduce::{reproduce, ReproduceOptions};
 use crate::runner::{effective_jobs, run_sweep_with, SweepOptions};
 use crate::spec::SweepSpec;
 use anyhow::{bail, Result};
+use microcolony::Preset;
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -34,6 +35,9 @@ pub struct SweepArgs {
     /// Sweep seed (overrides the file).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Starting point of the base configuration: `calibrated` (default) or `literal`.
+    #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
+    pub preset: Option<Preset>,
     /// Change the base configuration of every point, e.g. --set surface_friction.scheme=explicit
     /// (repeatable; axes and variants still override it).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -64,6 +68,9 @@ pub struct AggregateArgs {
 
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct ReproduceArgs {
+    /// Starting point of every set's configuration: `calibrated` (default) or `literal`.
+    #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
+    pub preset: Option<Preset>,
     /// Replicates per point for every set (default: the paper's, 10 and 50 for Fig. 3).
     #[arg(long)]
     pub replicates: Option<usize>,
@@ -98,15 +105,20 @@ pub struct ReproduceArgs {
 /// Loads a sweep by built-in name or file, then applies --set, --replicates and --seed.
 pub fn load_spec(
     what: &str,
+    preset: Option<Preset>,
     set: &[String],
     replicates: Option<usize>,
     seed: Option<u64>,
 ) -> Result<SweepSpec> {
     let path = PathBuf::from(what);
     let mut spec = if path.exists() {
-        SweepSpec::from_file(&path)?
+        SweepSpec::from_file_on(preset, &path)?
     } else if let Some(name) = builtin_name(what) {
-        builtin(name)?
+        builtin_on(
+            name,
+            &preset.unwrap_or(Preset::Calibrated).config(),
+            &CONCENTRATIONS,
+        )?
     } else {
         bail!(
             "`{what}` is neither a sweep file nor a built-in set; give the path of a TOML sweep file or one of {} (`microcolony sweep --list`)",
@@ -144,7 +156,7 @@ pub fn run_sweep_cmd(args: &SweepArgs) -> Result<()> {
         return Ok(());
     }
     if let Some(what) = &args.print {
-        let spec = load_spec(what, &args.set, args.replicates, args.seed)?;
+        let spec = load_spec(what, args.preset, &args.set, args.replicates, args.seed)?;
         print!("{}", spec.to_toml_string());
         return Ok(());
     }
@@ -153,7 +165,7 @@ pub fn run_sweep_cmd(args: &SweepArgs) -> Result<()> {
             "give a sweep file or a built-in set, e.g. `microcolony sweep fig4` or `microcolony sweep my-sweep.toml`; `microcolony sweep --print fig4` shows the format"
         );
     };
-    let spec = load_spec(what, &args.set, args.replicates, args.seed)?;
+    let spec = load_spec(what, args.preset, &args.set, args.replicates, args.seed)?;
     let out = args
         .out
         .clone()
@@ -239,6 +251,7 @@ pub fn run_reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
         quick: args.quick,
         out,
         jobs: args.jobs.unwrap_or(0),
+        preset: args.preset.unwrap_or(Preset::Calibrated),
         set: args.set.clone(),
         only: args.only.clone(),
         progress: !args.quiet,
@@ -251,6 +264,9 @@ pub fn run_reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct CalibrateArgs {
+    /// Starting point of the configuration: `calibrated` (default) or `literal`.
+    #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
+    pub preset: Option<Preset>,
     /// A quantity to match at the calibration concentration, MEASURE=VALUE with MEASURE one of
     /// cells, density (cells/µm²), area (µm²), d_inv (repeatable), e.g. --target cells=250.
     #[arg(long = "target", value_name = "MEASURE=VALUE", required = true)]
@@ -286,7 +302,7 @@ pub struct CalibrateArgs {
 
 /// `microcolony calibrate`.
 pub fn run_calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
-    let mut base = microcolony::Config::default();
+    let mut base = args.preset.unwrap_or(Preset::Calibrated).config();
     base.agarose.concentration = args.agarose;
     for s in &args.set {
         base = base.with_override(s).map_err(anyhow::Error::msg)?;

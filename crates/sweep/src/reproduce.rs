@@ -9,7 +9,6 @@ use crate::record::{self, RunRecord, Status};
 use crate::runner::{effective_jobs, run_sweep_with, SweepOptions};
 use crate::spec::SweepSpec;
 use anyhow::{bail, Context, Result};
-use microcolony::Config;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -31,6 +30,8 @@ pub struct ReproduceOptions {
     pub quick: bool,
     pub out: PathBuf,
     pub jobs: usize,
+    /// Starting point of every set's configuration.
+    pub preset: microcolony::Preset,
     /// Overrides of the base configuration of every set.
     pub set: Vec<String>,
     /// Only these sets (empty: all).
@@ -42,7 +43,7 @@ pub struct ReproduceOptions {
 
 /// The sets `reproduce` runs with these options.
 pub fn plan(opts: &ReproduceOptions) -> Result<Vec<SweepSpec>> {
-    let mut base = Config::default();
+    let mut base = opts.preset.config();
     if opts.quick {
         base.run.max_cells = QUICK_MAX_CELLS;
         base.run.max_minutes = QUICK_MAX_MINUTES;

@@ -5,7 +5,7 @@
 
 use crate::hash;
 use anyhow::{anyhow, bail, Context, Result};
-use microcolony::Config;
+use microcolony::{Config, Preset};
 use serde::de::{self, DeserializeSeed, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer};
 use std::fmt;
@@ -356,12 +356,32 @@ impl SweepSpec {
 
     /// Parses a sweep file.
     pub fn from_toml_str(text: &str) -> Result<Self> {
+        Self::from_toml_str_on(None, text)
+    }
+
+    /// Parses a sweep file whose `[base]` starts from `preset` (the file's own `preset` key must
+    /// then agree with it); with `None`, from the file's `preset` or the default.
+    pub fn from_toml_str_on(preset: Option<Preset>, text: &str) -> Result<Self> {
         let file: SweepFile = toml::from_str(text).map_err(|e| {
             anyhow!(
                 "the sweep file could not be read: {e}; see crates/sweep/README.md for the format"
             )
         })?;
-        let mut base = Config::default();
+        let named = file
+            .preset
+            .as_deref()
+            .map(Preset::parse)
+            .transpose()
+            .map_err(|e| anyhow!("`preset`: {e}"))?;
+        let preset = match (preset, named) {
+            (Some(a), Some(b)) if a != b => bail!(
+                "--preset {} disagrees with the file's `preset = \"{}\"`; give one of them",
+                microcolony::config::name(&a),
+                microcolony::config::name(&b)
+            ),
+            (a, b) => a.or(b).unwrap_or(Preset::Calibrated),
+        };
+        let mut base = preset.config();
         if let Some(b) = file.base {
             for (k, v) in b.0 {
                 if k == "seed" {
@@ -415,9 +435,14 @@ impl SweepSpec {
 
     /// Reads and parses a sweep file.
     pub fn from_file(path: &std::path::Path) -> Result<Self> {
+        Self::from_file_on(None, path)
+    }
+
+    /// Reads and parses a sweep file on top of `preset` (see [`SweepSpec::from_toml_str_on`]).
+    pub fn from_file_on(preset: Option<Preset>, path: &std::path::Path) -> Result<Self> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("could not read the sweep file {}", path.display()))?;
-        Self::from_toml_str(&text).with_context(|| format!("in {}", path.display()))
+        Self::from_toml_str_on(preset, &text).with_context(|| format!("in {}", path.display()))
     }
 
     /// The sweep as a TOML document that [`SweepSpec::from_toml_str`] reads back to the same
@@ -436,8 +461,10 @@ impl SweepSpec {
         s += &format!("figures = \"{}\"\n", self.figures);
         s += &format!("replicates = {}\n", self.replicates);
         s += &format!("seed = {}\n", self.seed);
-        s += "\n# Keys not listed keep the program's defaults (`microcolony config`).\n[base]\n";
-        let defaults = flatten_config(&Config::default());
+        let preset = self.nearest_preset();
+        s += &format!("preset = \"{}\"\n", microcolony::config::name(&preset));
+        s += "\n# Keys not listed keep the preset's values (`microcolony config --preset NAME`).\n[base]\n";
+        let defaults = flatten_config(&preset.config());
         for (k, v) in flatten_config(&self.base) {
             if k == "seed" {
                 continue;
@@ -462,6 +489,21 @@ impl SweepSpec {
             }
         }
         s
+    }
+
+    /// The preset the base differs least from (what `to_toml_string` writes it on top of).
+    pub fn nearest_preset(&self) -> Preset {
+        let mine = flatten_config(&self.base);
+        let differences = |p: Preset| {
+            let theirs = flatten_config(&p.config());
+            mine.iter()
+                .filter(|kv| kv.0 != "seed" && !theirs.contains(kv))
+                .count()
+        };
+        Preset::ALL
+            .into_iter()
+            .min_by_key(|p| differences(*p))
+            .expect("there are presets")
     }
 
     /// Number of runs.
@@ -565,6 +607,7 @@ pub fn run_id(point_key: &str, params: &[(String, toml::Value)], replicate: usiz
 #[serde(deny_unknown_fields)]
 struct SweepFile {
     name: Option<String>,
+    preset: Option<String>,
     description: Option<String>,
     figures: Option<String>,
     replicates: Option<usize>,

@@ -405,6 +405,7 @@ fn quick_plan_is_small_and_valid() {
         quick: true,
         out: "unused".into(),
         jobs: 1,
+        preset: microcolony::Preset::Calibrated,
         set: vec!["surface_friction.scheme=explicit".into()],
         only: vec![],
         progress: false,
@@ -529,20 +530,21 @@ label = "stiff"
 #[test]
 fn cli_errors_tell_the_user_what_to_do() {
     use microcolony_sweep::cli::load_spec;
-    let e = load_spec("no-such-file.toml", &[], None, None)
+    let e = load_spec("no-such-file.toml", None, &[], None, None)
         .unwrap_err()
         .to_string();
     assert!(e.contains("built-in") && e.contains("fig4"), "{e}");
-    let e = load_spec("fig4", &["seed=3".into()], None, None)
+    let e = load_spec("fig4", None, &["seed=3".into()], None, None)
         .unwrap_err()
         .to_string();
     assert!(e.contains("--seed"), "{e}");
-    let e = load_spec("fig4", &["cell.nonsense=3".into()], None, None)
+    let e = load_spec("fig4", None, &["cell.nonsense=3".into()], None, None)
         .unwrap_err()
         .to_string();
     assert!(e.contains("cell.nonsense"), "{e}");
     let s = load_spec(
         "FIGA1",
+        None,
         &["surface_friction.scheme=explicit".into()],
         Some(3),
         Some(9),
@@ -559,4 +561,38 @@ fn cli_errors_tell_the_user_what_to_do() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("does not exist"), "{e}");
+}
+
+/// A sweep file may start from the literal preset; it survives the round trip and `--preset`
+/// must agree with it.
+#[test]
+fn sweep_files_name_their_preset() {
+    use microcolony::config::FrictionScheme;
+    use microcolony::Preset;
+    let text = "name = \"lit\"\npreset = \"literal\"\n[base]\n\"cell.youngs_modulus_kpa\" = 500.0\n[axes]\n\"agarose.concentration\" = [1.5, 3.0]\n";
+    let spec = SweepSpec::from_toml_str(text).unwrap();
+    assert_eq!(spec.base.surface_friction.scheme, FrictionScheme::Coulomb);
+    assert_eq!(spec.base.cell.youngs_modulus_kpa, 500.0);
+    assert_eq!(spec.nearest_preset(), Preset::Literal);
+    let back = SweepSpec::from_toml_str(&spec.to_toml_string()).unwrap();
+    assert_eq!(back, spec);
+    let plain = SweepSpec::from_toml_str(&text.replace("preset = \"literal\"\n", "")).unwrap();
+    assert_eq!(
+        plain.base.surface_friction.scheme,
+        FrictionScheme::Regularized
+    );
+    let on = SweepSpec::from_toml_str_on(
+        Some(Preset::Literal),
+        &text.replace("preset = \"literal\"\n", ""),
+    )
+    .unwrap();
+    assert_eq!(on.base, spec.base);
+    let e = SweepSpec::from_toml_str_on(Some(Preset::Calibrated), text)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("disagrees"), "{e}");
+    let e = SweepSpec::from_toml_str(&text.replace("literal", "paper"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("calibrated, literal"), "{e}");
 }

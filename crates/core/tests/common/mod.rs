@@ -13,9 +13,10 @@ pub fn straight(c: DVec3, dir: DVec3, n: usize, s0: f64) -> Vec<DVec3> {
         .collect()
 }
 
-/// A config with growth switched off (rate 0, no noise), so tests see mechanics alone.
+/// A config with growth switched off (rate 0, no noise), so tests see mechanics alone; the
+/// literal preset, whose Coulomb stick the friction oracles test.
 pub fn static_config() -> Config {
-    let mut c = Config::default();
+    let mut c = microcolony::Preset::Literal.config();
     c.cell.growth_noise = 0.0;
     c
 }
