@@ -113,7 +113,10 @@ impl Summary {
                 self.stop_reason, self.final_time_min, self.cells, self.area_um2, self.density_per_um2
             )),
         }
-        if let Some(f) = &self.curve_fit {
+        if self.stop_reason == StopReason::Invasion {
+            // Without post-invasion samples the hinge fit can only find a start-up kink.
+            s.push_str("  growth curve    (stopped at invasion: --continue-after-invasion gives the two-segment fit of ln area)\n");
+        } else if let Some(f) = &self.curve_fit {
             s.push_str(&format!(
                 "  growth curve    fitted break at {:.1} min, doubling time {:.1} min (two-segment fit of ln area)\n",
                 f.invasion_time, f.doubling_time
