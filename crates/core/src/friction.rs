@@ -23,10 +23,23 @@ pub struct Law {
 /// Friction force (nN) for predicted velocity `v_star` and start-of-step velocity `v_old`.
 #[inline]
 pub fn force(law: &Law, v_star: DVec3, v_old: DVec3, m_eff: f64, dt: f64) -> DVec3 {
+    force_with(law, v_star, || v_old, m_eff, dt)
+}
+
+/// [`force`] with the start-of-step velocity computed only if the law needs it.
+#[inline(always)]
+pub fn force_with(
+    law: &Law,
+    v_star: DVec3,
+    v_old: impl FnOnce() -> DVec3,
+    m_eff: f64,
+    dt: f64,
+) -> DVec3 {
     let s = v_star.length();
     match law.scheme {
         FrictionScheme::Coulomb => coulomb(law.cap, v_star, s, m_eff, dt),
         FrictionScheme::Explicit => {
+            let v_old = v_old();
             let so = v_old.length();
             if so > 0.0 {
                 -law.cap / so * v_old

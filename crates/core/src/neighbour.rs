@@ -4,6 +4,12 @@
 //! build (the drift pass reports the largest displacement via [`NeighbourList::displacement2`]),
 //! or when spheres were inserted or renumbered (growth events), so between builds every
 //! overlapping pair is guaranteed to be in the list.
+//!
+//! Besides the full rows (each pair seen from both sides, in a fixed order) the build makes a
+//! half list: pair p = (i, j) with i < j lives in row i of `half_j` (CSR by `half_start`), and
+//! every full-row entry refers to its pair (`pair_ref`, [`LOWER`] set when the row's sphere is the
+//! pair's larger index). Pair terms are then evaluated once, and each sphere gathers them in its
+//! full-row order, which keeps the sums thread-independent (decision 0005).
 
 use crate::parallel;
 use crate::state::State;
@@ -23,10 +29,20 @@ pub struct NeighbourList {
     sorted: Vec<u32>,
     bin_of: Vec<u32>,
     fill: Vec<u32>,
+    /// Positions and owners in bin order, so the search scans memory sequentially.
+    sorted_xyz: Vec<[f64; 3]>,
+    sorted_owner: Vec<u32>,
     nx: usize,
     ny: usize,
     x_min: f64,
     y_min: f64,
+    /// Half list: pairs (i, j > i) of row i are `half_start[i]..half_start[i + 1]`.
+    half_start: Vec<u32>,
+    half_j: Vec<u32>,
+    /// The smaller index i of each pair.
+    pair_i: Vec<u32>,
+    /// Per full-row slot: the pair index, | LOWER when the row's sphere is the pair's j.
+    pair_ref: Vec<u32>,
     // Positions at the last build.
     x0: Vec<f64>,
     y0: Vec<f64>,
@@ -47,6 +63,12 @@ impl NeighbourList {
             sorted: Vec::new(),
             bin_of: Vec::new(),
             fill: Vec::new(),
+            sorted_xyz: Vec::new(),
+            sorted_owner: Vec::new(),
+            half_start: Vec::new(),
+            half_j: Vec::new(),
+            pair_i: Vec::new(),
+            pair_ref: Vec::new(),
             nx: 0,
             ny: 0,
             x_min: 0.0,
@@ -63,6 +85,37 @@ impl NeighbourList {
     pub fn of(&self, i: usize) -> &[u32] {
         let start = i * self.capacity;
         &self.list[start..start + self.counts[i] as usize]
+    }
+
+    /// Pair references of the entries of `of(i)`, in the same order: pair index, | [`LOWER`]
+    /// when sphere i is the pair's larger index (the pair's normal then points away from i).
+    #[inline]
+    pub fn refs_of(&self, i: usize) -> &[u32] {
+        let start = i * self.capacity;
+        &self.pair_ref[start..start + self.counts[i] as usize]
+    }
+
+    /// Offsets of the half list: row i holds pairs `half_start()[i]..half_start()[i + 1]`.
+    #[inline]
+    pub fn half_start(&self) -> &[u32] {
+        &self.half_start
+    }
+
+    /// The larger index j of every pair, row by row (pairs of row i have i < j).
+    #[inline]
+    pub fn half_j(&self) -> &[u32] {
+        &self.half_j
+    }
+
+    /// Number of pairs in the half list.
+    pub fn pairs(&self) -> usize {
+        self.half_j.len()
+    }
+
+    /// The two spheres (i < j) of pair `p`.
+    #[inline]
+    pub fn pair(&self, p: usize) -> (u32, u32) {
+        (self.pair_i[p], self.half_j[p])
     }
 
     /// Number of spheres the list was built for.
@@ -122,6 +175,15 @@ impl NeighbourList {
                 self.fill[b] += 1;
             }
         }
+        self.sorted_xyz.clear();
+        self.sorted_xyz.extend(
+            self.sorted
+                .iter()
+                .map(|&j| [s.x[j as usize], s.y[j as usize], s.z[j as usize]]),
+        );
+        self.sorted_owner.clear();
+        self.sorted_owner
+            .extend(self.sorted.iter().map(|&j| s.owner[j as usize]));
         loop {
             self.counts.resize(n, 0);
             self.list.resize(n * self.capacity, 0);
@@ -130,32 +192,32 @@ impl NeighbourList {
             let (nx, ny) = (self.nx, self.ny);
             let bin_start = &self.bin_start;
             let sorted = &self.sorted;
+            let (sxyz, sown) = (&self.sorted_xyz, &self.sorted_owner);
             let bin_of = &self.bin_of;
             let overflow = parallel::fill_rows(&mut self.list, &mut self.counts, cap, |i, row| {
                 let b = bin_of[i] as usize;
                 let (bx, by) = (b % nx, b / nx);
                 let own = s.owner[i];
+                let (xi, yi, zi) = (s.x[i], s.y[i], s.z[i]);
                 let mut count = 0usize;
                 let mut over = false;
                 for yy in by.saturating_sub(1)..=(by + 1).min(ny - 1) {
-                    for xx in bx.saturating_sub(1)..=(bx + 1).min(nx - 1) {
-                        let nb = xx + nx * yy;
-                        for &j in &sorted[bin_start[nb] as usize..bin_start[nb + 1] as usize] {
-                            let ju = j as usize;
-                            if s.owner[ju] == own {
-                                continue;
+                    // Bins xx − 1 ..= xx + 1 of a row are consecutive in the sorted order: one
+                    // scan, in the same order as bin by bin.
+                    let lo = bin_start[bx.saturating_sub(1) + nx * yy] as usize;
+                    let hi = bin_start[(bx + 1).min(nx - 1) + nx * yy + 1] as usize;
+                    for ((p, &o), &j) in sxyz[lo..hi].iter().zip(&sown[lo..hi]).zip(&sorted[lo..hi])
+                    {
+                        let dx = xi - p[0];
+                        let dy = yi - p[1];
+                        let dz = zi - p[2];
+                        if dx * dx + dy * dy + dz * dz < range2 && o != own {
+                            if count < cap {
+                                row[count] = j;
+                            } else {
+                                over = true;
                             }
-                            let dx = s.x[i] - s.x[ju];
-                            let dy = s.y[i] - s.y[ju];
-                            let dz = s.z[i] - s.z[ju];
-                            if dx * dx + dy * dy + dz * dz < range2 {
-                                if count < cap {
-                                    row[count] = j;
-                                } else {
-                                    over = true;
-                                }
-                                count += 1;
-                            }
+                            count += 1;
                         }
                     }
                 }
@@ -166,6 +228,7 @@ impl NeighbourList {
             }
             self.capacity *= 2;
         }
+        self.build_half(n);
         self.x0.clear();
         self.x0.extend_from_slice(&s.x);
         self.y0.clear();
@@ -174,7 +237,57 @@ impl NeighbourList {
         self.z0.extend_from_slice(&s.z);
         self.builds += 1;
     }
+
+    /// Half list (serially: a few instructions per pair, once per build) and the pair
+    /// references of the full rows (in parallel) from the full rows.
+    fn build_half(&mut self, n: usize) {
+        let cap = self.capacity;
+        self.half_start.clear();
+        self.half_start.push(0);
+        self.half_j.clear();
+        self.pair_i.clear();
+        for i in 0..n {
+            let row = &self.list[i * cap..i * cap + self.counts[i] as usize];
+            for &j in row {
+                if j as usize > i {
+                    self.half_j.push(j);
+                    self.pair_i.push(i as u32);
+                }
+            }
+            self.half_start.push(self.half_j.len() as u32);
+        }
+        assert!(self.half_j.len() < LOWER as usize, "too many pairs");
+        self.pair_ref.resize(n * cap, 0);
+        let (half_start, half_j) = (&self.half_start, &self.half_j);
+        let list = &self.list;
+        let counts = &self.counts;
+        // `fill` is free scratch here; fill_rows writes the (unchanged) counts into it.
+        self.fill.resize(n, 0);
+        parallel::fill_rows(&mut self.pair_ref, &mut self.fill, cap, |i, refs| {
+            let row = &list[i * cap..i * cap + counts[i] as usize];
+            let mut next = half_start[i];
+            for (r, &j) in refs.iter_mut().zip(row) {
+                let ju = j as usize;
+                *r = if ju > i {
+                    next += 1;
+                    next - 1
+                } else {
+                    // The list is symmetric: i is in j's half row.
+                    let (a, b) = (half_start[ju] as usize, half_start[ju + 1] as usize);
+                    let k = half_j[a..b]
+                        .iter()
+                        .position(|&q| q as usize == i)
+                        .expect("neighbour list is symmetric");
+                    (a + k) as u32 | LOWER
+                };
+            }
+            (counts[i], false)
+        });
+    }
 }
+
+/// Flag of a pair reference whose row sphere is the pair's larger index.
+pub const LOWER: u32 = 1 << 31;
 
 #[cfg(test)]
 mod tests {

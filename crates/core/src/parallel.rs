@@ -27,7 +27,7 @@ fn chunk() -> usize {
     CHUNK.load(Ordering::Relaxed)
 }
 
-/// out[i] = f(i).
+/// `out[i] = f(i)`.
 pub fn map<T: Send, F: Fn(usize) -> T + Sync>(out: &mut [T], f: F) {
     if serial(out.len()) {
         out.iter_mut().enumerate().for_each(|(i, o)| *o = f(i));
@@ -39,15 +39,16 @@ pub fn map<T: Send, F: Fn(usize) -> T + Sync>(out: &mut [T], f: F) {
     }
 }
 
-/// (a[i], b[i], c[i]) = f(i).
+/// `(a[i], b[i], c[i]) = f(i)`.
 pub fn map3<F: Fn(usize) -> [f64; 3] + Sync>(a: &mut [f64], b: &mut [f64], c: &mut [f64], f: F) {
     let n = a.len();
     if serial(n) {
-        for i in 0..n {
+        // Zipped iterators: no bounds checks on the three outputs.
+        for (i, ((a, b), c)) in a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut()).enumerate() {
             let r = f(i);
-            a[i] = r[0];
-            b[i] = r[1];
-            c[i] = r[2];
+            *a = r[0];
+            *b = r[1];
+            *c = r[2];
         }
     } else {
         a.par_iter_mut()
@@ -64,7 +65,7 @@ pub fn map3<F: Fn(usize) -> [f64; 3] + Sync>(a: &mut [f64], b: &mut [f64], c: &m
     }
 }
 
-/// Fills row i (`cap` slots of `rows`) and counts[i] from f(i, row) → (count, overflowed);
+/// Fills row i (`cap` slots of `rows`) and `counts[i]` from `f(i, row)` → (count, overflowed);
 /// returns whether any row overflowed.
 pub fn fill_rows<F: Fn(usize, &mut [u32]) -> (u32, bool) + Sync>(
     rows: &mut [u32],
@@ -107,7 +108,42 @@ pub fn max<F: Fn(usize) -> f64 + Sync>(n: usize, f: F) -> f64 {
     }
 }
 
-/// The force pass: for each sphere i, `f(i, contact row j, contact row data)` returns
+/// Variable-length rows: `f(i, row i)` for every i, where row i is
+/// `data[offsets[i] - offsets[0]..offsets[i + 1] - offsets[0]]`. Each row is written from the
+/// inputs alone (thread-independent); the split is a recursive `join`, so nothing is allocated.
+pub fn for_rows<T: Send, F: Fn(usize, &mut [T]) + Sync>(offsets: &[u32], data: &mut [T], f: F) {
+    fn rec<T: Send, F: Fn(usize, &mut [T]) + Sync>(
+        lo: usize,
+        hi: usize,
+        offsets: &[u32],
+        data: &mut [T],
+        grain: usize,
+        f: &F,
+    ) {
+        if hi - lo <= grain {
+            let base = offsets[lo] as usize;
+            for i in lo..hi {
+                let (a, b) = (offsets[i] as usize - base, offsets[i + 1] as usize - base);
+                f(i, &mut data[a..b]);
+            }
+        } else {
+            let mid = lo + (hi - lo) / 2;
+            let (left, right) = data.split_at_mut((offsets[mid] - offsets[lo]) as usize);
+            rayon::join(
+                || rec(lo, mid, offsets, left, grain, f),
+                || rec(mid, hi, offsets, right, grain, f),
+            );
+        }
+    }
+    let n = offsets.len().saturating_sub(1);
+    if n == 0 {
+        return;
+    }
+    let grain = if serial(n) { n.max(1) } else { chunk() };
+    rec(0, n, offsets, data, grain, &f);
+}
+
+/// The force pass: for each sphere i, `f(i, contact row)` returns
 /// (force, friction cap, gap, contact count, overflowed); writes them and returns
 /// (largest gap, any overflow).
 #[allow(clippy::too_many_arguments)]
@@ -117,24 +153,19 @@ pub fn force_pass<F>(
     fz: &mut [f64],
     caps: &mut [f64],
     cj: &mut [u32],
-    cn: &mut [[f64; 4]],
     counts: &mut [u32],
     slots: usize,
     f: F,
 ) -> (f64, bool)
 where
-    F: Fn(usize, &mut [u32], &mut [[f64; 4]]) -> ([f64; 3], f64, f64, u32, bool) + Sync,
+    F: Fn(usize, &mut [u32]) -> ([f64; 3], f64, f64, u32, bool) + Sync,
 {
     let n = fx.len();
     let reduce = |a: (f64, bool), b: (f64, bool)| (a.0.max(b.0), a.1 || b.1);
     if serial(n) {
         let mut acc = (f64::NEG_INFINITY, false);
         for i in 0..n {
-            let (force, cap, gap, count, over) = f(
-                i,
-                &mut cj[i * slots..(i + 1) * slots],
-                &mut cn[i * slots..(i + 1) * slots],
-            );
+            let (force, cap, gap, count, over) = f(i, &mut cj[i * slots..(i + 1) * slots]);
             fx[i] = force[0];
             fy[i] = force[1];
             fz[i] = force[2];
@@ -150,14 +181,13 @@ where
             fz.par_iter_mut(),
             caps.par_iter_mut(),
             cj.par_chunks_mut(slots),
-            cn.par_chunks_mut(slots),
             counts.par_iter_mut(),
         )
             .into_par_iter()
             .with_min_len((chunk() / 4).max(1))
             .enumerate()
-            .map(|(i, (fx, fy, fz, cap, rj, rn, count))| {
-                let (force, c, gap, k, over) = f(i, rj, rn);
+            .map(|(i, (fx, fy, fz, cap, rj, count))| {
+                let (force, c, gap, k, over) = f(i, rj);
                 *fx = force[0];
                 *fy = force[1];
                 *fz = force[2];

@@ -1,13 +1,17 @@
 //! One colony run: the system (config, state), the integrator step, growth events, the colony
 //! geometry schedule and the observers. The step is
-//! 1. per-cell and per-sphere loads (rest spacing, stiffnesses, a_cell, agarose loads, friction caps),
-//! 2. neighbour list refresh when stale, 3. conservative forces (gather per sphere),
-//! 4. kick, 5. cell–cell friction, 6. surface friction, 7. drift, 8. invasion check,
-//! 9. growth and events, 10. geometry refresh every `geometry_interval` steps.
+//! 1. per-cell and per-sphere loads (rest spacing, stiffnesses, a_cell, agarose loads, friction
+//!    caps),
+//! 2. neighbour list refresh when stale,
+//! 3. conservative forces (Hertz once per pair of the half list, then a gather per sphere in
+//!    neighbour-row order),
+//! 4. kick, 5. cell–cell friction (once per contact, then the same gather), 6. surface friction,
+//!    7. drift, 8. invasion check, 9. growth and events, 10. geometry refresh every
+//!    `geometry_interval` steps.
 
 use crate::config::{Config, Founders, FrictionDirection};
-use crate::forces::agarose::{self, Agarose};
-use crate::forces::bending::{self, Bending};
+use crate::forces::agarose;
+use crate::forces::bending;
 use crate::forces::glass::Glass;
 use crate::forces::hertz;
 use crate::forces::stretching::{self, Stretching};
@@ -17,7 +21,7 @@ use crate::geometry::{Geometry, GeometryParams};
 use crate::growth::{self, EventScratch, Events, GrowthParams};
 use crate::integrator;
 use crate::measure::{self, Invasion, Sample};
-use crate::neighbour::NeighbourList;
+use crate::neighbour::{NeighbourList, LOWER};
 use crate::parallel;
 use crate::state::State;
 use glam::DVec3;
@@ -94,13 +98,22 @@ pub struct Simulation {
     cell_loads: Vec<CellLoad>,
     // Per sphere.
     bonds: Vec<[f64; 4]>,
+    /// Per interior sphere k: ∇cos θ_k with respect to its two bonds, [gu, gw] (bending).
+    triplets: Vec<[f64; 6]>,
     friction_cap: Vec<f64>,
-    /// Contacts of the current step, `contact_capacity` slots per sphere: the other sphere and
-    /// (unit normal towards this sphere, Hertz force magnitude).
-    contact_j: Vec<u32>,
-    contact_n: Vec<[f64; 4]>,
+    /// Per pair of the half list: [unit normal from j to i, Hertz force] (zeros: no contact).
+    pair_nf: Vec<[f64; 4]>,
+    /// Per pair: cell–cell friction force on sphere i (−it on j).
+    pair_fr: Vec<[f64; 3]>,
+    /// Contacts of the current step, `contact_capacity` slots per sphere: pair references
+    /// (see [`NeighbourList::refs_of`]) in the order of the sphere's neighbour row.
+    contact_ref: Vec<u32>,
     contact_count: Vec<u32>,
     contact_capacity: usize,
+    /// Kicked velocities u = v + (dt/m)·F of the cell–cell friction pass.
+    ux: Vec<f64>,
+    uy: Vec<f64>,
+    uz: Vec<f64>,
     /// Externally applied load per sphere (nN): zero in a colony run; tests and users may set it.
     pub external: Vec<[f64; 3]>,
     wx: Vec<f64>,
@@ -193,11 +206,16 @@ impl Simulation {
             rng,
             cell_loads: Vec::new(),
             bonds: Vec::new(),
+            triplets: Vec::new(),
             friction_cap: Vec::new(),
-            contact_j: Vec::new(),
-            contact_n: Vec::new(),
+            pair_nf: Vec::new(),
+            pair_fr: Vec::new(),
+            contact_ref: Vec::new(),
             contact_count: Vec::new(),
             contact_capacity: 16,
+            ux: Vec::new(),
+            uy: Vec::new(),
+            uz: Vec::new(),
             external: Vec::new(),
             wx: Vec::new(),
             wy: Vec::new(),
@@ -263,13 +281,16 @@ impl Simulation {
             &mut self.wx,
             &mut self.wy,
             &mut self.wz,
+            &mut self.ux,
+            &mut self.uy,
+            &mut self.uz,
         ] {
             v.resize(n, 0.0);
         }
         self.contact_count.resize(n, 0);
         self.bonds.resize(n, [0.0; 4]);
-        self.contact_j.resize(n * self.contact_capacity, 0);
-        self.contact_n.resize(n * self.contact_capacity, [0.0; 4]);
+        self.triplets.resize(n, [0.0; 6]);
+        self.contact_ref.resize(n * self.contact_capacity, 0);
         self.external.resize(n, [0.0; 3]);
         self.cell_loads
             .resize(self.state.cells(), CellLoad::default());
@@ -339,68 +360,106 @@ impl Simulation {
                     [0.0; 4]
                 }
             });
+            let bonds = &self.bonds;
+            parallel::map(&mut self.triplets, |k| {
+                let r = s.range(s.owner[k] as usize);
+                if k > r.start && k + 1 < r.end {
+                    let [gu, gw] = bending::triplet_gradients(bonds[k - 1], bonds[k]);
+                    [gu.x, gu.y, gu.z, gw.x, gw.y, gw.z]
+                } else {
+                    [0.0; 6]
+                }
+            });
         }
         if self.topology_changed || self.neighbours_stale {
             self.neighbours.build(&self.state);
             self.topology_changed = false;
             self.neighbours_stale = false;
         }
+        // Hertz contacts, once per pair (i < j): the spheres gather them below.
+        {
+            let s = &self.state;
+            let nl = &self.neighbours;
+            let two_a = 2.0 * self.config.sphere_radius();
+            let pre = hertz::prefactor(self.cell_e_star, self.config.sphere_radius());
+            self.pair_nf.resize(nl.pairs(), [0.0; 4]);
+            let (hs, hj) = (nl.half_start(), nl.half_j());
+            parallel::for_rows(hs, &mut self.pair_nf, |i, row| {
+                let pi = [s.x[i], s.y[i], s.z[i]];
+                let js = &hj[hs[i] as usize..hs[i + 1] as usize];
+                for (out, &j) in row.iter_mut().zip(js) {
+                    let j = j as usize;
+                    *out = hertz::pair(pi, [s.x[j], s.y[j], s.z[j]], two_a, pre);
+                }
+            });
+        }
         loop {
             let cap_slots = self.contact_capacity;
             let mut fx = std::mem::take(&mut self.state.fx);
             let mut fy = std::mem::take(&mut self.state.fy);
             let mut fz = std::mem::take(&mut self.state.fz);
-            let mut cj = std::mem::take(&mut self.contact_j);
-            let mut cn = std::mem::take(&mut self.contact_n);
+            let mut cr = std::mem::take(&mut self.contact_ref);
             let mut cnt = std::mem::take(&mut self.contact_count);
             let mut caps = std::mem::take(&mut self.friction_cap);
             let (gap, overflow) = {
                 let ctx = self.context();
                 let glass = self.glass;
                 let ext = &self.external;
+                let pair_nf = &self.pair_nf;
+                let triplets = &self.triplets;
                 let (alpha, k, e_a) = (
                     self.config.surface_friction.alpha,
                     self.k,
                     ctx.agarose_modulus,
                 );
-                let kernel = |i: usize,
-                              rj: &mut [u32],
-                              rn: &mut [[f64; 4]]|
-                 -> ([f64; 3], f64, f64, u32, bool) {
+                let kernel = |i: usize, rr: &mut [u32]| -> ([f64; 3], f64, f64, u32, bool) {
                     let s = ctx.state;
+                    let c = s.owner[i] as usize;
+                    let load = agarose::sphere_load(i, &ctx);
+                    // The terms of Stretching + Bending + Agarose, in that order.
                     let mut f = Stretching.on_sphere(i, &ctx)
-                        + Bending.on_sphere(i, &ctx)
-                        + Agarose.on_sphere(i, &ctx);
+                        + bending::from_gradients(
+                            i,
+                            s.range(c),
+                            ctx.cells[c].bending_stiffness,
+                            triplets,
+                        )
+                        + agarose::on_sphere_with_load(i, &ctx, load);
+                    // Contacts in neighbour-row order (the order a gather over the full rows
+                    // sums them in), compacted without branches: a non-contact's slot is
+                    // overwritten by the next entry. A third of the Verlet pairs overlap.
+                    let last = rr.len() - 1;
                     let mut count = 0usize;
-                    hertz::for_each_contact(i, &ctx, |j, n, fmag| {
-                        f += fmag * n;
-                        if count < rj.len() {
-                            rj[count] = j;
-                            rn[count] = [n.x, n.y, n.z, fmag];
-                        }
-                        count += 1;
-                    });
+                    for &r in ctx.neighbours.refs_of(i) {
+                        rr[count.min(last)] = r;
+                        count += (pair_nf[(r & !LOWER) as usize][3] > 0.0) as usize;
+                    }
+                    // The lower side's term is the pair's with the sign bit flipped (exact).
+                    for &r in &rr[..count.min(last)] {
+                        let [nx, ny, nz, fmag] = pair_nf[(r & !LOWER) as usize];
+                        let flip = ((r & LOWER) as u64) << 32;
+                        let neg = |v: f64| f64::from_bits(v.to_bits() ^ flip);
+                        f += DVec3::new(neg(fmag * nx), neg(fmag * ny), neg(fmag * nz));
+                    }
                     let gap = glass.gap(s.x[i], s.y[i], s.z[i]);
                     f.z += glass.force(gap);
                     f += DVec3::from_array(ext[i]);
-                    let aps = ctx.cells[s.owner[i] as usize].area_per_sphere;
-                    let load = agarose::sphere_load(i, &ctx);
+                    let aps = ctx.cells[c].area_per_sphere;
                     let cap = agarose::friction_force(aps, k, load / aps, e_a, alpha);
                     (
                         [f.x, f.y, f.z],
                         cap,
                         gap,
-                        count.min(rj.len()) as u32,
-                        count > rj.len(),
+                        // A full row counts as overflow: its last slot is the scratch above.
+                        count.min(last) as u32,
+                        count > last,
                     )
                 };
                 parallel::force_pass(
-                    &mut fx, &mut fy, &mut fz, &mut caps, &mut cj, &mut cn, &mut cnt, cap_slots,
-                    kernel,
+                    &mut fx, &mut fy, &mut fz, &mut caps, &mut cr, &mut cnt, cap_slots, kernel,
                 )
             };
-            self.contact_j = cj;
-            self.contact_n = cn;
+            self.contact_ref = cr;
             self.contact_count = cnt;
             self.friction_cap = caps;
             self.state.fx = fx;
@@ -424,32 +483,57 @@ impl Simulation {
         let (dt, m) = (self.dt, self.mass);
         let dtm = dt / m;
         let cc = self.contact_capacity;
-        let (cj, cn, cnt) = (&self.contact_j, &self.contact_n, &self.contact_count);
+        let nl = &self.neighbours;
+        let (cr, cnt) = (&self.contact_ref, &self.contact_count);
         let (mu, scheme, drag, vref) = (cf.mu, cf.scheme, cf.drag, cf.stokes_reference_speed);
-        let kicked =
-            |j: usize| integrator::kick(s.velocity(j), DVec3::new(s.fx[j], s.fy[j], s.fz[j]), dtm);
+        parallel::map3(&mut self.ux, &mut self.uy, &mut self.uz, |i| {
+            integrator::kick(s.velocity(i), DVec3::new(s.fx[i], s.fy[i], s.fz[i]), dtm).to_array()
+        });
+        let (ux, uy, uz) = (&self.ux, &self.uy, &self.uz);
+        let u = |j: usize| DVec3::new(ux[j], uy[j], uz[j]);
+        // Each contact once, from the smaller index i: swapping i and j negates du, dv and the
+        // normal exactly, so the force on j is exactly the negative (friction laws are odd).
+        let pair_nf = &self.pair_nf;
+        self.pair_fr.resize(nl.pairs(), [0.0; 3]);
+        let (hs, hj) = (nl.half_start(), nl.half_j());
+        parallel::for_rows(hs, &mut self.pair_fr, |i, row| {
+            let base = hs[i] as usize;
+            let (ui, vi) = (u(i), s.velocity(i));
+            for (k, out) in row.iter_mut().enumerate() {
+                let [nx, ny, nz, fn_] = pair_nf[base + k];
+                if fn_ > 0.0 {
+                    let j = hj[base + k] as usize;
+                    let nrm = DVec3::new(nx, ny, nz);
+                    let du = ui - u(j);
+                    let ut = du - du.dot(nrm) * nrm;
+                    // Only the explicit law reads the start-of-step velocity.
+                    let vt = || {
+                        let dv = vi - s.velocity(j);
+                        dv - dv.dot(nrm) * nrm
+                    };
+                    let m_eff = m / (cnt[i] + cnt[j]) as f64;
+                    let law = Law {
+                        scheme,
+                        cap: mu * fn_,
+                        drag,
+                        stokes_speed: vref,
+                    };
+                    *out = friction::force_with(&law, ut, vt, m_eff, dt).to_array();
+                }
+            }
+        });
+        let pair_fr = &self.pair_fr;
         parallel::map3(&mut self.wx, &mut self.wy, &mut self.wz, |i| {
-            let ui = kicked(i);
-            let vi = s.velocity(i);
             let mut f = DVec3::ZERO;
             let row = i * cc;
-            for k in 0..cnt[i] as usize {
-                let j = cj[row + k] as usize;
-                let [nx, ny, nz, fn_] = cn[row + k];
-                let nrm = DVec3::new(nx, ny, nz);
-                let du = ui - kicked(j);
-                let dv = vi - s.velocity(j);
-                let ut = du - du.dot(nrm) * nrm;
-                let vt = dv - dv.dot(nrm) * nrm;
-                let m_eff = m / (cnt[i] + cnt[j]) as f64;
-                let law = Law {
-                    scheme,
-                    cap: mu * fn_,
-                    drag,
-                    stokes_speed: vref,
-                };
-                f += friction::force(&law, ut, vt, m_eff, dt);
+            for &r in &cr[row..row + cnt[i] as usize] {
+                // f − t as f + (−t), the sign flipped without a branch (exact).
+                let [tx, ty, tz] = pair_fr[(r & !LOWER) as usize];
+                let flip = ((r & LOWER) as u64) << 32;
+                let neg = |v: f64| f64::from_bits(v.to_bits() ^ flip);
+                f += DVec3::new(neg(tx), neg(ty), neg(tz));
             }
+            let ui = u(i);
             [ui.x + dtm * f.x, ui.y + dtm * f.y, ui.z + dtm * f.z]
         });
     }
@@ -638,14 +722,21 @@ impl Simulation {
         &self.friction_cap
     }
 
-    /// Contacts of sphere `i` at the last force evaluation: (other sphere, [n_x, n_y, n_z, F_n]).
+    /// Contacts of sphere `i` at the last force evaluation: (other sphere, [n_x, n_y, n_z, F_n]),
+    /// the normal pointing towards sphere i.
     pub fn contacts_of(&self, i: usize) -> impl Iterator<Item = (u32, [f64; 4])> + '_ {
         let row = i * self.contact_capacity;
         let n = self.contact_count[i] as usize;
-        self.contact_j[row..row + n]
-            .iter()
-            .copied()
-            .zip(self.contact_n[row..row + n].iter().copied())
+        self.contact_ref[row..row + n].iter().map(move |&r| {
+            let p = (r & !LOWER) as usize;
+            let (a, b) = self.neighbours.pair(p);
+            let [nx, ny, nz, f] = self.pair_nf[p];
+            if r & LOWER == 0 {
+                (b, [nx, ny, nz, f])
+            } else {
+                (a, [-nx, -ny, -nz, f])
+            }
+        })
     }
 
     /// Replaces the state (tests and benchmarks build special configurations).
@@ -655,5 +746,205 @@ impl Simulation {
         self.resize_buffers();
         self.topology_changed = true;
         self.neighbours_stale = true;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::builders;
+    use crate::forces::agarose::Agarose;
+    use crate::forces::bending::Bending;
+
+    /// A jittered dense colony (contacts and glass indentations all different), with random
+    /// velocities, advanced a few steps so the Verlet list is older than the positions.
+    fn jittered(cells: usize) -> Simulation {
+        let mut c = Config::default();
+        c.run.stop_at_invasion = false;
+        let mut sim = Simulation::new(c.clone()).unwrap();
+        let mut s = builders::dense_colony(&c, cells);
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for i in 0..s.spheres() {
+            s.x[i] += 0.06 * rnd();
+            s.y[i] += 0.06 * rnd();
+            s.z[i] += 0.04 * rnd();
+            s.vx[i] = 20.0 * rnd();
+            s.vy[i] = 20.0 * rnd();
+            s.vz[i] = 5.0 * rnd();
+        }
+        sim.set_state(s);
+        for _ in 0..3 {
+            sim.step();
+        }
+        sim
+    }
+
+    /// Brute-force contacts (sweep along x, independent of the neighbour list): per sphere,
+    /// (other sphere, unit normal towards it, Hertz force).
+    fn brute_contacts(sim: &Simulation) -> Vec<Vec<(u32, DVec3, f64)>> {
+        let s = &sim.state;
+        let n = s.spheres();
+        let a = sim.config.sphere_radius();
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&p, &q| s.x[p].total_cmp(&s.x[q]));
+        let mut out = vec![Vec::new(); n];
+        for (k, &i) in order.iter().enumerate() {
+            for &j in &order[k + 1..] {
+                if s.x[j] - s.x[i] >= 2.0 * a {
+                    break;
+                }
+                let d = s.position(i) - s.position(j);
+                let r = d.length();
+                if s.owner[i] != s.owner[j] && r < 2.0 * a && r > 0.0 {
+                    let f = hertz::force(sim.cell_e_star, 0.5 * a, 2.0 * a - r);
+                    out[i].push((j as u32, d / r, f));
+                    out[j].push((i as u32, -d / r, f));
+                }
+            }
+        }
+        out
+    }
+
+    /// The pair-once force pass gives the per-sphere forces, contacts and caps of a direct
+    /// gather over brute-force contacts (libm sin for the glass) to rounding.
+    #[test]
+    fn force_pass_matches_brute_force_reference() {
+        let mut sim = jittered(2000);
+        let (in_glass, entries) = check_forces_against_reference(&mut sim);
+        assert!(
+            in_glass > sim.state.spheres() / 2,
+            "the glass carries the colony"
+        );
+        assert!(
+            entries > 2 * sim.state.spheres(),
+            "a dense colony: {entries} contact entries"
+        );
+    }
+
+    /// More contacts per sphere than the contact rows first hold: the pass grows them and
+    /// still matches the reference.
+    #[test]
+    fn force_pass_grows_its_contact_rows() {
+        let mut c = Config::default();
+        c.run.stop_at_invasion = false;
+        let mut sim = Simulation::new(c).unwrap();
+        let mut s = State::default();
+        for k in 0..60 {
+            let t = k as f64;
+            let p = DVec3::new(
+                (0.37 * t).sin(),
+                (0.23 * t).cos(),
+                0.7 + 0.3 * (0.11 * t).sin(),
+            );
+            let q = p + DVec3::new(0.3, 0.1 * (0.7 * t).cos(), 0.0);
+            s.push_cell(&[p, q], &[DVec3::ZERO; 2], 2.0, 0.0, k, u64::MAX, 0, 0.0);
+        }
+        s.next_id = 60;
+        sim.set_state(s);
+        let first = sim.contact_capacity;
+        let (_, entries) = check_forces_against_reference(&mut sim);
+        assert!(sim.contact_capacity > first, "rows grew");
+        assert!(
+            entries > 16 * sim.state.spheres(),
+            "{entries} contact entries"
+        );
+    }
+
+    /// Runs the force pass and compares it with the brute-force reference; returns (spheres
+    /// touching the glass, contact entries).
+    fn check_forces_against_reference(sim: &mut Simulation) -> (usize, usize) {
+        sim.compute_forces();
+        let sim = &*sim;
+        let contacts = brute_contacts(sim);
+        let ctx = sim.context();
+        let s = &sim.state;
+        let a = sim.config.sphere_radius();
+        let g = sim.glass;
+        let mut in_contact = 0;
+        for (i, contacts_i) in contacts.iter().enumerate() {
+            let terms = [
+                Stretching.on_sphere(i, &ctx),
+                Bending.on_sphere(i, &ctx),
+                Agarose.on_sphere(i, &ctx),
+            ];
+            let mut f_ref = terms[0] + terms[1] + terms[2];
+            let mut scale: f64 = terms.iter().map(|t| t.length()).sum();
+            for &(_, n, f) in contacts_i {
+                f_ref += f * n;
+                scale += f;
+            }
+            let h = g.amplitude * (g.wavenumber * s.x[i]).sin() * (g.wavenumber * s.y[i]).sin();
+            let fg = hertz::force(g.e_star, a, -(s.z[i] - a - h));
+            f_ref.z += fg;
+            scale += fg;
+            in_contact += (fg > 0.0) as usize;
+            let f = DVec3::new(s.fx[i], s.fy[i], s.fz[i]);
+            assert!(
+                (f - f_ref).length() <= 1e-12 * scale,
+                "sphere {i}: {f:?} vs {f_ref:?} (scale {scale})"
+            );
+            let mut got: Vec<(u32, [f64; 4])> = sim.contacts_of(i).collect();
+            got.sort_by_key(|c| c.0);
+            let mut want = contacts_i.clone();
+            want.sort_by_key(|c| c.0);
+            assert_eq!(got.len(), want.len(), "contacts of sphere {i}");
+            for ((j, [nx, ny, nz, fm]), (jr, nr, fr)) in got.into_iter().zip(want) {
+                assert_eq!(j, jr);
+                assert!((DVec3::new(nx, ny, nz) - nr).length() < 1e-12);
+                assert!((fm - fr).abs() <= 1e-12 * fr);
+            }
+            let aps = ctx.cells[s.owner[i] as usize].area_per_sphere;
+            let load = agarose::sphere_load(i, &ctx);
+            let alpha = sim.config.surface_friction.alpha;
+            let cap = agarose::friction_force(aps, sim.k, load / aps, ctx.agarose_modulus, alpha);
+            assert_eq!(sim.friction_cap[i].to_bits(), cap.to_bits());
+        }
+        (in_contact, contacts.iter().map(Vec::len).sum())
+    }
+
+    /// Cell–cell friction evaluated once per pair equals the direct per-sphere gather.
+    #[test]
+    fn pair_friction_matches_direct_gather() {
+        let mut sim = jittered(300);
+        sim.compute_forces();
+        sim.cell_friction();
+        let contacts = brute_contacts(&sim);
+        let s = &sim.state;
+        let (dt, m) = (sim.dt, sim.mass);
+        let cf = &sim.config.cell_friction;
+        let kicked = |j: usize| s.velocity(j) + (dt / m) * DVec3::new(s.fx[j], s.fy[j], s.fz[j]);
+        for i in 0..s.spheres() {
+            let ui = kicked(i);
+            let mut f = DVec3::ZERO;
+            let mut scale = 0.0;
+            for &(j, n, fn_) in &contacts[i] {
+                let j = j as usize;
+                let du = ui - kicked(j);
+                let dv = s.velocity(i) - s.velocity(j);
+                let law = Law {
+                    scheme: cf.scheme,
+                    cap: cf.mu * fn_,
+                    drag: cf.drag,
+                    stokes_speed: cf.stokes_reference_speed,
+                };
+                let m_eff = m / (contacts[i].len() + contacts[j].len()) as f64;
+                let fc = friction::force(&law, du - du.dot(n) * n, dv - dv.dot(n) * n, m_eff, dt);
+                f += fc;
+                scale += fc.length();
+            }
+            let w_ref = ui + (dt / m) * f;
+            let w = DVec3::new(sim.wx[i], sim.wy[i], sim.wz[i]);
+            let tol = 1e-12 * (ui.length() + (dt / m) * scale);
+            assert!(
+                (w - w_ref).length() <= tol,
+                "sphere {i}: {w:?} vs {w_ref:?}"
+            );
+        }
     }
 }

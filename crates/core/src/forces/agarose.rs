@@ -56,21 +56,28 @@ impl ForceTerm for Agarose {
 
     #[inline]
     fn on_sphere(&self, i: usize, ctx: &ForceContext) -> DVec3 {
-        let mut f = DVec3::new(0.0, 0.0, -sphere_load(i, ctx));
-        let c = ctx.state.owner[i] as usize;
-        if ctx.geometry.peripheral[c] {
-            let disk = ctx.geometry.disk_of(ctx.geometry.cell_disk[c]);
-            let dx = ctx.state.x[i] - disk.cx;
-            let dy = ctx.state.y[i] - disk.cy;
-            let r = (dx * dx + dy * dy).sqrt();
-            if r > 0.0 {
-                let mag = ctx.cells[c].edge_load;
-                f.x -= mag * dx / r;
-                f.y -= mag * dy / r;
-            }
-        }
-        f
+        on_sphere_with_load(i, ctx, sphere_load(i, ctx))
     }
+}
+
+/// The agarose force on sphere `i` given its vertical load ([`sphere_load`]), which the force
+/// pass also needs for the friction cap and so computes once.
+#[inline]
+pub fn on_sphere_with_load(i: usize, ctx: &ForceContext, load: f64) -> DVec3 {
+    let mut f = DVec3::new(0.0, 0.0, -load);
+    let c = ctx.state.owner[i] as usize;
+    if ctx.geometry.peripheral[c] {
+        let disk = ctx.geometry.disk_of(ctx.geometry.cell_disk[c]);
+        let dx = ctx.state.x[i] - disk.cx;
+        let dy = ctx.state.y[i] - disk.cy;
+        let r = (dx * dx + dy * dy).sqrt();
+        if r > 0.0 {
+            let mag = ctx.cells[c].edge_load;
+            f.x -= mag * dx / r;
+            f.y -= mag * dy / r;
+        }
+    }
+    f
 }
 
 #[cfg(test)]

@@ -35,15 +35,55 @@ pub fn triplet_energy(p0: DVec3, p1: DVec3, p2: DVec3, kappa: f64) -> f64 {
     kappa * (1.0 - u.dot(w) / (u.length() * w.length()))
 }
 
-/// Forces on (p0, p1, p2) from κ·(1 − cos θ), given the two bonds as unit vectors and lengths.
+/// ∇cos θ with respect to the two bonds (gu, gw), given them as unit vectors and lengths: the
+/// triplet's forces are (−κ·gu, κ·(gu − gw), κ·gw).
 #[inline]
-pub fn triplet_forces_from_bonds(u: [f64; 4], w: [f64; 4], kappa: f64) -> [DVec3; 3] {
+pub fn triplet_gradients(u: [f64; 4], w: [f64; 4]) -> [DVec3; 2] {
     let uh = DVec3::new(u[0], u[1], u[2]);
     let wh = DVec3::new(w[0], w[1], w[2]);
     let cos = uh.dot(wh);
     let gu = (wh - cos * uh) / u[3];
     let gw = (uh - cos * wh) / w[3];
+    [gu, gw]
+}
+
+/// Forces on (p0, p1, p2) from κ·(1 − cos θ), given the two bonds as unit vectors and lengths.
+#[inline]
+pub fn triplet_forces_from_bonds(u: [f64; 4], w: [f64; 4], kappa: f64) -> [DVec3; 3] {
+    let [gu, gw] = triplet_gradients(u, w);
     [-kappa * gu, kappa * (gu - gw), kappa * gw]
+}
+
+/// Bending force on sphere `i` from the gradients of the triplets centred at each interior
+/// sphere k (`grads[k]` = [gu, gw] of [`triplet_gradients`], computed once per step): the same
+/// terms, in the same order, as [`Bending::on_sphere`], without evaluating each triplet three
+/// times.
+#[inline]
+pub fn from_gradients(
+    i: usize,
+    range: std::ops::Range<usize>,
+    kappa: f64,
+    grads: &[[f64; 6]],
+) -> DVec3 {
+    let g = |k: usize| {
+        let t = grads[k];
+        (DVec3::new(t[0], t[1], t[2]), DVec3::new(t[3], t[4], t[5]))
+    };
+    let mut f = DVec3::ZERO;
+    // Triplet k contributes its term number i + 1 − k; k runs over i − 1, i, i + 1 inside the cell.
+    if i >= range.start + 2 {
+        let (_, gw) = g(i - 1);
+        f += kappa * gw;
+    }
+    if i > range.start && i + 2 <= range.end {
+        let (gu, gw) = g(i);
+        f += kappa * (gu - gw);
+    }
+    if i + 3 <= range.end {
+        let (gu, _) = g(i + 1);
+        f += -kappa * gu;
+    }
+    f
 }
 
 pub struct Bending;

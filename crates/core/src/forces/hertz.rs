@@ -28,30 +28,44 @@ pub fn energy(e_star: f64, r_eff: f64, overlap: f64) -> f64 {
     }
 }
 
+/// (4/3)·E*·√(a/2) for sphere radius a, so that F = pre·δ^(3/2).
+#[inline]
+pub fn prefactor(e_star: f64, radius: f64) -> f64 {
+    4.0 / 3.0 * e_star * (0.5 * radius).sqrt()
+}
+
+/// The contact of sphere i (at pi) with sphere j (at pj): [unit normal from j to i, Hertz force
+/// magnitude], or zeros when they do not overlap. The force is > 0 for every overlap (δ ≥ one
+/// ulp of 2a gives ≥ 1e-22 nN), so `[3] > 0` marks a contact. Swapping i and j negates the
+/// normal exactly and keeps the magnitude bit for bit, which lets each pair be evaluated once.
+#[inline]
+pub fn pair(pi: [f64; 3], pj: [f64; 3], two_a: f64, pre: f64) -> [f64; 4] {
+    let (dx, dy, dz) = (pi[0] - pj[0], pi[1] - pj[1], pi[2] - pj[2]);
+    let r2 = dx * dx + dy * dy + dz * dz;
+    if r2 < two_a * two_a && r2 > 0.0 {
+        let r = r2.sqrt();
+        let overlap = two_a - r;
+        let inv = 1.0 / r;
+        [dx * inv, dy * inv, dz * inv, pre * overlap * overlap.sqrt()]
+    } else {
+        [0.0; 4]
+    }
+}
+
 /// Calls `visit(j, unit normal from j to i, Hertz force magnitude)` for every sphere j of another
-/// cell that overlaps sphere `i`; the one scan of the neighbour list per step goes through here.
+/// cell that overlaps sphere `i` (from the full neighbour rows: the reference form of the pass
+/// the simulation evaluates pair by pair).
 #[inline]
 pub fn for_each_contact(i: usize, ctx: &ForceContext, mut visit: impl FnMut(u32, DVec3, f64)) {
     let s = ctx.state;
-    let (xs, ys, zs) = (&s.x[..], &s.y[..], &s.z[..]);
-    let (xi, yi, zi) = (xs[i], ys[i], zs[i]);
+    let pi = [s.x[i], s.y[i], s.z[i]];
     let two_a = 2.0 * ctx.radius;
-    let limit = two_a * two_a;
-    // (4/3)·E*·√(a/2), so that F = pre·δ^(3/2).
-    let pre = 4.0 / 3.0 * ctx.cell_e_star * (0.5 * ctx.radius).sqrt();
+    let pre = prefactor(ctx.cell_e_star, ctx.radius);
     for &j in ctx.neighbours.of(i) {
         let ju = j as usize;
-        let (dx, dy, dz) = (xi - xs[ju], yi - ys[ju], zi - zs[ju]);
-        let r2 = dx * dx + dy * dy + dz * dz;
-        if r2 < limit && r2 > 0.0 {
-            let r = r2.sqrt();
-            let overlap = two_a - r;
-            let inv = 1.0 / r;
-            visit(
-                j,
-                DVec3::new(dx * inv, dy * inv, dz * inv),
-                pre * overlap * overlap.sqrt(),
-            );
+        let [nx, ny, nz, fmag] = pair(pi, [s.x[ju], s.y[ju], s.z[ju]], two_a, pre);
+        if fmag > 0.0 {
+            visit(j, DVec3::new(nx, ny, nz), fmag);
         }
     }
 }
