@@ -8,7 +8,8 @@ OUT=${1:-runs/findings}
 BIN=${2:-target/release/microcolony}
 SEEDS=${SEEDS:-"1 2 3 4 5"}
 mkdir -p "$OUT"
-LIM="--set run.max_cells=600 --set run.max_minutes=300"
+# The literal preset and the drag of the first study pass (0.13): the table as it was measured.
+LIM="--preset literal --set surface_friction.drag=0.13 --set run.max_cells=600 --set run.max_minutes=300"
 rows=(
   "coulomb|"
   "coulomb_m4|--set cell.sphere_mass=4e-6"

@@ -74,8 +74,9 @@ pub struct ReproduceArgs {
     /// Replicates per point for every set (default: the paper's, 10 and 50 for Fig. 3).
     #[arg(long)]
     pub replicates: Option<usize>,
-    /// A few minutes' check: 2 replicates (6 for fig3), C_a in {1.5, 2.5, 3, 4},
-    /// run.max_cells = 300 (32 for fig2), run.max_minutes = 200.
+    /// A smaller check: 2 replicates (6 for fig3), C_a in {1.5, 2.5, 3, 4},
+    /// run.max_cells = 300 (32 for fig2), run.max_minutes = 200 (≈ 1 min on 2 cores with
+    /// --preset literal, whose colonies invade at a few cells; tens of minutes with the default).
     #[arg(long)]
     pub quick: bool,
     /// Output folder (default: reproduce, or reproduce-quick with --quick).
