@@ -655,9 +655,25 @@ impl Config {
             Some(toml::Value::String(s)) => Preset::parse(&s)?,
             Some(v) => return Err(format!("`preset` must be a name in quotes, got {v}")),
         };
-        // Strict parse of the document alone first: serde names unknown keys and bad types with
-        // their line; then the same keys laid over the preset.
-        let own = toml::to_string(&table).map_err(|e| e.to_string())?;
+        // Strict parse of the document alone first, with its top-level `preset` line blanked so
+        // that serde names unknown keys and bad types with their own line numbers; then the same
+        // keys laid over the preset.
+        let mut top_level = true;
+        let own: String = text
+            .lines()
+            .map(|l| {
+                let t = l.trim_start();
+                top_level &= !t.starts_with('[');
+                let is_preset = t
+                    .strip_prefix("preset")
+                    .is_some_and(|r| r.trim_start().starts_with('='));
+                if top_level && is_preset {
+                    "\n".to_string()
+                } else {
+                    format!("{l}\n")
+                }
+            })
+            .collect();
         toml::from_str::<Config>(&own)
             .map_err(|e| format!("the configuration could not be read: {e}"))?;
         let mut root = toml::Value::try_from(preset.config()).map_err(|e| e.to_string())?;
@@ -990,6 +1006,8 @@ mod tests {
             Config::from_toml_str_on(Preset::Literal, "[surface_friction]\nk0 = 0.5\n").unwrap();
         assert_eq!(c.surface_friction.scheme, FrictionScheme::Coulomb);
         assert_eq!(c.surface_friction.k0, 0.5);
+        let e = Config::from_toml_str("preset = \"literal\"\n[cell]\ndiamter = 1.0\n").unwrap_err();
+        assert!(e.contains("line 3") && e.contains("diamter"), "{e}");
         let e = Config::from_toml_str("preset = \"paper\"\n").unwrap_err();
         assert!(
             e.contains("paper") && e.contains("calibrated, literal"),
