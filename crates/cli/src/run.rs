@@ -109,28 +109,15 @@ pub struct ConfigArgs {
 
 /// Resolves the configuration: preset, then file, then --set, then the explicit flags.
 pub fn resolve_config(args: &RunArgs) -> Result<Config> {
-    let preset = args.preset.unwrap_or(Preset::Calibrated);
     let mut config = match &args.config {
         Some(path) => {
             let text = std::fs::read_to_string(path).with_context(|| {
                 format!("could not read the configuration file {}", path.display())
             })?;
-            let c = Config::from_toml_str_on(preset, &text)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-            if let (Some(p), Ok(t)) = (args.preset, toml::from_str::<toml::Table>(&text)) {
-                if let Some(named) = t.get("preset").and_then(|v| v.as_str()) {
-                    if named != microcolony::config::name(&p) {
-                        bail!(
-                            "--preset {} disagrees with `preset = \"{named}\"` in {}; give one of them",
-                            microcolony::config::name(&p),
-                            path.display()
-                        );
-                    }
-                }
-            }
-            c
+            Config::from_toml_str_on(args.preset, &text)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
         }
-        None => preset.config(),
+        None => args.preset.unwrap_or(Preset::Calibrated).config(),
     };
     for s in &args.set {
         config = config.with_override(s).map_err(anyhow::Error::msg)?;

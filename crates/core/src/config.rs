@@ -318,6 +318,20 @@ impl Preset {
         c
     }
 
+    /// The preset of a document that may name one (`named`) when the caller may also give one
+    /// (`given`, e.g. `--preset`): they must agree; neither gives the default.
+    pub fn resolve(given: Option<Preset>, named: Option<&str>) -> Result<Preset, String> {
+        let named = named.map(Preset::parse).transpose()?;
+        match (given, named) {
+            (Some(a), Some(b)) if a != b => Err(format!(
+                "--preset {} disagrees with `preset = \"{}\"`; give one of them",
+                crate::config::name(&a),
+                crate::config::name(&b)
+            )),
+            (a, b) => Ok(a.or(b).unwrap_or(Preset::Calibrated)),
+        }
+    }
+
     /// Reads a preset name; the error lists the names there are.
     pub fn parse(name: &str) -> Result<Self, String> {
         Self::ALL
@@ -643,18 +657,20 @@ impl Config {
     /// Parses a TOML document on top of a preset: its `preset = "…"` key if it has one, else the
     /// default; keys not given keep the preset's value.
     pub fn from_toml_str(text: &str) -> Result<Self, String> {
-        Self::from_toml_str_on(Preset::Calibrated, text)
+        Self::from_toml_str_on(None, text)
     }
 
-    /// As [`Config::from_toml_str`] with `preset` as the starting point when the document names none.
-    pub fn from_toml_str_on(preset: Preset, text: &str) -> Result<Self, String> {
+    /// As [`Config::from_toml_str`], starting from `given` (e.g. `--preset`); a document that
+    /// also names a preset must name the same one ([`Preset::resolve`]).
+    pub fn from_toml_str_on(given: Option<Preset>, text: &str) -> Result<Self, String> {
         let mut table: toml::Table = toml::from_str(text)
             .map_err(|e| format!("the configuration could not be read: {e}"))?;
-        let preset = match table.remove("preset") {
-            None => preset,
-            Some(toml::Value::String(s)) => Preset::parse(&s)?,
+        let named = match table.remove("preset") {
+            None => None,
+            Some(toml::Value::String(s)) => Some(s),
             Some(v) => return Err(format!("`preset` must be a name in quotes, got {v}")),
         };
+        let preset = Preset::resolve(given, named.as_deref())?;
         // Strict parse of the document alone first, with its top-level `preset` line blanked so
         // that serde names unknown keys and bad types with their own line numbers; then the same
         // keys laid over the preset.
@@ -1002,12 +1018,15 @@ mod tests {
         assert_eq!(c.cell.diameter, 1.2);
         let c = Config::from_toml_str("[surface_friction]\nk0 = 0.5\n").unwrap();
         assert_eq!(c.surface_friction.scheme, FrictionScheme::Regularized);
-        let c =
-            Config::from_toml_str_on(Preset::Literal, "[surface_friction]\nk0 = 0.5\n").unwrap();
+        let c = Config::from_toml_str_on(Some(Preset::Literal), "[surface_friction]\nk0 = 0.5\n")
+            .unwrap();
         assert_eq!(c.surface_friction.scheme, FrictionScheme::Coulomb);
         assert_eq!(c.surface_friction.k0, 0.5);
         let e = Config::from_toml_str("preset = \"literal\"\n[cell]\ndiamter = 1.0\n").unwrap_err();
         assert!(e.contains("line 3") && e.contains("diamter"), "{e}");
+        let e = Config::from_toml_str_on(Some(Preset::Calibrated), "preset = \"literal\"\n")
+            .unwrap_err();
+        assert!(e.contains("disagrees"), "{e}");
         let e = Config::from_toml_str("preset = \"paper\"\n").unwrap_err();
         assert!(
             e.contains("paper") && e.contains("calibrated, literal"),

@@ -289,6 +289,20 @@ impl NeighbourList {
 /// Flag of a pair reference whose row sphere is the pair's larger index.
 pub const LOWER: u32 = 1 << 31;
 
+/// The pair index of a pair reference.
+#[inline]
+pub fn pair_index(r: u32) -> usize {
+    (r & !LOWER) as usize
+}
+
+/// A pair's term `v` as seen from the row sphere of reference `r`: `v`, or `−v` (sign bit
+/// flipped, exact and without a branch) when that sphere is the pair's second one.
+#[inline]
+pub fn from_side(v: [f64; 3], r: u32) -> [f64; 3] {
+    let flip = ((r & LOWER) as u64) << 32;
+    v.map(|c| f64::from_bits(c.to_bits() ^ flip))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

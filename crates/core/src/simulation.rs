@@ -21,7 +21,7 @@ use crate::geometry::{Geometry, GeometryParams};
 use crate::growth::{self, EventScratch, Events, GrowthParams};
 use crate::integrator;
 use crate::measure::{self, Invasion, Sample};
-use crate::neighbour::{NeighbourList, LOWER};
+use crate::neighbour::{from_side, pair_index, NeighbourList, LOWER};
 use crate::parallel;
 use crate::state::State;
 use glam::DVec3;
@@ -375,6 +375,10 @@ impl Simulation {
             self.neighbours.build(&self.state);
             self.topology_changed = false;
             self.neighbours_stale = false;
+            // The pair arrays follow the list (resize keeps the capacity: it allocates only when the
+            // list outgrows every earlier one).
+            self.pair_nf.resize(self.neighbours.pairs(), [0.0; 4]);
+            self.pair_fr.resize(self.neighbours.pairs(), [0.0; 3]);
         }
         // Hertz contacts, once per pair (i < j): the spheres gather them below.
         {
@@ -382,7 +386,6 @@ impl Simulation {
             let nl = &self.neighbours;
             let two_a = 2.0 * self.config.sphere_radius();
             let pre = hertz::prefactor(self.cell_e_star, self.config.sphere_radius());
-            self.pair_nf.resize(nl.pairs(), [0.0; 4]);
             let (hs, hj) = (nl.half_start(), nl.half_j());
             parallel::for_rows(hs, &mut self.pair_nf, |i, row| {
                 let pi = [s.x[i], s.y[i], s.z[i]];
@@ -432,14 +435,11 @@ impl Simulation {
                     let mut count = 0usize;
                     for &r in ctx.neighbours.refs_of(i) {
                         rr[count.min(last)] = r;
-                        count += (pair_nf[(r & !LOWER) as usize][3] > 0.0) as usize;
+                        count += (pair_nf[pair_index(r)][3] > 0.0) as usize;
                     }
-                    // The lower side's term is the pair's with the sign bit flipped (exact).
                     for &r in &rr[..count.min(last)] {
-                        let [nx, ny, nz, fmag] = pair_nf[(r & !LOWER) as usize];
-                        let flip = ((r & LOWER) as u64) << 32;
-                        let neg = |v: f64| f64::from_bits(v.to_bits() ^ flip);
-                        f += DVec3::new(neg(fmag * nx), neg(fmag * ny), neg(fmag * nz));
+                        let [nx, ny, nz, fmag] = pair_nf[pair_index(r)];
+                        f += DVec3::from_array(from_side([fmag * nx, fmag * ny, fmag * nz], r));
                     }
                     let gap = glass.gap(s.x[i], s.y[i], s.z[i]);
                     f.z += glass.force(gap);
@@ -494,7 +494,6 @@ impl Simulation {
         // Each contact once, from the smaller index i: swapping i and j negates du, dv and the
         // normal exactly, so the force on j is exactly the negative (friction laws are odd).
         let pair_nf = &self.pair_nf;
-        self.pair_fr.resize(nl.pairs(), [0.0; 3]);
         let (hs, hj) = (nl.half_start(), nl.half_j());
         parallel::for_rows(hs, &mut self.pair_fr, |i, row| {
             let base = hs[i] as usize;
@@ -527,11 +526,8 @@ impl Simulation {
             let mut f = DVec3::ZERO;
             let row = i * cc;
             for &r in &cr[row..row + cnt[i] as usize] {
-                // f − t as f + (−t), the sign flipped without a branch (exact).
-                let [tx, ty, tz] = pair_fr[(r & !LOWER) as usize];
-                let flip = ((r & LOWER) as u64) << 32;
-                let neg = |v: f64| f64::from_bits(v.to_bits() ^ flip);
-                f += DVec3::new(neg(tx), neg(ty), neg(tz));
+                // f − t as f + (−t) on the pair's second sphere (exact).
+                f += DVec3::from_array(from_side(pair_fr[pair_index(r)], r));
             }
             let ui = u(i);
             [ui.x + dtm * f.x, ui.y + dtm * f.y, ui.z + dtm * f.z]
@@ -728,7 +724,7 @@ impl Simulation {
         let row = i * self.contact_capacity;
         let n = self.contact_count[i] as usize;
         self.contact_ref[row..row + n].iter().map(move |&r| {
-            let p = (r & !LOWER) as usize;
+            let p = pair_index(r);
             let (a, b) = self.neighbours.pair(p);
             let [nx, ny, nz, f] = self.pair_nf[p];
             if r & LOWER == 0 {

@@ -367,20 +367,8 @@ impl SweepSpec {
                 "the sweep file could not be read: {e}; see crates/sweep/README.md for the format"
             )
         })?;
-        let named = file
-            .preset
-            .as_deref()
-            .map(Preset::parse)
-            .transpose()
+        let preset = Preset::resolve(preset, file.preset.as_deref())
             .map_err(|e| anyhow!("`preset`: {e}"))?;
-        let preset = match (preset, named) {
-            (Some(a), Some(b)) if a != b => bail!(
-                "--preset {} disagrees with the file's `preset = \"{}\"`; give one of them",
-                microcolony::config::name(&a),
-                microcolony::config::name(&b)
-            ),
-            (a, b) => a.or(b).unwrap_or(Preset::Calibrated),
-        };
         let mut base = preset.config();
         if let Some(b) = file.base {
             for (k, v) in b.0 {
