@@ -23,6 +23,8 @@ fn simulated_frames_recover_the_footprint_and_the_break() {
             "--quiet",
             "--set",
             "surface_friction.scheme=explicit",
+            "--set",
+            "colony.pixel_size=0.05",
             "--agarose",
             "4",
             "--seed",
@@ -67,10 +69,19 @@ fn simulated_frames_recover_the_footprint_and_the_break() {
     let truth = column(&sim_out.join("timeseries.csv"), "area_um2");
     assert_eq!(measured.len(), truth.len());
     for (k, (m, t)) in measured.iter().zip(&truth).enumerate() {
-        // The simulation's own footprint uses 0.2 µm pixels: for a lone cell (< 10 µm²) its
-        // discretisation alone is a few per cent.
-        let tol = if *t < 10.0 { 0.06 } else { 0.03 };
-        assert!((m - t).abs() / t < tol, "frame {k}: {m} vs {t} µm²");
+        // Both areas are pixel counts: the simulation's footprint at 0.05 µm (set above), the
+        // images at 0.1 µm. A raster of pitch p misjudges each of the ≈ P/p outline pixels by a
+        // fraction of p², independently, so its area error has variance ≈ P·p³/12 (P: outline
+        // length, taken as 1.3× a disk's perimeter; a rod's is longer). The bound is 2 % for the
+        // rendering plus four of those standard deviations: ≈ 5 % for a lone cell, ≈ 2 % for a
+        // colony of 1,000 µm². It depends only on geometry, not on rounding-level detail.
+        let outline = 1.3 * 2.0 * (std::f64::consts::PI * t).sqrt();
+        let sigma = (outline * (0.05f64.powi(3) + 0.1f64.powi(3)) / 12.0).sqrt();
+        let tol = 0.02 * t + 4.0 * sigma;
+        assert!(
+            (m - t).abs() <= tol,
+            "frame {k}: {m} vs {t} µm² (bound {tol:.3})"
+        );
     }
     let fit = read_json(&ana.join("fit.json"));
     let summary = read_json(&sim_out.join("summary.json"));

@@ -11,6 +11,8 @@ use std::f64::consts::PI;
 pub struct Glass {
     pub amplitude: f64,
     pub wavenumber: f64,
+    /// 1/λ (1/µm): the height is evaluated in turns, x/λ.
+    pub inv_wavelength: f64,
     pub e_star: f64,
     pub radius: f64,
 }
@@ -27,6 +29,7 @@ impl Glass {
         Self {
             amplitude: c.glass.amplitude,
             wavenumber: 2.0 * PI / c.glass.wavelength,
+            inv_wavelength: 1.0 / c.glass.wavelength,
             e_star,
             radius: c.sphere_radius(),
         }
@@ -35,7 +38,7 @@ impl Glass {
     /// Height of the glass surface at (x, y).
     #[inline]
     pub fn height(&self, x: f64, y: f64) -> f64 {
-        self.amplitude * (self.wavenumber * x).sin() * (self.wavenumber * y).sin()
+        self.amplitude * sin_turns(x * self.inv_wavelength) * sin_turns(y * self.inv_wavelength)
     }
 
     /// Gap between the sphere's surface and the glass, g = z − a − h(x, y).
@@ -49,6 +52,45 @@ impl Glass {
     pub fn force(&self, gap: f64) -> f64 {
         hertz::force(self.e_star, self.radius, -gap)
     }
+}
+
+/// sin(2π·t), for the glass height, inlined: libm's `sin` was ≈ 9 % of a step's instructions.
+/// The turn count is reduced exactly (t − round(t), then the reflection sin(π − u) = sin u) to
+/// u = 2π·r with |u| ≤ π/2, where the Taylor series to u²¹ is exact to below 1e-18; what is left
+/// is the rounding of the Horner sum and of 2π·r, a few units in the last place (the test
+/// bounds it by 4e-16 against libm).
+#[inline]
+pub fn sin_turns(t: f64) -> f64 {
+    // Round to nearest by the 1.5·2⁵² trick (exact for |t| < 2⁵¹; `f64::round` is a libm call
+    // on baseline x86-64).
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let mut r = t - ((t + SHIFT) - SHIFT);
+    // Reflect r into [−1/4, 1/4]: sin(2π(±1/2 − r)) = sin(2πr).
+    if r > 0.25 {
+        r = 0.5 - r;
+    } else if r < -0.25 {
+        r = -0.5 - r;
+    }
+    let u = 2.0 * PI * r;
+    let u2 = u * u;
+    // 1/(2k+1)! for k = 10 … 1, Horner in u².
+    const C: [f64; 10] = [
+        1.0 / 51_090_942_171_709_440_000.0,
+        -1.0 / 121_645_100_408_832_000.0,
+        1.0 / 355_687_428_096_000.0,
+        -1.0 / 1_307_674_368_000.0,
+        1.0 / 6_227_020_800.0,
+        -1.0 / 39_916_800.0,
+        1.0 / 362_880.0,
+        -1.0 / 5_040.0,
+        1.0 / 120.0,
+        -1.0 / 6.0,
+    ];
+    let mut p = C[0];
+    for &c in &C[1..] {
+        p = p * u2 + c;
+    }
+    u + u * u2 * p
 }
 
 impl ForceTerm for Glass {
@@ -66,6 +108,43 @@ impl ForceTerm for Glass {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The inlined sine against libm: within 4e-16 absolute (|sin| ≤ 1) at the quarter-turn
+    /// points, their neighbours, and a dense range of turn counts as large as a colony's
+    /// coordinates give (|x|/λ up to 10⁴), plus exact zeros at whole and half turns.
+    #[test]
+    fn sin_turns_matches_libm() {
+        let mut worst: f64 = 0.0;
+        let mut check = |t: f64| {
+            let d = (sin_turns(t) - (2.0 * PI * t).sin()).abs();
+            // libm's own argument 2π·t is rounded: allow its error (|t|·2π·ε) too.
+            let allow = 4e-16 + 2.0 * PI * t.abs() * f64::EPSILON;
+            assert!(
+                d <= allow,
+                "t = {t}: {} vs {}",
+                sin_turns(t),
+                (2.0 * PI * t).sin()
+            );
+            worst = worst.max(d / allow);
+        };
+        for k in -40..=40 {
+            let q = k as f64 * 0.25;
+            for t in [q, f64::from_bits(q.to_bits() + 1), q - 1e-9, q + 1e-9] {
+                check(t);
+            }
+        }
+        let mut t = -1.0e4;
+        while t < 1.0e4 {
+            check(t);
+            t += 0.0137;
+        }
+        for k in -100..=100 {
+            assert_eq!(sin_turns(0.5 * k as f64), 0.0);
+        }
+        assert_eq!(sin_turns(0.25), 1.0);
+        assert_eq!(sin_turns(-0.25), -1.0);
+        assert!(worst <= 1.0);
+    }
 
     #[test]
     fn combined_modulus_and_force() {
