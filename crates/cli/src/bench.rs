@@ -5,7 +5,7 @@
 
 use anyhow::{bail, Result};
 use clap::Args;
-use microcolony::{builders, Config, Simulation};
+use microcolony::{builders, Config, Preset, Simulation};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -23,9 +23,27 @@ pub struct BenchArgs {
     /// Steps of W2 (default 2000).
     #[arg(long, default_value_t = 2000)]
     pub w2_steps: u64,
+    /// Cells of W2's colony (default 2000; smaller colonies show the cache effects).
+    #[arg(long, default_value_t = 2000)]
+    pub w2_cells: usize,
     /// Steps of each W3 colony.
     #[arg(long, default_value_t = 50)]
     pub w3_steps: u64,
+    /// Benchmark this preset instead of the default (`calibrated` or `literal`).
+    #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
+    pub preset: Option<Preset>,
+    /// Override a configuration key, as in `run` (repeatable): times a variant of the model.
+    #[arg(long, value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// The configuration the workloads start from: the preset, then every --set.
+fn base_config(args: &BenchArgs) -> Result<Config> {
+    let mut c = args.preset.unwrap_or(Preset::Calibrated).config();
+    for s in &args.set {
+        c = c.with_override(s).map_err(anyhow::Error::msg)?;
+    }
+    Ok(c)
 }
 
 #[derive(Serialize, Debug)]
@@ -58,8 +76,8 @@ fn peak_rss_mib() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-fn dense(name: &str, cells: usize, steps: u64, threads: usize) -> Result<Row> {
-    let mut c = Config::default();
+fn dense(base: &Config, name: &str, cells: usize, steps: u64, threads: usize) -> Result<Row> {
+    let mut c = base.clone();
     c.run.stop_at_invasion = false;
     let mut sim = Simulation::new(c.clone())?;
     sim.set_state(builders::dense_colony(&c, cells));
@@ -86,8 +104,8 @@ fn row(name: &str, sim: &Simulation, wall: f64, threads: usize) -> Row {
     }
 }
 
-fn w1(threads: usize) -> Result<Row> {
-    let mut c = Config::default();
+fn w1(base: &Config, threads: usize) -> Result<Row> {
+    let mut c = base.clone();
     c.run.stop_at_invasion = false;
     c.run.max_cells = 500;
     let mut sim = Simulation::new(c)?;
@@ -112,18 +130,20 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
             bail!("unknown workload `{w}`; choose W1, W2 or W3");
         }
     }
+    let base = base_config(args)?;
     let wants = |w: &str| which.as_deref().is_none_or(|x| x == w);
     let rows = pool.install(|| -> Result<Vec<Row>> {
         let mut rows = Vec::new();
         if wants("W1") {
-            rows.push(w1(threads)?);
+            rows.push(w1(&base, threads)?);
         }
         if wants("W2") {
-            rows.push(dense("W2", 2000, args.w2_steps, threads)?);
+            rows.push(dense(&base, "W2", args.w2_cells, args.w2_steps, threads)?);
         }
         if wants("W3") {
             for cells in [1_000, 10_000, 100_000] {
                 rows.push(dense(
+                    &base,
                     &format!("W3-{cells}"),
                     cells,
                     args.w3_steps,

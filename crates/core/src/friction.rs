@@ -84,6 +84,79 @@ fn coulomb(cap: f64, v_star: DVec3, s: f64, m_eff: f64, dt: f64) -> DVec3 {
     }
 }
 
+/// A friction law with its mass and time step folded in, for the time-step loops: the same laws
+/// as [`force_with`] (the reference the tests compare it with), with every constant division
+/// done once and the square root of the speed taken only where the law slides. Divisions and
+/// square roots were a large share of a step's time.
+#[derive(Clone, Copy, Debug)]
+pub struct Prepared {
+    scheme: FrictionScheme,
+    /// m_eff/dt: the force that stops v* in one step is −(m_eff/dt)·v*.
+    m_dt: f64,
+    /// Regularized: x/(1 + x) with x = dt·γ/m_eff, the share of v* the implicit drag removes.
+    visc_share: f64,
+    /// Regularized: γ/(1 + x), the drag force per unit of v* (compared with the cap).
+    visc_drag: f64,
+    /// Stokes: dt/m_eff and 1/v_ref (γ = cap/v_ref).
+    dt_m: f64,
+    inv_vref: f64,
+}
+
+impl Prepared {
+    pub fn new(scheme: FrictionScheme, drag: f64, stokes_speed: f64, m_eff: f64, dt: f64) -> Self {
+        let x = dt * drag / m_eff;
+        Self {
+            scheme,
+            m_dt: m_eff / dt,
+            visc_share: x / (1.0 + x),
+            visc_drag: drag / (1.0 + x),
+            dt_m: dt / m_eff,
+            inv_vref: 1.0 / stokes_speed,
+        }
+    }
+
+    /// Friction force (nN) for predicted velocity `v_star` with Coulomb magnitude `cap`;
+    /// `v_old` (the start-of-step velocity) is evaluated only by the explicit law.
+    #[inline(always)]
+    pub fn force(&self, cap: f64, v_star: DVec3, v_old: impl FnOnce() -> DVec3) -> DVec3 {
+        match self.scheme {
+            FrictionScheme::Coulomb => self.coulomb(cap, v_star, v_star.length_squared()),
+            FrictionScheme::Explicit => {
+                let v_old = v_old();
+                let so = v_old.length();
+                if so > 0.0 {
+                    -cap / so * v_old
+                } else {
+                    DVec3::ZERO
+                }
+            }
+            FrictionScheme::Regularized => {
+                let s2 = v_star.length_squared();
+                // Viscous while γ·v_visc ≤ cap, v_visc = |v*|/(1 + x): compared squared.
+                if self.visc_drag * self.visc_drag * s2 <= cap * cap {
+                    -(self.m_dt * self.visc_share) * v_star
+                } else {
+                    self.coulomb(cap, v_star, s2)
+                }
+            }
+            FrictionScheme::Stokes => {
+                let x = self.dt_m * cap * self.inv_vref;
+                -(self.m_dt * (x / (1.0 + x))) * v_star
+            }
+        }
+    }
+
+    /// Coulomb with true stick, [`coulomb`] with the stick test done on squares.
+    #[inline(always)]
+    fn coulomb(&self, cap: f64, v_star: DVec3, s2: f64) -> DVec3 {
+        if self.m_dt * self.m_dt * s2 <= cap * cap {
+            -self.m_dt * v_star
+        } else {
+            -(cap / s2.sqrt()) * v_star
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -146,6 +219,38 @@ mod tests {
         let f = force(&l, v, v, 1.0, dt);
         assert!((f.x + 2.0).abs() < 1e-12);
         let _ = m;
+    }
+
+    /// The prepared laws agree with the reference laws to rounding, on both sides of every
+    /// crossover (stick/slide, viscous/Coulomb), for several masses and time steps.
+    #[test]
+    fn prepared_matches_the_reference_laws() {
+        for scheme in [
+            FrictionScheme::Coulomb,
+            FrictionScheme::Explicit,
+            FrictionScheme::Regularized,
+            FrictionScheme::Stokes,
+        ] {
+            for (m, dt) in [(1e-6, 1e-5), (1.0, 1e-3), (3e-4, 7.6e-6)] {
+                let l = law(scheme);
+                let p = Prepared::new(scheme, l.drag, l.stokes_speed, m, dt);
+                for speed in [0.0, 1e-6, 1e-3, 0.1, 1.0, 3.9, 4.1, 10.0, 1e3, 1e5, 1e7] {
+                    for cap in [0.0, 0.5, 2.0] {
+                        let v = DVec3::new(speed, -0.3 * speed, 0.1 * speed);
+                        let vo = DVec3::new(-0.2 * speed, speed, 0.0);
+                        let reference = force(&Law { cap, ..l }, v, vo, m, dt);
+                        let fast = p.force(cap, v, || vo);
+                        // The reference computes (m/dt)·(s − v_new)/s, which cancels when
+                        // dt·γ/m is small: allow its rounding, a few ε·(m/dt)·|v*|.
+                        let tol = 1e-12 * reference.length() + 8.0 * f64::EPSILON * m / dt * v.length();
+                        assert!(
+                            (fast - reference).length() <= tol,
+                            "{scheme:?}, m {m}, dt {dt}, speed {speed}, cap {cap}: {fast} vs {reference}"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -16,7 +16,7 @@ use crate::forces::glass::Glass;
 use crate::forces::hertz;
 use crate::forces::stretching::{self, Stretching};
 use crate::forces::ForceTerm;
-use crate::friction::{self, Law};
+use crate::friction;
 use crate::geometry::{Geometry, GeometryParams};
 use crate::growth::{self, EventScratch, Events, GrowthParams};
 use crate::integrator;
@@ -110,6 +110,9 @@ pub struct Simulation {
     contact_ref: Vec<u32>,
     contact_count: Vec<u32>,
     contact_capacity: usize,
+    /// The cell–cell friction law prepared for each shared mass m/n, indexed by n (the two
+    /// spheres' contact count), refilled every step from the config.
+    cell_laws: Vec<friction::Prepared>,
     /// Kicked velocities u = v + (dt/m)·F of the cell–cell friction pass.
     ux: Vec<f64>,
     uy: Vec<f64>,
@@ -213,6 +216,7 @@ impl Simulation {
             contact_ref: Vec::new(),
             contact_count: Vec::new(),
             contact_capacity: 16,
+            cell_laws: Vec::new(),
             ux: Vec::new(),
             uy: Vec::new(),
             uz: Vec::new(),
@@ -445,7 +449,12 @@ impl Simulation {
                     f.z += glass.force(gap);
                     f += DVec3::from_array(ext[i]);
                     let aps = ctx.cells[c].area_per_sphere;
-                    let cap = agarose::friction_force(aps, k, load / aps, e_a, alpha);
+                    // k·N for α = 1 (the area cancels), without the division.
+                    let cap = if alpha == 1.0 {
+                        k * load
+                    } else {
+                        agarose::friction_force(aps, k, load / aps, e_a, alpha)
+                    };
                     (
                         [f.x, f.y, f.z],
                         cap,
@@ -485,7 +494,14 @@ impl Simulation {
         let cc = self.contact_capacity;
         let nl = &self.neighbours;
         let (cr, cnt) = (&self.contact_ref, &self.contact_count);
-        let (mu, scheme, drag, vref) = (cf.mu, cf.scheme, cf.drag, cf.stokes_reference_speed);
+        let mu = cf.mu;
+        // Two spheres have at most 2·cc contacts between them.
+        self.cell_laws.clear();
+        self.cell_laws.extend((0..=2 * cc).map(|n| {
+            let m_eff = m / n.max(1) as f64;
+            friction::Prepared::new(cf.scheme, cf.drag, cf.stokes_reference_speed, m_eff, dt)
+        }));
+        let laws = &self.cell_laws;
         parallel::map3(&mut self.ux, &mut self.uy, &mut self.uz, |i| {
             integrator::kick(s.velocity(i), DVec3::new(s.fx[i], s.fy[i], s.fz[i]), dtm).to_array()
         });
@@ -498,6 +514,7 @@ impl Simulation {
         parallel::for_rows(hs, &mut self.pair_fr, |i, row| {
             let base = hs[i] as usize;
             let (ui, vi) = (u(i), s.velocity(i));
+            let ci = cnt[i] as usize;
             for (k, out) in row.iter_mut().enumerate() {
                 let [nx, ny, nz, fn_] = pair_nf[base + k];
                 if fn_ > 0.0 {
@@ -510,14 +527,9 @@ impl Simulation {
                         let dv = vi - s.velocity(j);
                         dv - dv.dot(nrm) * nrm
                     };
-                    let m_eff = m / (cnt[i] + cnt[j]) as f64;
-                    let law = Law {
-                        scheme,
-                        cap: mu * fn_,
-                        drag,
-                        stokes_speed: vref,
-                    };
-                    *out = friction::force_with(&law, ut, vt, m_eff, dt).to_array();
+                    // The mass is shared among the two spheres' contacts: m/(n_i + n_j).
+                    let law = &laws[ci + cnt[j] as usize];
+                    *out = law.force(mu * fn_, ut, vt).to_array();
                 }
             }
         });
@@ -539,12 +551,13 @@ impl Simulation {
     /// neighbour build).
     fn surface_friction_and_drift(&mut self, after_cell_friction: bool) -> (f64, f64) {
         let sf = &self.config.surface_friction;
-        let law0 = Law {
-            scheme: sf.scheme,
-            cap: 0.0,
-            drag: sf.drag,
-            stokes_speed: sf.stokes_reference_speed,
-        };
+        let law = friction::Prepared::new(
+            sf.scheme,
+            sf.drag,
+            sf.stokes_reference_speed,
+            self.mass,
+            self.dt,
+        );
         let full = sf.direction == FrictionDirection::Full;
         let (dt, m) = (self.dt, self.mass);
         let dtm = dt / m;
@@ -567,11 +580,7 @@ impl Simulation {
             } else {
                 (DVec3::new(w.x, w.y, 0.0), DVec3::new(vo.x, vo.y, 0.0))
             };
-            let law = Law {
-                cap: caps[i],
-                ..law0
-            };
-            let f = friction::force(&law, wf, vf, m, dt);
+            let f = law.force(caps[i], wf, || vf);
             let mut vn = w + dtm * f;
             vn.z *= normal_damp;
             *v = vn.to_array();
@@ -923,7 +932,7 @@ mod tests {
                 let j = j as usize;
                 let du = ui - kicked(j);
                 let dv = s.velocity(i) - s.velocity(j);
-                let law = Law {
+                let law = friction::Law {
                     scheme: cf.scheme,
                     cap: cf.mu * fn_,
                     drag: cf.drag,

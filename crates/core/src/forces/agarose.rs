@@ -14,6 +14,14 @@ pub fn vertical_stress(e_a: f64, depth: f64, radius: f64, r: f64) -> f64 {
     e_a * depth / (PI * (radius * radius - rc * rc).sqrt())
 }
 
+/// [`vertical_stress`] from r² (no square root of r: the clamp is done on squares).
+#[inline]
+pub fn vertical_stress_r2(e_a: f64, depth: f64, radius: f64, r2: f64) -> f64 {
+    let edge = (radius - 0.5 * depth).max(0.0);
+    let rc2 = r2.min(edge * edge);
+    e_a * depth / (PI * (radius * radius - rc2).sqrt())
+}
+
 /// Radial edge stress f_r,edge = E_a·d/(2πR) (kPa).
 #[inline]
 pub fn edge_stress(e_a: f64, depth: f64, radius: f64) -> f64 {
@@ -43,8 +51,9 @@ pub fn sphere_load(i: usize, ctx: &ForceContext) -> f64 {
     let c = s.owner[i] as usize;
     let g = ctx.geometry;
     let disk = g.disk_of(g.cell_disk[c]);
-    let r = ((s.x[i] - disk.cx).powi(2) + (s.y[i] - disk.cy).powi(2)).sqrt();
-    ctx.cells[c].area_per_sphere * vertical_stress(ctx.agarose_modulus, ctx.depth, disk.radius, r)
+    let r2 = (s.x[i] - disk.cx).powi(2) + (s.y[i] - disk.cy).powi(2);
+    ctx.cells[c].area_per_sphere
+        * vertical_stress_r2(ctx.agarose_modulus, ctx.depth, disk.radius, r2)
 }
 
 pub struct Agarose;
@@ -134,6 +143,12 @@ mod tests {
         assert!((2.0 * PI * r * d * edge_stress(e_a, d, r) - e_a * d * d).abs() < 1e-9);
         assert!((capsule_area(1.4, 1.4) - PI * 0.49).abs() < 1e-12);
         assert!((friction_force(0.5, 0.7, 10.0, 364.0, 1.0) - 3.5).abs() < 1e-12);
+        // The squared form agrees with the clamped one inside, at and beyond the clamp.
+        for r in [0.0, 3.0, 9.29, 9.3, 9.31, 12.0] {
+            let a = vertical_stress(e_a, d, 10.0, r);
+            let b = vertical_stress_r2(e_a, d, 10.0, r * r);
+            assert!((a - b).abs() <= 1e-14 * a, "r = {r}: {a} vs {b}");
+        }
         let f04 = friction_force(0.5, 0.7, 10.0, 364.0, 0.4);
         assert!((f04 - 0.5 * 0.7 * 10f64.powf(0.4) * 364f64.powf(0.6)).abs() < 1e-9);
     }

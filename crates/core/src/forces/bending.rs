@@ -42,8 +42,9 @@ pub fn triplet_gradients(u: [f64; 4], w: [f64; 4]) -> [DVec3; 2] {
     let uh = DVec3::new(u[0], u[1], u[2]);
     let wh = DVec3::new(w[0], w[1], w[2]);
     let cos = uh.dot(wh);
-    let gu = (wh - cos * uh) / u[3];
-    let gw = (uh - cos * wh) / w[3];
+    // One reciprocal per bond instead of a division per component.
+    let gu = (wh - cos * uh) * (1.0 / u[3]);
+    let gw = (uh - cos * wh) * (1.0 / w[3]);
     [gu, gw]
 }
 

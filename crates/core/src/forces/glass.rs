@@ -2,7 +2,7 @@
 //! h = A·sin(2πx/λ)·sin(2πy/λ); where the gap g = z − a − h is negative the sphere is pushed up
 //! (+z) with Hertz F = (4/3)·E*_g·√a·(−g)^(3/2).
 
-use super::{hertz, ForceContext, ForceTerm};
+use super::{ForceContext, ForceTerm};
 use crate::config::{Config, GlassContactModulus};
 use glam::DVec3;
 use std::f64::consts::PI;
@@ -13,6 +13,8 @@ pub struct Glass {
     pub wavenumber: f64,
     /// 1/λ (1/µm): the height is evaluated in turns, x/λ.
     pub inv_wavelength: f64,
+    /// (4/3)·E*_g·√a (nN/µm^(3/2)).
+    pub prefactor: f64,
     pub e_star: f64,
     pub radius: f64,
 }
@@ -26,7 +28,9 @@ impl Glass {
             }
             GlassContactModulus::Glass => c.glass.youngs_modulus_kpa,
         };
+        let radius = c.sphere_radius();
         Self {
+            prefactor: 4.0 / 3.0 * e_star * radius.sqrt(),
             amplitude: c.glass.amplitude,
             wavenumber: 2.0 * PI / c.glass.wavelength,
             inv_wavelength: 1.0 / c.glass.wavelength,
@@ -50,7 +54,12 @@ impl Glass {
     /// Upward force (nN) for a given gap.
     #[inline]
     pub fn force(&self, gap: f64) -> f64 {
-        hertz::force(self.e_star, self.radius, -gap)
+        // hertz::force with its constant (4/3)·E*·√a folded in: one square root, of −gap.
+        if gap >= 0.0 {
+            0.0
+        } else {
+            self.prefactor * (-gap) * (-gap).sqrt()
+        }
     }
 }
 
