@@ -5,6 +5,7 @@
 
 use anyhow::{bail, Result};
 use clap::Args;
+use microcolony::simulation::{PHASES, PHASE_NEIGHBOURS};
 use microcolony::{builders, Config, Preset, Simulation};
 use serde::Serialize;
 use std::time::Instant;
@@ -29,6 +30,9 @@ pub struct BenchArgs {
     /// Steps of each W3 colony.
     #[arg(long, default_value_t = 50)]
     pub w3_steps: u64,
+    /// Also print where the time goes, per phase of the step (ns per sphere-step).
+    #[arg(long)]
+    pub profile: bool,
     /// Benchmark this preset instead of the default (`calibrated` or `literal`).
     #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
     pub preset: Option<Preset>,
@@ -56,7 +60,15 @@ struct Row {
     ns_per_sphere_step: f64,
     sphere_steps_per_s: f64,
     neighbour_builds: u64,
+    /// Share of the wall time spent building the neighbour list.
+    neighbour_share: f64,
+    /// Half-list pairs and touching pairs per sphere at the end (contact density, to compare
+    /// with other codes).
+    pairs_per_sphere: f64,
+    contacts_per_sphere: f64,
     peak_rss_mib: f64,
+    /// ns per sphere-step in each phase of the step (`microcolony::simulation::PHASES`).
+    phases: Vec<(String, f64)>,
 }
 
 fn peak_rss_mib() -> f64 {
@@ -81,6 +93,7 @@ fn dense(base: &Config, name: &str, cells: usize, steps: u64, threads: usize) ->
     c.run.stop_at_invasion = false;
     let mut sim = Simulation::new(c.clone())?;
     sim.set_state(builders::dense_colony(&c, cells));
+    sim.enable_profile();
     let start = Instant::now();
     for _ in 0..steps {
         sim.step();
@@ -91,7 +104,20 @@ fn dense(base: &Config, name: &str, cells: usize, steps: u64, threads: usize) ->
 
 fn row(name: &str, sim: &Simulation, wall: f64, threads: usize) -> Row {
     let ss = sim.sphere_steps as f64;
+    let n = sim.state.spheres().max(1) as f64;
+    let contacts: usize = (0..sim.state.spheres())
+        .map(|i| sim.contacts_of(i).count())
+        .sum();
+    let prof = sim.profile().copied().unwrap_or_default();
     Row {
+        neighbour_share: prof[PHASE_NEIGHBOURS] as f64 * 1e-9 / wall,
+        pairs_per_sphere: sim.neighbours.pairs() as f64 / n,
+        contacts_per_sphere: contacts as f64 / n,
+        phases: PHASES
+            .iter()
+            .zip(prof)
+            .map(|(p, t)| (p.to_string(), t as f64 / ss))
+            .collect(),
         workload: name.into(),
         spheres: sim.state.spheres(),
         steps: sim.step_count,
@@ -109,6 +135,7 @@ fn w1(base: &Config, threads: usize) -> Result<Row> {
     c.run.stop_at_invasion = false;
     c.run.max_cells = 500;
     let mut sim = Simulation::new(c)?;
+    sim.enable_profile();
     let start = Instant::now();
     sim.run(&mut ());
     let wall = start.elapsed().as_secs_f64();
@@ -157,7 +184,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
         println!(
-            "{:<10} {:>9} {:>8} {:>4} {:>9} {:>10} {:>12} {:>8} {:>9}",
+            "{:<10} {:>9} {:>8} {:>4} {:>9} {:>10} {:>12} {:>9} {:>5} {:>9} {:>9}",
             "workload",
             "spheres",
             "steps",
@@ -166,11 +193,13 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
             "ns/sph-st",
             "sph-steps/s",
             "nl builds",
+            "nl %",
+            "cont/sph",
             "peak MiB"
         );
         for r in &rows {
             println!(
-                "{:<10} {:>9} {:>8} {:>4} {:>9.2} {:>10.1} {:>12.3e} {:>8} {:>9.0}",
+                "{:<10} {:>9} {:>8} {:>4} {:>9.2} {:>10.1} {:>12.3e} {:>9} {:>5.1} {:>9.2} {:>9.0}",
                 r.workload,
                 r.spheres,
                 r.steps,
@@ -179,8 +208,18 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                 r.ns_per_sphere_step,
                 r.sphere_steps_per_s,
                 r.neighbour_builds,
+                100.0 * r.neighbour_share,
+                r.contacts_per_sphere,
                 r.peak_rss_mib
             );
+        }
+        if args.profile {
+            for r in &rows {
+                println!("\n{}: ns per sphere-step by phase", r.workload);
+                for (p, t) in &r.phases {
+                    println!("  {p:<26} {t:>8.1}");
+                }
+            }
         }
     }
     Ok(())

@@ -132,12 +132,16 @@ impl Prepared {
             }
             FrictionScheme::Regularized => {
                 let s2 = v_star.length_squared();
-                // Viscous while γ·v_visc ≤ cap, v_visc = |v*|/(1 + x): compared squared.
-                if self.visc_drag * self.visc_drag * s2 <= cap * cap {
-                    -(self.m_dt * self.visc_share) * v_star
+                // Viscous while γ·v_visc ≤ cap, v_visc = |v*|/(1 + x): compared squared. Both
+                // candidates are computed and one selected: which applies is unpredictable.
+                let viscous = self.m_dt * self.visc_share;
+                let coulomb = self.coulomb_factor(cap, s2);
+                let factor = if self.visc_drag * self.visc_drag * s2 <= cap * cap {
+                    viscous
                 } else {
-                    self.coulomb(cap, v_star, s2)
-                }
+                    coulomb
+                };
+                -factor * v_star
             }
             FrictionScheme::Stokes => {
                 let x = self.dt_m * cap * self.inv_vref;
@@ -149,10 +153,19 @@ impl Prepared {
     /// Coulomb with true stick, [`coulomb`] with the stick test done on squares.
     #[inline(always)]
     fn coulomb(&self, cap: f64, v_star: DVec3, s2: f64) -> DVec3 {
+        -self.coulomb_factor(cap, s2) * v_star
+    }
+
+    /// F = −factor·v*: m/dt when the cap can stop v* (stick), cap/|v*| otherwise (slide);
+    /// both computed and one selected (stick or slide is not predictable per contact).
+    #[inline(always)]
+    fn coulomb_factor(&self, cap: f64, s2: f64) -> f64 {
+        // s2 = 0 always sticks; the guard keeps the unused slide value finite.
+        let slide = cap / s2.max(f64::MIN_POSITIVE).sqrt();
         if self.m_dt * self.m_dt * s2 <= cap * cap {
-            -self.m_dt * v_star
+            self.m_dt
         } else {
-            -(cap / s2.sqrt()) * v_star
+            slide
         }
     }
 }
@@ -242,7 +255,8 @@ mod tests {
                         let fast = p.force(cap, v, || vo);
                         // The reference computes (m/dt)·(s − v_new)/s, which cancels when
                         // dt·γ/m is small: allow its rounding, a few ε·(m/dt)·|v*|.
-                        let tol = 1e-12 * reference.length() + 8.0 * f64::EPSILON * m / dt * v.length();
+                        let tol =
+                            1e-12 * reference.length() + 8.0 * f64::EPSILON * m / dt * v.length();
                         assert!(
                             (fast - reference).length() <= tol,
                             "{scheme:?}, m {m}, dt {dt}, speed {speed}, cap {cap}: {fast} vs {reference}"

@@ -143,60 +143,102 @@ pub fn for_rows<T: Send, F: Fn(usize, &mut [T]) + Sync>(offsets: &[u32], data: &
     rec(0, n, offsets, data, grain, &f);
 }
 
-/// The force pass: for each sphere i, `f(i, contact row)` returns
-/// (force, friction cap, gap, contact count, overflowed); writes them and returns
-/// (largest gap, any overflow).
-#[allow(clippy::too_many_arguments)]
-pub fn force_pass<F>(
-    fx: &mut [f64],
-    fy: &mut [f64],
-    fz: &mut [f64],
-    caps: &mut [f64],
-    cj: &mut [u32],
-    counts: &mut [u32],
-    slots: usize,
-    f: F,
-) -> (f64, bool)
-where
-    F: Fn(usize, &mut [u32]) -> ([f64; 3], f64, f64, u32, bool) + Sync,
-{
-    let n = fx.len();
-    let reduce = |a: (f64, bool), b: (f64, bool)| (a.0.max(b.0), a.1 || b.1);
-    if serial(n) {
-        let mut acc = (f64::NEG_INFINITY, false);
-        for i in 0..n {
-            let (force, cap, gap, count, over) = f(i, &mut cj[i * slots..(i + 1) * slots]);
-            fx[i] = force[0];
-            fy[i] = force[1];
-            fz[i] = force[2];
-            caps[i] = cap;
-            counts[i] = count;
-            acc = reduce(acc, (gap, over));
-        }
-        acc
-    } else {
+/// The per-sphere outputs of the force pass for a run of consecutive spheres.
+pub struct SphereOut<'a> {
+    pub fx: &'a mut [f64],
+    pub fy: &'a mut [f64],
+    pub fz: &'a mut [f64],
+    pub caps: &'a mut [f64],
+    /// `slots` contact slots per sphere.
+    pub contacts: &'a mut [u32],
+    pub counts: &'a mut [u32],
+    pub slots: usize,
+}
+
+impl<'a> SphereOut<'a> {
+    /// The first `k` spheres and the rest.
+    fn split_at(self, k: usize) -> (SphereOut<'a>, SphereOut<'a>) {
+        let (fx, fx2) = self.fx.split_at_mut(k);
+        let (fy, fy2) = self.fy.split_at_mut(k);
+        let (fz, fz2) = self.fz.split_at_mut(k);
+        let (caps, caps2) = self.caps.split_at_mut(k);
+        let (contacts, contacts2) = self.contacts.split_at_mut(k * self.slots);
+        let (counts, counts2) = self.counts.split_at_mut(k);
+        let slots = self.slots;
         (
-            fx.par_iter_mut(),
-            fy.par_iter_mut(),
-            fz.par_iter_mut(),
-            caps.par_iter_mut(),
-            cj.par_chunks_mut(slots),
-            counts.par_iter_mut(),
+            SphereOut {
+                fx,
+                fy,
+                fz,
+                caps,
+                contacts,
+                counts,
+                slots,
+            },
+            SphereOut {
+                fx: fx2,
+                fy: fy2,
+                fz: fz2,
+                caps: caps2,
+                contacts: contacts2,
+                counts: counts2,
+                slots,
+            },
         )
-            .into_par_iter()
-            .with_min_len((chunk() / 4).max(1))
-            .enumerate()
-            .map(|(i, (fx, fy, fz, cap, rj, count))| {
-                let (force, c, gap, k, over) = f(i, rj);
-                *fx = force[0];
-                *fy = force[1];
-                *fz = force[2];
-                *cap = c;
-                *count = k;
-                (gap, over)
-            })
-            .reduce(|| (f64::NEG_INFINITY, false), reduce)
     }
+}
+
+/// The force pass, cell by cell: `f(c, out)` fills the outputs of cell c's spheres (`out` holds
+/// exactly them, in order) and returns (largest gap, overflow); returns the maximum and the
+/// `or` over all cells (both exact, so thread-independent). Cell c's spheres are
+/// `first[c]..first[c] + count[c]`, consecutive cells being consecutive runs of spheres.
+pub fn cell_pass<F>(first: &[u32], count: &[u32], out: SphereOut, f: F) -> (f64, bool)
+where
+    F: Fn(usize, &mut SphereOut) -> (f64, bool) + Sync,
+{
+    fn reduce(a: (f64, bool), b: (f64, bool)) -> (f64, bool) {
+        (a.0.max(b.0), a.1 || b.1)
+    }
+    #[allow(clippy::too_many_arguments)]
+    fn rec<F: Fn(usize, &mut SphereOut) -> (f64, bool) + Sync>(
+        lo: usize,
+        hi: usize,
+        first: &[u32],
+        count: &[u32],
+        out: SphereOut,
+        grain: usize,
+        f: &F,
+    ) -> (f64, bool) {
+        if hi - lo <= grain {
+            let mut acc = (f64::NEG_INFINITY, false);
+            let mut rest = out;
+            for (c, &m) in (lo..hi).zip(&count[lo..hi]) {
+                let (mut head, tail) = rest.split_at(m as usize);
+                acc = reduce(acc, f(c, &mut head));
+                rest = tail;
+            }
+            acc
+        } else {
+            let mid = lo + (hi - lo) / 2;
+            let (left, right) = out.split_at((first[mid] - first[lo]) as usize);
+            let (a, b) = rayon::join(
+                || rec(lo, mid, first, count, left, grain, f),
+                || rec(mid, hi, first, count, right, grain, f),
+            );
+            reduce(a, b)
+        }
+    }
+    let cells = first.len();
+    if cells == 0 {
+        return (f64::NEG_INFINITY, false);
+    }
+    // About a chunk of spheres per task (cells hold 8–16 spheres).
+    let grain = if serial(out.fx.len()) {
+        cells
+    } else {
+        (chunk() / 12).max(1)
+    };
+    rec(0, cells, first, count, out, grain, &f)
 }
 
 /// The drift pass: `f(i, &mut position, &mut velocity)` updates sphere i and returns two values

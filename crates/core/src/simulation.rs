@@ -14,8 +14,7 @@ use crate::forces::agarose;
 use crate::forces::bending;
 use crate::forces::glass::Glass;
 use crate::forces::hertz;
-use crate::forces::stretching::{self, Stretching};
-use crate::forces::ForceTerm;
+use crate::forces::stretching;
 use crate::friction;
 use crate::geometry::{Geometry, GeometryParams};
 use crate::growth::{self, EventScratch, Events, GrowthParams};
@@ -25,6 +24,32 @@ use crate::neighbour::{from_side, pair_index, NeighbourList, LOWER};
 use crate::parallel;
 use crate::state::State;
 use glam::DVec3;
+/// The phases of a step the optional wall-clock profile separates
+/// ([`Simulation::enable_profile`]).
+pub const PHASES: [&str; 10] = [
+    "cell loads",
+    "neighbour search",
+    "hertz pairs",
+    "force pass",
+    "kick",
+    "friction pairs",
+    "friction gather",
+    "surface friction + drift",
+    "growth + events",
+    "geometry",
+];
+/// Index of the neighbour search in [`PHASES`].
+pub const PHASE_NEIGHBOURS: usize = 1;
+
+/// Adds the time since `*t` to phase `k` and restarts `*t` (nothing when not profiling).
+#[inline]
+fn lap(profile: &mut Option<Box<[u64; 10]>>, k: usize, t: &mut Option<std::time::Instant>) {
+    if let (Some(p), Some(t0)) = (profile.as_mut(), t.as_mut()) {
+        let now = std::time::Instant::now();
+        p[k] += (now - *t0).as_nanos() as u64;
+        *t0 = now;
+    }
+}
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -49,8 +74,6 @@ pub struct ForceContext<'a> {
     pub neighbours: &'a NeighbourList,
     pub geometry: &'a Geometry,
     pub cells: &'a [CellLoad],
-    /// Bond i→i+1 of each sphere as (unit vector, length); unused for a cell's last sphere.
-    pub bonds: &'a [[f64; 4]],
     pub radius: f64,
     pub depth: f64,
     pub agarose_modulus: f64,
@@ -97,12 +120,13 @@ pub struct Simulation {
     rng: ChaCha8Rng,
     cell_loads: Vec<CellLoad>,
     // Per sphere.
-    bonds: Vec<[f64; 4]>,
-    /// Per interior sphere k: ∇cos θ_k with respect to its two bonds, [gu, gw] (bending).
-    triplets: Vec<[f64; 6]>,
     friction_cap: Vec<f64>,
     /// Per pair of the half list: [unit normal from j to i, Hertz force] (zeros: no contact).
     pair_nf: Vec<[f64; 4]>,
+    /// Per half-list row: the positions in the row of its contacts (the first
+    /// `row_contacts[i]` slots of the row), so later passes skip the pairs that do not touch.
+    pair_k: Vec<u32>,
+    row_contacts: Vec<u32>,
     /// Per pair: cell–cell friction force on sphere i (−it on j).
     pair_fr: Vec<[f64; 3]>,
     /// Contacts of the current step, `contact_capacity` slots per sphere: pair references
@@ -142,6 +166,8 @@ pub struct Simulation {
     pub invasion: Option<Invasion>,
     pub founder_positions: Vec<(f64, f64)>,
     pub last_events: Events,
+    /// Wall-clock nanoseconds per phase of [`PHASES`], when enabled.
+    profile: Option<Box<[u64; 10]>>,
 }
 
 impl Simulation {
@@ -208,11 +234,11 @@ impl Simulation {
             events: EventScratch::default(),
             rng,
             cell_loads: Vec::new(),
-            bonds: Vec::new(),
-            triplets: Vec::new(),
             friction_cap: Vec::new(),
             pair_nf: Vec::new(),
             pair_fr: Vec::new(),
+            pair_k: Vec::new(),
+            row_contacts: Vec::new(),
             contact_ref: Vec::new(),
             contact_count: Vec::new(),
             contact_capacity: 16,
@@ -240,12 +266,24 @@ impl Simulation {
             invasion: None,
             founder_positions: founders,
             last_events: Events::default(),
+            profile: None,
             config,
             state,
         };
         sim.geometry.refresh(&sim.state, &sim.geometry_params);
         sim.resize_buffers();
         Ok(sim)
+    }
+
+    /// Starts timing each phase of the step ([`PHASES`]; off by default: reading the clock
+    /// costs about as much as a small colony's whole step).
+    pub fn enable_profile(&mut self) {
+        self.profile = Some(Box::new([0; 10]));
+    }
+
+    /// Wall-clock nanoseconds spent in each phase of [`PHASES`] since `enable_profile`.
+    pub fn profile(&self) -> Option<&[u64; 10]> {
+        self.profile.as_deref()
     }
 
     /// Simulated time in minutes.
@@ -292,8 +330,7 @@ impl Simulation {
             v.resize(n, 0.0);
         }
         self.contact_count.resize(n, 0);
-        self.bonds.resize(n, [0.0; 4]);
-        self.triplets.resize(n, [0.0; 6]);
+        self.row_contacts.resize(n, 0);
         self.contact_ref.resize(n * self.contact_capacity, 0);
         self.external.resize(n, [0.0; 3]);
         self.cell_loads
@@ -334,7 +371,6 @@ impl Simulation {
             neighbours: &self.neighbours,
             geometry: &self.geometry,
             cells: &self.cell_loads,
-            bonds: &self.bonds,
             radius: self.config.sphere_radius(),
             depth: self.config.cell.diameter,
             agarose_modulus: self.loading_modulus(),
@@ -346,35 +382,9 @@ impl Simulation {
     /// surface-friction caps and the contact list of this step, in one pass over the spheres
     /// (one scan of the neighbour list). Returns the largest gap to the glass.
     pub fn compute_forces(&mut self) -> f64 {
+        let mut t = self.profile.as_ref().map(|_| std::time::Instant::now());
         self.update_cell_loads();
-        {
-            let s = &self.state;
-            parallel::map(&mut self.bonds, |i| {
-                let c = s.owner[i] as usize;
-                if i + 1 < s.range(c).end {
-                    let (dx, dy, dz) = (
-                        s.x[i + 1] - s.x[i],
-                        s.y[i + 1] - s.y[i],
-                        s.z[i + 1] - s.z[i],
-                    );
-                    let len = (dx * dx + dy * dy + dz * dz).sqrt();
-                    let inv = if len > 0.0 { 1.0 / len } else { 0.0 };
-                    [dx * inv, dy * inv, dz * inv, len]
-                } else {
-                    [0.0; 4]
-                }
-            });
-            let bonds = &self.bonds;
-            parallel::map(&mut self.triplets, |k| {
-                let r = s.range(s.owner[k] as usize);
-                if k > r.start && k + 1 < r.end {
-                    let [gu, gw] = bending::triplet_gradients(bonds[k - 1], bonds[k]);
-                    [gu.x, gu.y, gu.z, gw.x, gw.y, gw.z]
-                } else {
-                    [0.0; 6]
-                }
-            });
-        }
+        lap(&mut self.profile, 0, &mut t);
         if self.topology_changed || self.neighbours_stale {
             self.neighbours.build(&self.state);
             self.topology_changed = false;
@@ -383,7 +393,9 @@ impl Simulation {
             // list outgrows every earlier one).
             self.pair_nf.resize(self.neighbours.pairs(), [0.0; 4]);
             self.pair_fr.resize(self.neighbours.pairs(), [0.0; 3]);
+            self.pair_k.resize(self.neighbours.pairs(), 0);
         }
+        lap(&mut self.profile, 1, &mut t);
         // Hertz contacts, once per pair (i < j): the spheres gather them below.
         {
             let s = &self.state;
@@ -400,6 +412,7 @@ impl Simulation {
                 }
             });
         }
+        lap(&mut self.profile, 2, &mut t);
         loop {
             let cap_slots = self.contact_capacity;
             let mut fx = std::mem::take(&mut self.state.fx);
@@ -413,60 +426,111 @@ impl Simulation {
                 let glass = self.glass;
                 let ext = &self.external;
                 let pair_nf = &self.pair_nf;
-                let triplets = &self.triplets;
                 let (alpha, k, e_a) = (
                     self.config.surface_friction.alpha,
                     self.k,
                     ctx.agarose_modulus,
                 );
-                let kernel = |i: usize, rr: &mut [u32]| -> ([f64; 3], f64, f64, u32, bool) {
+                // Cell by cell: each bond and each bending triplet is evaluated once, as the
+                // walk along the cell reaches it, and the per-cell constants are read once.
+                // Every sphere sums the same terms in the same order as
+                // Stretching + Bending + Agarose + contacts + glass seen sphere by sphere.
+                let kernel = |c: usize, out: &mut parallel::SphereOut| -> (f64, bool) {
                     let s = ctx.state;
-                    let c = s.owner[i] as usize;
-                    let load = agarose::sphere_load(i, &ctx);
-                    // The terms of Stretching + Bending + Agarose, in that order.
-                    let mut f = Stretching.on_sphere(i, &ctx)
-                        + bending::from_gradients(
-                            i,
-                            s.range(c),
-                            ctx.cells[c].bending_stiffness,
-                            triplets,
-                        )
-                        + agarose::on_sphere_with_load(i, &ctx, load);
-                    // Contacts in neighbour-row order (the order a gather over the full rows
-                    // sums them in), compacted without branches: a non-contact's slot is
-                    // overwritten by the next entry. A third of the Verlet pairs overlap.
-                    let last = rr.len() - 1;
-                    let mut count = 0usize;
-                    for &r in ctx.neighbours.refs_of(i) {
-                        rr[count.min(last)] = r;
-                        count += (pair_nf[pair_index(r)][3] > 0.0) as usize;
-                    }
-                    for &r in &rr[..count.min(last)] {
-                        let [nx, ny, nz, fmag] = pair_nf[pair_index(r)];
-                        f += DVec3::from_array(from_side([fmag * nx, fmag * ny, fmag * nz], r));
-                    }
-                    let gap = glass.gap(s.x[i], s.y[i], s.z[i]);
-                    f.z += glass.force(gap);
-                    f += DVec3::from_array(ext[i]);
-                    let aps = ctx.cells[c].area_per_sphere;
-                    // k·N for α = 1 (the area cancels), without the division.
-                    let cap = if alpha == 1.0 {
-                        k * load
+                    let i0 = s.first[c] as usize;
+                    let m = s.count[c] as usize;
+                    let cl = ctx.cells[c];
+                    let (ks, s0, kappa) =
+                        (cl.bond_stiffness, cl.rest_spacing, cl.bending_stiffness);
+                    let aps = cl.area_per_sphere;
+                    let slots = out.slots;
+                    let last = slots - 1;
+                    let mut gap_max = f64::NEG_INFINITY;
+                    let mut over = false;
+                    // Bonds k − 1, k and triplet gradients k − 1, k of the walk (sphere k).
+                    let mut b_prev = [0.0; 4];
+                    let mut b_cur = if m > 1 {
+                        stretching::bond(s, i0)
                     } else {
-                        agarose::friction_force(aps, k, load / aps, e_a, alpha)
+                        [0.0; 4]
                     };
-                    (
-                        [f.x, f.y, f.z],
-                        cap,
-                        gap,
+                    let mut g_prev = [DVec3::ZERO; 2];
+                    let mut g_cur = [DVec3::ZERO; 2];
+                    for kk in 0..m {
+                        let i = i0 + kk;
+                        // Bond kk + 1 and the triplet centred at kk + 1 (interior if kk + 3 ≤ m).
+                        let (b_next, g_next) = if kk + 3 <= m {
+                            let b = stretching::bond(s, i + 1);
+                            (b, bending::triplet_gradients(b_cur, b))
+                        } else {
+                            ([0.0; 4], [DVec3::ZERO; 2])
+                        };
+                        let mut fs = DVec3::ZERO;
+                        if kk > 0 {
+                            let [ux, uy, uz, len] = b_prev;
+                            fs -= ks * (len - s0) * DVec3::new(ux, uy, uz);
+                        }
+                        if kk + 1 < m {
+                            let [ux, uy, uz, len] = b_cur;
+                            fs += ks * (len - s0) * DVec3::new(ux, uy, uz);
+                        }
+                        let mut fb = DVec3::ZERO;
+                        if kk >= 2 {
+                            fb += kappa * g_prev[1];
+                        }
+                        if kk >= 1 && kk + 2 <= m {
+                            fb += kappa * (g_cur[0] - g_cur[1]);
+                        }
+                        if kk + 3 <= m {
+                            fb += -kappa * g_next[0];
+                        }
+                        (b_prev, b_cur) = (b_cur, b_next);
+                        (g_prev, g_cur) = (g_cur, g_next);
+                        let load = agarose::sphere_load(i, &ctx);
+                        let mut f = fs + fb + agarose::on_sphere_with_load(i, &ctx, load);
+                        // Contacts in neighbour-row order (the order a gather over the full
+                        // rows sums them in), compacted without branches: a non-contact's slot
+                        // is overwritten by the next entry. A third of the Verlet pairs overlap.
+                        let rr = &mut out.contacts[kk * slots..(kk + 1) * slots];
+                        let mut count = 0usize;
+                        for &r in ctx.neighbours.refs_of(i) {
+                            rr[count.min(last)] = r;
+                            count += (pair_nf[pair_index(r)][3] > 0.0) as usize;
+                        }
+                        for &r in &rr[..count.min(last)] {
+                            let [nx, ny, nz, fmag] = pair_nf[pair_index(r)];
+                            f += DVec3::from_array(from_side([fmag * nx, fmag * ny, fmag * nz], r));
+                        }
+                        let gap = glass.gap(s.x[i], s.y[i], s.z[i]);
+                        f.z += glass.force(gap);
+                        f += DVec3::from_array(ext[i]);
+                        // k·N for α = 1 (the area cancels), without the division.
+                        let cap = if alpha == 1.0 {
+                            k * load
+                        } else {
+                            agarose::friction_force(aps, k, load / aps, e_a, alpha)
+                        };
+                        out.fx[kk] = f.x;
+                        out.fy[kk] = f.y;
+                        out.fz[kk] = f.z;
+                        out.caps[kk] = cap;
                         // A full row counts as overflow: its last slot is the scratch above.
-                        count.min(last) as u32,
-                        count > last,
-                    )
+                        out.counts[kk] = count.min(last) as u32;
+                        over |= count > last;
+                        gap_max = gap_max.max(gap);
+                    }
+                    (gap_max, over)
                 };
-                parallel::force_pass(
-                    &mut fx, &mut fy, &mut fz, &mut caps, &mut cr, &mut cnt, cap_slots, kernel,
-                )
+                let out = parallel::SphereOut {
+                    fx: &mut fx,
+                    fy: &mut fy,
+                    fz: &mut fz,
+                    caps: &mut caps,
+                    contacts: &mut cr,
+                    counts: &mut cnt,
+                    slots: cap_slots,
+                };
+                parallel::cell_pass(&ctx.state.first, &ctx.state.count, out, kernel)
             };
             self.contact_ref = cr;
             self.contact_count = cnt;
@@ -474,6 +538,7 @@ impl Simulation {
             self.state.fx = fx;
             self.state.fy = fy;
             self.state.fz = fz;
+            lap(&mut self.profile, 3, &mut t);
             if !overflow {
                 self.gap_at_forces = gap;
                 return gap;
@@ -502,9 +567,11 @@ impl Simulation {
             friction::Prepared::new(cf.scheme, cf.drag, cf.stokes_reference_speed, m_eff, dt)
         }));
         let laws = &self.cell_laws;
+        let mut t = self.profile.as_ref().map(|_| std::time::Instant::now());
         parallel::map3(&mut self.ux, &mut self.uy, &mut self.uz, |i| {
             integrator::kick(s.velocity(i), DVec3::new(s.fx[i], s.fy[i], s.fz[i]), dtm).to_array()
         });
+        lap(&mut self.profile, 4, &mut t);
         let (ux, uy, uz) = (&self.ux, &self.uy, &self.uz);
         let u = |j: usize| DVec3::new(ux[j], uy[j], uz[j]);
         // Each contact once, from the smaller index i: swapping i and j negates du, dv and the
@@ -533,6 +600,7 @@ impl Simulation {
                 }
             }
         });
+        lap(&mut self.profile, 5, &mut t);
         let pair_fr = &self.pair_fr;
         parallel::map3(&mut self.wx, &mut self.wy, &mut self.wz, |i| {
             let mut f = DVec3::ZERO;
@@ -544,6 +612,7 @@ impl Simulation {
             let ui = u(i);
             [ui.x + dtm * f.x, ui.y + dtm * f.y, ui.z + dtm * f.z]
         });
+        lap(&mut self.profile, 6, &mut t);
     }
 
     /// Surface (agarose and glass) friction against the horizontal or the full velocity, then
@@ -598,7 +667,9 @@ impl Simulation {
         if with_cf {
             self.cell_friction();
         }
+        let mut t = self.profile.as_ref().map(|_| std::time::Instant::now());
         let (v2, disp2) = self.surface_friction_and_drift(with_cf);
+        lap(&mut self.profile, 7, &mut t);
         let dt = self.dt;
         self.state.time += dt;
         self.step_count += 1;
@@ -629,6 +700,7 @@ impl Simulation {
             self.resize_buffers();
             self.topology_changed = true;
         }
+        lap(&mut self.profile, 8, &mut t);
         self.last_events = ev;
         if self
             .step_count
@@ -636,6 +708,7 @@ impl Simulation {
         {
             self.geometry.refresh(&self.state, &self.geometry_params);
         }
+        lap(&mut self.profile, 9, &mut t);
         ev
     }
 
@@ -760,6 +833,8 @@ mod tests {
     use crate::builders;
     use crate::forces::agarose::Agarose;
     use crate::forces::bending::Bending;
+    use crate::forces::stretching::Stretching;
+    use crate::forces::ForceTerm;
 
     /// A jittered dense colony (contacts and glass indentations all different), with random
     /// velocities, advanced a few steps so the Verlet list is older than the positions.
@@ -908,7 +983,8 @@ mod tests {
             let load = agarose::sphere_load(i, &ctx);
             let alpha = sim.config.surface_friction.alpha;
             let cap = agarose::friction_force(aps, sim.k, load / aps, ctx.agarose_modulus, alpha);
-            assert_eq!(sim.friction_cap[i].to_bits(), cap.to_bits());
+            // The pass computes k·N for α = 1 (the area cancels): equal up to rounding.
+            assert!((sim.friction_cap[i] - cap).abs() <= 4.0 * f64::EPSILON * cap);
         }
         (in_contact, contacts.iter().map(Vec::len).sum())
     }

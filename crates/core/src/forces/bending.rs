@@ -2,6 +2,7 @@
 //! U_j = κ·(1 − cos θ_j), κ = E_b·I/s₀, I = πa⁴/4, θ_j the angle between bonds (j−1, j) and
 //! (j, j+1). Forces are −∇U, derived analytically.
 
+use super::stretching::bond;
 use super::{ForceContext, ForceTerm};
 use glam::DVec3;
 
@@ -55,38 +56,6 @@ pub fn triplet_forces_from_bonds(u: [f64; 4], w: [f64; 4], kappa: f64) -> [DVec3
     [-kappa * gu, kappa * (gu - gw), kappa * gw]
 }
 
-/// Bending force on sphere `i` from the gradients of the triplets centred at each interior
-/// sphere k (`grads[k]` = [gu, gw] of [`triplet_gradients`], computed once per step): the same
-/// terms, in the same order, as [`Bending::on_sphere`], without evaluating each triplet three
-/// times.
-#[inline]
-pub fn from_gradients(
-    i: usize,
-    range: std::ops::Range<usize>,
-    kappa: f64,
-    grads: &[[f64; 6]],
-) -> DVec3 {
-    let g = |k: usize| {
-        let t = grads[k];
-        (DVec3::new(t[0], t[1], t[2]), DVec3::new(t[3], t[4], t[5]))
-    };
-    let mut f = DVec3::ZERO;
-    // Triplet k contributes its term number i + 1 − k; k runs over i − 1, i, i + 1 inside the cell.
-    if i >= range.start + 2 {
-        let (_, gw) = g(i - 1);
-        f += kappa * gw;
-    }
-    if i > range.start && i + 2 <= range.end {
-        let (gu, gw) = g(i);
-        f += kappa * (gu - gw);
-    }
-    if i + 3 <= range.end {
-        let (gu, _) = g(i + 1);
-        f += -kappa * gu;
-    }
-    f
-}
-
 pub struct Bending;
 
 impl ForceTerm for Bending {
@@ -106,11 +75,10 @@ impl ForceTerm for Bending {
         let hi = (i + 1).min(r.end.saturating_sub(2));
         let mut k = lo;
         while k <= hi {
-            let fs = triplet_forces_from_bonds(ctx.bonds[k - 1], ctx.bonds[k], kappa);
+            let fs = triplet_forces_from_bonds(bond(s, k - 1), bond(s, k), kappa);
             f += fs[i + 1 - k];
             k += 1;
         }
-        let _ = s;
         f
     }
 }

@@ -54,12 +54,10 @@ impl Glass {
     /// Upward force (nN) for a given gap.
     #[inline]
     pub fn force(&self, gap: f64) -> f64 {
-        // hertz::force with its constant (4/3)·E*·√a folded in: one square root, of −gap.
-        if gap >= 0.0 {
-            0.0
-        } else {
-            self.prefactor * (-gap) * (-gap).sqrt()
-        }
+        // hertz::force with its constant (4/3)·E*·√a folded in, without a branch (whether a
+        // sphere touches the glass is not predictable).
+        let overlap = (-gap).max(0.0);
+        self.prefactor * overlap * overlap.sqrt()
     }
 }
 
@@ -95,10 +93,17 @@ pub fn sin_turns(t: f64) -> f64 {
         1.0 / 120.0,
         -1.0 / 6.0,
     ];
-    let mut p = C[0];
-    for &c in &C[1..] {
-        p = p * u2 + c;
-    }
+    // Estrin's scheme: four dependent levels instead of Horner's ten (the glass height sat on
+    // the latency of that chain).
+    let z = u2;
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let q0 = C[0] * z + C[1];
+    let q1 = C[2] * z + C[3];
+    let q2 = C[4] * z + C[5];
+    let q3 = C[6] * z + C[7];
+    let q4 = C[8] * z + C[9];
+    let p = (z4 * z4) * q0 + (z4 * (q1 * z2 + q2) + (q3 * z2 + q4));
     u + u * u2 * p
 }
 

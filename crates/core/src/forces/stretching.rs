@@ -20,6 +20,19 @@ pub fn force_on_b(a: DVec3, b: DVec3, k: f64, rest: f64) -> DVec3 {
     -k * (len - rest) / len * r
 }
 
+/// Bond i→i+1 as (unit vector, length) from the positions; zeros for a zero-length bond.
+#[inline]
+pub fn bond(s: &crate::state::State, i: usize) -> [f64; 4] {
+    let (dx, dy, dz) = (
+        s.x[i + 1] - s.x[i],
+        s.y[i + 1] - s.y[i],
+        s.z[i + 1] - s.z[i],
+    );
+    let len = (dx * dx + dy * dy + dz * dz).sqrt();
+    let inv = if len > 0.0 { 1.0 / len } else { 0.0 };
+    [dx * inv, dy * inv, dz * inv, len]
+}
+
 pub struct Stretching;
 
 impl ForceTerm for Stretching {
@@ -37,11 +50,11 @@ impl ForceTerm for Stretching {
         let mut f = DVec3::ZERO;
         // Bond i−1→i pulls i back along its direction when stretched; bond i→i+1 pulls forward.
         if i > r.start {
-            let [ux, uy, uz, len] = ctx.bonds[i - 1];
+            let [ux, uy, uz, len] = bond(s, i - 1);
             f -= k * (len - s0) * DVec3::new(ux, uy, uz);
         }
         if i + 1 < r.end {
-            let [ux, uy, uz, len] = ctx.bonds[i];
+            let [ux, uy, uz, len] = bond(s, i);
             f += k * (len - s0) * DVec3::new(ux, uy, uz);
         }
         f
