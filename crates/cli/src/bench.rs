@@ -24,6 +24,9 @@ pub struct BenchArgs {
     /// Steps of W2 (default 2000).
     #[arg(long, default_value_t = 2000)]
     pub w2_steps: u64,
+    /// Cells at which W1 stops (default 500, the paper's size at invasion).
+    #[arg(long, default_value_t = 500)]
+    pub w1_cells: usize,
     /// Cells of W2's colony (default 2000; smaller colonies show the cache effects).
     #[arg(long, default_value_t = 2000)]
     pub w2_cells: usize,
@@ -130,10 +133,10 @@ fn row(name: &str, sim: &Simulation, wall: f64, threads: usize) -> Row {
     }
 }
 
-fn w1(base: &Config, threads: usize) -> Result<Row> {
+fn w1(base: &Config, cells: usize, threads: usize) -> Result<Row> {
     let mut c = base.clone();
     c.run.stop_at_invasion = false;
-    c.run.max_cells = 500;
+    c.run.max_cells = cells;
     let mut sim = Simulation::new(c)?;
     sim.enable_profile();
     let start = Instant::now();
@@ -162,7 +165,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     let rows = pool.install(|| -> Result<Vec<Row>> {
         let mut rows = Vec::new();
         if wants("W1") {
-            rows.push(w1(&base, threads)?);
+            rows.push(w1(&base, args.w1_cells, threads)?);
         }
         if wants("W2") {
             rows.push(dense(&base, "W2", args.w2_cells, args.w2_steps, threads)?);

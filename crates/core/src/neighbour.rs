@@ -5,11 +5,11 @@
 //! or when spheres were inserted or renumbered (growth events), so between builds every
 //! overlapping pair is guaranteed to be in the list.
 //!
-//! Besides the full rows (each pair seen from both sides, in a fixed order) the build makes a
-//! half list: pair p = (i, j) with i < j lives in row i of `half_j` (CSR by `half_start`), and
-//! every full-row entry refers to its pair (`pair_ref`, [`LOWER`] set when the row's sphere is the
-//! pair's larger index). Pair terms are then evaluated once, and each sphere gathers them in its
-//! full-row order, which keeps the sums thread-independent (decision 0005).
+//! Besides the full rows the build makes a half list: pair p = (i, j) with i < j lives in row i
+//! of `half_j` (CSR by `half_start`), and each sphere j has the list of the pairs in which it is
+//! the larger index (`lower_of(j)`, ordered by the smaller index). Pair terms are evaluated once,
+//! along the half rows; a sphere sums those of its own row there, then gathers those of its lower
+//! list, always in the same order, which keeps the sums thread-independent (decision 0005).
 
 use crate::parallel;
 use crate::state::State;
@@ -41,8 +41,9 @@ pub struct NeighbourList {
     half_j: Vec<u32>,
     /// The smaller index i of each pair.
     pair_i: Vec<u32>,
-    /// Per full-row slot: the pair index, | LOWER when the row's sphere is the pair's j.
-    pair_ref: Vec<u32>,
+    /// Per sphere j: the pairs (i, j) with i < j, CSR by `lower_start`, ordered by i.
+    lower_start: Vec<u32>,
+    lower_p: Vec<u32>,
     // Positions at the last build.
     x0: Vec<f64>,
     y0: Vec<f64>,
@@ -68,7 +69,8 @@ impl NeighbourList {
             half_start: Vec::new(),
             half_j: Vec::new(),
             pair_i: Vec::new(),
-            pair_ref: Vec::new(),
+            lower_start: Vec::new(),
+            lower_p: Vec::new(),
             nx: 0,
             ny: 0,
             x_min: 0.0,
@@ -87,12 +89,11 @@ impl NeighbourList {
         &self.list[start..start + self.counts[i] as usize]
     }
 
-    /// Pair references of the entries of `of(i)`, in the same order: pair index, | [`LOWER`]
-    /// when sphere i is the pair's larger index (the pair's normal then points away from i).
+    /// The pairs (i, j) in which sphere `j` is the larger index, ordered by i: their terms act
+    /// on j with the opposite sign.
     #[inline]
-    pub fn refs_of(&self, i: usize) -> &[u32] {
-        let start = i * self.capacity;
-        &self.pair_ref[start..start + self.counts[i] as usize]
+    pub fn lower_of(&self, j: usize) -> &[u32] {
+        &self.lower_p[self.lower_start[j] as usize..self.lower_start[j + 1] as usize]
     }
 
     /// Offsets of the half list: row i holds pairs `half_start()[i]..half_start()[i + 1]`.
@@ -238,8 +239,8 @@ impl NeighbourList {
         self.builds += 1;
     }
 
-    /// Half list (serially: a few instructions per pair, once per build) and the pair
-    /// references of the full rows (in parallel) from the full rows.
+    /// Half list and lower lists from the full rows (serially: a few instructions per pair,
+    /// once per build).
     fn build_half(&mut self, n: usize) {
         let cap = self.capacity;
         self.half_start.clear();
@@ -256,51 +257,25 @@ impl NeighbourList {
             }
             self.half_start.push(self.half_j.len() as u32);
         }
-        assert!(self.half_j.len() < LOWER as usize, "too many pairs");
-        self.pair_ref.resize(n * cap, 0);
-        let (half_start, half_j) = (&self.half_start, &self.half_j);
-        let list = &self.list;
-        let counts = &self.counts;
-        // `fill` is free scratch here; fill_rows writes the (unchanged) counts into it.
-        self.fill.resize(n, 0);
-        parallel::fill_rows(&mut self.pair_ref, &mut self.fill, cap, |i, refs| {
-            let row = &list[i * cap..i * cap + counts[i] as usize];
-            let mut next = half_start[i];
-            for (r, &j) in refs.iter_mut().zip(row) {
-                let ju = j as usize;
-                *r = if ju > i {
-                    next += 1;
-                    next - 1
-                } else {
-                    // The list is symmetric: i is in j's half row.
-                    let (a, b) = (half_start[ju] as usize, half_start[ju + 1] as usize);
-                    let k = half_j[a..b]
-                        .iter()
-                        .position(|&q| q as usize == i)
-                        .expect("neighbour list is symmetric");
-                    (a + k) as u32 | LOWER
-                };
-            }
-            (counts[i], false)
-        });
+        assert!(self.half_j.len() < u32::MAX as usize, "too many pairs");
+        // Counting sort of the pairs by their larger index; pairs come in order of the smaller.
+        self.lower_start.clear();
+        self.lower_start.resize(n + 1, 0);
+        for &j in &self.half_j {
+            self.lower_start[j as usize + 1] += 1;
+        }
+        for j in 0..n {
+            self.lower_start[j + 1] += self.lower_start[j];
+        }
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.lower_start[..n]);
+        self.lower_p.resize(self.half_j.len(), 0);
+        for (p, &j) in self.half_j.iter().enumerate() {
+            let slot = &mut self.fill[j as usize];
+            self.lower_p[*slot as usize] = p as u32;
+            *slot += 1;
+        }
     }
-}
-
-/// Flag of a pair reference whose row sphere is the pair's larger index.
-pub const LOWER: u32 = 1 << 31;
-
-/// The pair index of a pair reference.
-#[inline]
-pub fn pair_index(r: u32) -> usize {
-    (r & !LOWER) as usize
-}
-
-/// A pair's term `v` as seen from the row sphere of reference `r`: `v`, or `−v` (sign bit
-/// flipped, exact and without a branch) when that sphere is the pair's second one.
-#[inline]
-pub fn from_side(v: [f64; 3], r: u32) -> [f64; 3] {
-    let flip = ((r & LOWER) as u64) << 32;
-    v.map(|c| f64::from_bits(c.to_bits() ^ flip))
 }
 
 #[cfg(test)]
@@ -341,6 +316,18 @@ mod tests {
                         && (s.position(i) - s.position(j as usize)).length() < 1.4)
                     .collect();
                 prop_assert_eq!(found, brute);
+                // Every pair of i is in i's half row or in its lower list, exactly once.
+                let hs = nl.half_start();
+                let mut pairs: Vec<u32> = nl.half_j()[hs[i] as usize..hs[i + 1] as usize].to_vec();
+                for &p in nl.lower_of(i) {
+                    let (a, b) = nl.pair(p as usize);
+                    prop_assert_eq!(b as usize, i);
+                    pairs.push(a);
+                }
+                pairs.sort();
+                let mut all: Vec<u32> = nl.of(i).to_vec();
+                all.sort();
+                prop_assert_eq!(pairs, all);
             }
         }
     }

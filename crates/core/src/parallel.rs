@@ -108,30 +108,37 @@ pub fn max<F: Fn(usize) -> f64 + Sync>(n: usize, f: F) -> f64 {
     }
 }
 
-/// Variable-length rows: `f(i, row i)` for every i, where row i is
+/// Variable-length rows: `f(i, row i, &mut per_row[i])` for every i, where row i is
 /// `data[offsets[i] - offsets[0]..offsets[i + 1] - offsets[0]]`. Each row is written from the
 /// inputs alone (thread-independent); the split is a recursive `join`, so nothing is allocated.
-pub fn for_rows<T: Send, F: Fn(usize, &mut [T]) + Sync>(offsets: &[u32], data: &mut [T], f: F) {
-    fn rec<T: Send, F: Fn(usize, &mut [T]) + Sync>(
+pub fn for_rows<T: Send, R: Send, F: Fn(usize, &mut [T], &mut R) + Sync>(
+    offsets: &[u32],
+    data: &mut [T],
+    per_row: &mut [R],
+    f: F,
+) {
+    fn rec<T: Send, R: Send, F: Fn(usize, &mut [T], &mut R) + Sync>(
         lo: usize,
         hi: usize,
         offsets: &[u32],
         data: &mut [T],
+        per_row: &mut [R],
         grain: usize,
         f: &F,
     ) {
         if hi - lo <= grain {
             let base = offsets[lo] as usize;
-            for i in lo..hi {
+            for (i, r) in (lo..hi).zip(per_row.iter_mut()) {
                 let (a, b) = (offsets[i] as usize - base, offsets[i + 1] as usize - base);
-                f(i, &mut data[a..b]);
+                f(i, &mut data[a..b], r);
             }
         } else {
             let mid = lo + (hi - lo) / 2;
             let (left, right) = data.split_at_mut((offsets[mid] - offsets[lo]) as usize);
+            let (rl, rr) = per_row.split_at_mut(mid - lo);
             rayon::join(
-                || rec(lo, mid, offsets, left, grain, f),
-                || rec(mid, hi, offsets, right, grain, f),
+                || rec(lo, mid, offsets, left, rl, grain, f),
+                || rec(mid, hi, offsets, right, rr, grain, f),
             );
         }
     }
@@ -140,7 +147,7 @@ pub fn for_rows<T: Send, F: Fn(usize, &mut [T]) + Sync>(offsets: &[u32], data: &
         return;
     }
     let grain = if serial(n) { n.max(1) } else { chunk() };
-    rec(0, n, offsets, data, grain, &f);
+    rec(0, n, offsets, data, &mut per_row[..n], grain, &f);
 }
 
 /// The per-sphere outputs of the force pass for a run of consecutive spheres.

@@ -20,7 +20,7 @@ use crate::geometry::{Geometry, GeometryParams};
 use crate::growth::{self, EventScratch, Events, GrowthParams};
 use crate::integrator;
 use crate::measure::{self, Invasion, Sample};
-use crate::neighbour::{from_side, pair_index, NeighbourList, LOWER};
+use crate::neighbour::NeighbourList;
 use crate::parallel;
 use crate::state::State;
 use glam::DVec3;
@@ -66,6 +66,13 @@ pub struct CellLoad {
     pub area_per_sphere: f64,
     /// Radial edge load per sphere (nN), applied when the cell is peripheral.
     pub edge_load: f64,
+}
+
+/// A sphere's sum over the contacts of its own half row, in row order, and their number.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RowSum {
+    pub f: [f64; 3],
+    pub n: u32,
 }
 
 /// Read-only view of the system that force terms see.
@@ -123,10 +130,10 @@ pub struct Simulation {
     friction_cap: Vec<f64>,
     /// Per pair of the half list: [unit normal from j to i, Hertz force] (zeros: no contact).
     pair_nf: Vec<[f64; 4]>,
-    /// Per half-list row: the positions in the row of its contacts (the first
-    /// `row_contacts[i]` slots of the row), so later passes skip the pairs that do not touch.
-    pair_k: Vec<u32>,
-    row_contacts: Vec<u32>,
+    /// Per sphere: the sum of the Hertz forces of its own half row and their number.
+    own_hertz: Vec<RowSum>,
+    /// Per sphere: the sum of the cell–cell friction forces of its own half row.
+    own_friction: Vec<[f64; 3]>,
     /// Per pair: cell–cell friction force on sphere i (−it on j).
     pair_fr: Vec<[f64; 3]>,
     /// Contacts of the current step, `contact_capacity` slots per sphere: pair references
@@ -237,8 +244,8 @@ impl Simulation {
             friction_cap: Vec::new(),
             pair_nf: Vec::new(),
             pair_fr: Vec::new(),
-            pair_k: Vec::new(),
-            row_contacts: Vec::new(),
+            own_hertz: Vec::new(),
+            own_friction: Vec::new(),
             contact_ref: Vec::new(),
             contact_count: Vec::new(),
             contact_capacity: 16,
@@ -330,7 +337,8 @@ impl Simulation {
             v.resize(n, 0.0);
         }
         self.contact_count.resize(n, 0);
-        self.row_contacts.resize(n, 0);
+        self.own_hertz.resize(n, RowSum::default());
+        self.own_friction.resize(n, [0.0; 3]);
         self.contact_ref.resize(n * self.contact_capacity, 0);
         self.external.resize(n, [0.0; 3]);
         self.cell_loads
@@ -393,7 +401,6 @@ impl Simulation {
             // list outgrows every earlier one).
             self.pair_nf.resize(self.neighbours.pairs(), [0.0; 4]);
             self.pair_fr.resize(self.neighbours.pairs(), [0.0; 3]);
-            self.pair_k.resize(self.neighbours.pairs(), 0);
         }
         lap(&mut self.profile, 1, &mut t);
         // Hertz contacts, once per pair (i < j): the spheres gather them below.
@@ -403,13 +410,23 @@ impl Simulation {
             let two_a = 2.0 * self.config.sphere_radius();
             let pre = hertz::prefactor(self.cell_e_star, self.config.sphere_radius());
             let (hs, hj) = (nl.half_start(), nl.half_j());
-            parallel::for_rows(hs, &mut self.pair_nf, |i, row| {
+            parallel::for_rows(hs, &mut self.pair_nf, &mut self.own_hertz, |i, row, own| {
                 let pi = [s.x[i], s.y[i], s.z[i]];
                 let js = &hj[hs[i] as usize..hs[i + 1] as usize];
+                let mut sum = RowSum::default();
                 for (out, &j) in row.iter_mut().zip(js) {
                     let j = j as usize;
-                    *out = hertz::pair(pi, [s.x[j], s.y[j], s.z[j]], two_a, pre);
+                    let nf = hertz::pair(pi, [s.x[j], s.y[j], s.z[j]], two_a, pre);
+                    *out = nf;
+                    // Sphere i's own share, summed while the pair is at hand (zero for a
+                    // pair that does not touch).
+                    let [nx, ny, nz, fmag] = nf;
+                    sum.f[0] += fmag * nx;
+                    sum.f[1] += fmag * ny;
+                    sum.f[2] += fmag * nz;
+                    sum.n += (fmag > 0.0) as u32;
                 }
+                *own = sum;
             });
         }
         lap(&mut self.profile, 2, &mut t);
@@ -426,6 +443,7 @@ impl Simulation {
                 let glass = self.glass;
                 let ext = &self.external;
                 let pair_nf = &self.pair_nf;
+                let own_hertz = &self.own_hertz;
                 let (alpha, k, e_a) = (
                     self.config.surface_friction.alpha,
                     self.k,
@@ -488,18 +506,21 @@ impl Simulation {
                         (g_prev, g_cur) = (g_cur, g_next);
                         let load = agarose::sphere_load(i, &ctx);
                         let mut f = fs + fb + agarose::on_sphere_with_load(i, &ctx, load);
-                        // Contacts in neighbour-row order (the order a gather over the full
-                        // rows sums them in), compacted without branches: a non-contact's slot
-                        // is overwritten by the next entry. A third of the Verlet pairs overlap.
+                        // Contacts: the sum over the own half row (Hertz pass), then the
+                        // pairs in which i is the larger index, with the opposite sign. Those
+                        // that touch are listed without branches (a non-contact's slot is
+                        // overwritten by the next entry) for the friction passes.
+                        let own = own_hertz[i];
+                        f += DVec3::from_array(own.f);
                         let rr = &mut out.contacts[kk * slots..(kk + 1) * slots];
                         let mut count = 0usize;
-                        for &r in ctx.neighbours.refs_of(i) {
-                            rr[count.min(last)] = r;
-                            count += (pair_nf[pair_index(r)][3] > 0.0) as usize;
+                        for &p in ctx.neighbours.lower_of(i) {
+                            rr[count.min(last)] = p;
+                            count += (pair_nf[p as usize][3] > 0.0) as usize;
                         }
-                        for &r in &rr[..count.min(last)] {
-                            let [nx, ny, nz, fmag] = pair_nf[pair_index(r)];
-                            f += DVec3::from_array(from_side([fmag * nx, fmag * ny, fmag * nz], r));
+                        for &p in &rr[..count.min(last)] {
+                            let [nx, ny, nz, fmag] = pair_nf[p as usize];
+                            f -= DVec3::new(fmag * nx, fmag * ny, fmag * nz);
                         }
                         let gap = glass.gap(s.x[i], s.y[i], s.z[i]);
                         f.z += glass.force(gap);
@@ -514,8 +535,9 @@ impl Simulation {
                         out.fy[kk] = f.y;
                         out.fz[kk] = f.z;
                         out.caps[kk] = cap;
-                        // A full row counts as overflow: its last slot is the scratch above.
-                        out.counts[kk] = count.min(last) as u32;
+                        // All of i's contacts (they share its mass in the friction pass). A full
+                        // row counts as overflow: its last slot is the scratch above.
+                        out.counts[kk] = own.n + count.min(last) as u32;
                         over |= count > last;
                         gap_max = gap_max.max(gap);
                     }
@@ -560,9 +582,10 @@ impl Simulation {
         let nl = &self.neighbours;
         let (cr, cnt) = (&self.contact_ref, &self.contact_count);
         let mu = cf.mu;
-        // Two spheres have at most 2·cc contacts between them.
+        // A contact's mass share is m/(n_i + n_j): one prepared law per possible sum.
+        let most = cnt.iter().copied().max().unwrap_or(0) as usize;
         self.cell_laws.clear();
-        self.cell_laws.extend((0..=2 * cc).map(|n| {
+        self.cell_laws.extend((0..=2 * most).map(|n| {
             let m_eff = m / n.max(1) as f64;
             friction::Prepared::new(cf.scheme, cf.drag, cf.stokes_reference_speed, m_eff, dt)
         }));
@@ -578,36 +601,47 @@ impl Simulation {
         // normal exactly, so the force on j is exactly the negative (friction laws are odd).
         let pair_nf = &self.pair_nf;
         let (hs, hj) = (nl.half_start(), nl.half_j());
-        parallel::for_rows(hs, &mut self.pair_fr, |i, row| {
-            let base = hs[i] as usize;
-            let (ui, vi) = (u(i), s.velocity(i));
-            let ci = cnt[i] as usize;
-            for (k, out) in row.iter_mut().enumerate() {
-                let [nx, ny, nz, fn_] = pair_nf[base + k];
-                if fn_ > 0.0 {
-                    let j = hj[base + k] as usize;
-                    let nrm = DVec3::new(nx, ny, nz);
-                    let du = ui - u(j);
-                    let ut = du - du.dot(nrm) * nrm;
-                    // Only the explicit law reads the start-of-step velocity.
-                    let vt = || {
-                        let dv = vi - s.velocity(j);
-                        dv - dv.dot(nrm) * nrm
-                    };
-                    // The mass is shared among the two spheres' contacts: m/(n_i + n_j).
-                    let law = &laws[ci + cnt[j] as usize];
-                    *out = law.force(mu * fn_, ut, vt).to_array();
+        parallel::for_rows(
+            hs,
+            &mut self.pair_fr,
+            &mut self.own_friction,
+            |i, row, own| {
+                let base = hs[i] as usize;
+                let (ui, vi) = (u(i), s.velocity(i));
+                let ci = cnt[i] as usize;
+                let mut sum = DVec3::ZERO;
+                for (k, out) in row.iter_mut().enumerate() {
+                    let [nx, ny, nz, fn_] = pair_nf[base + k];
+                    if fn_ > 0.0 {
+                        let j = hj[base + k] as usize;
+                        let nrm = DVec3::new(nx, ny, nz);
+                        let du = ui - u(j);
+                        let ut = du - du.dot(nrm) * nrm;
+                        // Only the explicit law reads the start-of-step velocity.
+                        let vt = || {
+                            let dv = vi - s.velocity(j);
+                            dv - dv.dot(nrm) * nrm
+                        };
+                        // The mass is shared among the two spheres' contacts: m/(n_i + n_j).
+                        let law = &laws[ci + cnt[j] as usize];
+                        let fr = law.force(mu * fn_, ut, vt);
+                        *out = fr.to_array();
+                        sum += fr;
+                    }
                 }
-            }
-        });
+                *own = sum.to_array();
+            },
+        );
         lap(&mut self.profile, 5, &mut t);
-        let pair_fr = &self.pair_fr;
+        // Each sphere: its own row's sum, minus the pairs in which it is the larger index
+        // (the lower contacts the force pass listed).
+        let (pair_fr, own_fr, own_h) = (&self.pair_fr, &self.own_friction, &self.own_hertz);
         parallel::map3(&mut self.wx, &mut self.wy, &mut self.wz, |i| {
-            let mut f = DVec3::ZERO;
+            let mut f = DVec3::from_array(own_fr[i]);
             let row = i * cc;
-            for &r in &cr[row..row + cnt[i] as usize] {
-                // f − t as f + (−t) on the pair's second sphere (exact).
-                f += DVec3::from_array(from_side(pair_fr[pair_index(r)], r));
+            let lower = (cnt[i] - own_h[i].n) as usize;
+            for &p in &cr[row..row + lower] {
+                f -= DVec3::from_array(pair_fr[p as usize]);
             }
             let ui = u(i);
             [ui.x + dtm * f.x, ui.y + dtm * f.y, ui.z + dtm * f.z]
@@ -801,20 +835,21 @@ impl Simulation {
     }
 
     /// Contacts of sphere `i` at the last force evaluation: (other sphere, [n_x, n_y, n_z, F_n]),
-    /// the normal pointing towards sphere i.
+    /// the normal pointing towards sphere i; first those of its own half row, then the others.
     pub fn contacts_of(&self, i: usize) -> impl Iterator<Item = (u32, [f64; 4])> + '_ {
+        let nl = &self.neighbours;
+        let hs = nl.half_start();
+        let own = (hs[i] as usize..hs[i + 1] as usize)
+            .filter(move |&p| self.pair_nf[p][3] > 0.0)
+            .map(move |p| (nl.half_j()[p], self.pair_nf[p]));
         let row = i * self.contact_capacity;
-        let n = self.contact_count[i] as usize;
-        self.contact_ref[row..row + n].iter().map(move |&r| {
-            let p = pair_index(r);
-            let (a, b) = self.neighbours.pair(p);
+        let lower = (self.contact_count[i] - self.own_hertz[i].n) as usize;
+        let others = self.contact_ref[row..row + lower].iter().map(move |&p| {
+            let p = p as usize;
             let [nx, ny, nz, f] = self.pair_nf[p];
-            if r & LOWER == 0 {
-                (b, [nx, ny, nz, f])
-            } else {
-                (a, [-nx, -ny, -nz, f])
-            }
-        })
+            (nl.pair(p).0, [-nx, -ny, -nz, f])
+        });
+        own.chain(others)
     }
 
     /// Replaces the state (tests and benchmarks build special configurations).
