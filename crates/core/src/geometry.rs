@@ -5,6 +5,7 @@
 //! footprint is split between two disks centred at the founders' initial positions.
 
 use crate::config::RadiusDefinition;
+use crate::parallel;
 use crate::state::State;
 
 /// One disk of the agarose model.
@@ -43,6 +44,8 @@ pub struct Geometry {
     pub cell_disk: Vec<u8>,
     // Raster scratch (kept to avoid allocation).
     raster: Vec<u8>,
+    /// Per cell: (disk, peripheral, reach from the disk centre), filled in parallel.
+    cell_scratch: Vec<(u8, bool, f64)>,
     queue: Vec<u32>,
     nx: usize,
     ny: usize,
@@ -162,21 +165,34 @@ impl Geometry {
         let cells = s.cells();
         self.cell_disk.resize(cells, 0);
         self.peripheral.resize(cells, false);
-        let mut extent = [0.0f64; 2];
-        for c in 0..cells {
-            let (cx, cy) = s.cell_centre(c);
-            let k = nearest(centres, cx, cy);
-            self.cell_disk[c] = k as u8;
-            let mut edge = false;
-            for i in s.range(c) {
-                let (dx, dy) = (s.x[i] - centres[k].0, s.y[i] - centres[k].1);
-                extent[k] = extent[k].max((dx * dx + dy * dy).sqrt() + a);
-                if !edge && self.covers_boundary(s.x[i], s.y[i], a) {
-                    edge = true;
+        // Per cell (in parallel: the raster is only read): its disk, whether it is peripheral,
+        // and how far its spheres reach from the disk's centre.
+        let mut per_cell = std::mem::take(&mut self.cell_scratch);
+        per_cell.resize(cells, (0, false, 0.0));
+        {
+            let this = &*self;
+            parallel::map_weighted(&mut per_cell, n / cells.max(1), |c| {
+                let (cx, cy) = s.cell_centre(c);
+                let k = nearest(centres, cx, cy);
+                let mut edge = false;
+                let mut reach = 0.0f64;
+                for i in s.range(c) {
+                    let (dx, dy) = (s.x[i] - centres[k].0, s.y[i] - centres[k].1);
+                    reach = reach.max((dx * dx + dy * dy).sqrt() + a);
+                    if !edge && this.covers_boundary(s.x[i], s.y[i], a) {
+                        edge = true;
+                    }
                 }
-            }
-            self.peripheral[c] = edge;
+                (k as u8, edge, reach)
+            });
         }
+        let mut extent = [0.0f64; 2];
+        for (c, &(k, edge, reach)) in per_cell.iter().enumerate() {
+            self.cell_disk[c] = k;
+            self.peripheral[c] = edge;
+            extent[k as usize] = extent[k as usize].max(reach);
+        }
+        self.cell_scratch = per_cell;
         self.disks.clear();
         for (k, &(cx, cy)) in centres.iter().enumerate() {
             let area = pix[k] as f64 * px * px;

@@ -39,6 +39,20 @@ pub fn map<T: Send, F: Fn(usize) -> T + Sync>(out: &mut [T], f: F) {
     }
 }
 
+/// `out[i] = f(i)` for items that each stand for about `weight` spheres of work (a cell's
+/// loop over its spheres): the serial threshold and the chunks are scaled accordingly.
+pub fn map_weighted<T: Send, F: Fn(usize) -> T + Sync>(out: &mut [T], weight: usize, f: F) {
+    let w = weight.max(1);
+    if serial(out.len() * w) {
+        out.iter_mut().enumerate().for_each(|(i, o)| *o = f(i));
+    } else {
+        out.par_iter_mut()
+            .with_min_len((chunk() / w).max(1))
+            .enumerate()
+            .for_each(|(i, o)| *o = f(i));
+    }
+}
+
 /// `(a[i], b[i], c[i]) = f(i)`.
 pub fn map3<F: Fn(usize) -> [f64; 3] + Sync>(a: &mut [f64], b: &mut [f64], c: &mut [f64], f: F) {
     let n = a.len();

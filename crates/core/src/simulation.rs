@@ -356,7 +356,8 @@ impl Simulation {
         let lambda = c.agarose.radial_multiplier;
         let e_a = self.loading_modulus();
         let g = &self.geometry;
-        parallel::map(&mut self.cell_loads, |cell| {
+        let per_cell = s.spheres() / s.cells().max(1);
+        parallel::map_weighted(&mut self.cell_loads, per_cell, |cell| {
             let r = s.range(cell);
             let n = r.len();
             let s0 = (s.rest_length[cell] - d) / (n - 1) as f64;
