@@ -133,7 +133,8 @@ impl Prepared {
             FrictionScheme::Regularized => {
                 let s2 = v_star.length_squared();
                 // Viscous while γ·v_visc ≤ cap, v_visc = |v*|/(1 + x): compared squared. Both
-                // candidates are computed and one selected: which applies is unpredictable.
+                // candidates are computed and one selected (measured a little faster here than
+                // a branch).
                 let viscous = self.m_dt * self.visc_share;
                 let coulomb = self.coulomb_factor(cap, s2);
                 let factor = if self.visc_drag * self.visc_drag * s2 <= cap * cap {
@@ -156,16 +157,15 @@ impl Prepared {
         -self.coulomb_factor(cap, s2) * v_star
     }
 
-    /// F = −factor·v*: m/dt when the cap can stop v* (stick), cap/|v*| otherwise (slide);
-    /// both computed and one selected (stick or slide is not predictable per contact).
+    /// F = −factor·v*: m/dt when the cap can stop v* (stick), cap/|v*| otherwise (slide; the
+    /// square root and the division only then: measured faster than computing both and
+    /// selecting without a branch).
     #[inline(always)]
     fn coulomb_factor(&self, cap: f64, s2: f64) -> f64 {
-        // s2 = 0 always sticks; the guard keeps the unused slide value finite.
-        let slide = cap / s2.max(f64::MIN_POSITIVE).sqrt();
         if self.m_dt * self.m_dt * s2 <= cap * cap {
             self.m_dt
         } else {
-            slide
+            cap / s2.sqrt()
         }
     }
 }
