@@ -3,9 +3,10 @@
 //! 1. per-cell and per-sphere loads (rest spacing, stiffnesses, a_cell, agarose loads, friction
 //!    caps),
 //! 2. neighbour list refresh when stale,
-//! 3. conservative forces (Hertz once per pair of the half list, then a gather per sphere in
-//!    neighbour-row order),
-//! 4. kick, 5. cell–cell friction (once per contact, then the same gather), 6. surface friction,
+//! 3. conservative forces: Hertz once per pair of the half list (row i also sums sphere i's own
+//!    share), then the force pass cell by cell (each bond and bending triplet once along the
+//!    cell, agarose, glass, and the pairs in which the sphere is the larger index),
+//! 4. kick, 5. cell–cell friction (once per contact, summed the same way), 6. surface friction,
 //!    7. drift, 8. invasion check, 9. growth and events, 10. geometry refresh every
 //!    `geometry_interval` steps.
 
@@ -136,9 +137,11 @@ pub struct Simulation {
     own_friction: Vec<[f64; 3]>,
     /// Per pair: cell–cell friction force on sphere i (−it on j).
     pair_fr: Vec<[f64; 3]>,
-    /// Contacts of the current step, `contact_capacity` slots per sphere: pair references
-    /// (see [`NeighbourList::refs_of`]) in the order of the sphere's neighbour row.
+    /// Contacts of the current step in which the sphere is the larger index, `contact_capacity`
+    /// slots per sphere: pair indices, in the order of [`NeighbourList::lower_of`].
     contact_ref: Vec<u32>,
+    /// All contacts of each sphere this step (own half row and lower list): the friction
+    /// pass shares the mass among them.
     contact_count: Vec<u32>,
     contact_capacity: usize,
     /// The cell–cell friction law prepared for each shared mass m/n, indexed by n (the two
