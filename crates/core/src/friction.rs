@@ -23,23 +23,10 @@ pub struct Law {
 /// Friction force (nN) for predicted velocity `v_star` and start-of-step velocity `v_old`.
 #[inline]
 pub fn force(law: &Law, v_star: DVec3, v_old: DVec3, m_eff: f64, dt: f64) -> DVec3 {
-    force_with(law, v_star, || v_old, m_eff, dt)
-}
-
-/// [`force`] with the start-of-step velocity computed only if the law needs it.
-#[inline(always)]
-pub fn force_with(
-    law: &Law,
-    v_star: DVec3,
-    v_old: impl FnOnce() -> DVec3,
-    m_eff: f64,
-    dt: f64,
-) -> DVec3 {
     let s = v_star.length();
     match law.scheme {
         FrictionScheme::Coulomb => coulomb(law.cap, v_star, s, m_eff, dt),
         FrictionScheme::Explicit => {
-            let v_old = v_old();
             let so = v_old.length();
             if so > 0.0 {
                 -law.cap / so * v_old
@@ -85,7 +72,7 @@ fn coulomb(cap: f64, v_star: DVec3, s: f64, m_eff: f64, dt: f64) -> DVec3 {
 }
 
 /// A friction law with its mass and time step folded in, for the time-step loops: the same laws
-/// as [`force_with`] (the reference the tests compare it with), with every constant division
+/// as [`force`] (the reference the tests compare it with), with every constant division
 /// done once and the square root of the speed taken only where the law slides. Divisions and
 /// square roots were a large share of a step's time.
 #[derive(Clone, Copy, Debug)]
@@ -120,7 +107,7 @@ impl Prepared {
     #[inline(always)]
     pub fn force(&self, cap: f64, v_star: DVec3, v_old: impl FnOnce() -> DVec3) -> DVec3 {
         match self.scheme {
-            FrictionScheme::Coulomb => self.coulomb(cap, v_star, v_star.length_squared()),
+            FrictionScheme::Coulomb => -self.coulomb_factor(cap, v_star.length_squared()) * v_star,
             FrictionScheme::Explicit => {
                 let v_old = v_old();
                 let so = v_old.length();
@@ -149,12 +136,6 @@ impl Prepared {
                 -(self.m_dt * (x / (1.0 + x))) * v_star
             }
         }
-    }
-
-    /// Coulomb with true stick, [`coulomb`] with the stick test done on squares.
-    #[inline(always)]
-    fn coulomb(&self, cap: f64, v_star: DVec3, s2: f64) -> DVec3 {
-        -self.coulomb_factor(cap, s2) * v_star
     }
 
     /// F = −factor·v*: m/dt when the cap can stop v* (stick), cap/|v*| otherwise (slide; the

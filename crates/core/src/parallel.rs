@@ -29,14 +29,7 @@ fn chunk() -> usize {
 
 /// `out[i] = f(i)`.
 pub fn map<T: Send, F: Fn(usize) -> T + Sync>(out: &mut [T], f: F) {
-    if serial(out.len()) {
-        out.iter_mut().enumerate().for_each(|(i, o)| *o = f(i));
-    } else {
-        out.par_iter_mut()
-            .with_min_len(chunk())
-            .enumerate()
-            .for_each(|(i, o)| *o = f(i));
-    }
+    map_weighted(out, 1, f)
 }
 
 /// `out[i] = f(i)` for items that each stand for about `weight` spheres of work (a cell's

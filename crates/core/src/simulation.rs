@@ -25,6 +25,9 @@ use crate::neighbour::NeighbourList;
 use crate::parallel;
 use crate::state::State;
 use glam::DVec3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
 /// The phases of a step the optional wall-clock profile separates
 /// ([`Simulation::enable_profile`]).
 pub const PHASES: [&str; 10] = [
@@ -41,18 +44,18 @@ pub const PHASES: [&str; 10] = [
 ];
 /// Index of the neighbour search in [`PHASES`].
 pub const PHASE_NEIGHBOURS: usize = 1;
+/// Wall-clock nanoseconds per phase of [`PHASES`].
+pub type PhaseTimes = [u64; PHASES.len()];
 
 /// Adds the time since `*t` to phase `k` and restarts `*t` (nothing when not profiling).
 #[inline]
-fn lap(profile: &mut Option<Box<[u64; 10]>>, k: usize, t: &mut Option<std::time::Instant>) {
+fn lap(profile: &mut Option<Box<PhaseTimes>>, k: usize, t: &mut Option<std::time::Instant>) {
     if let (Some(p), Some(t0)) = (profile.as_mut(), t.as_mut()) {
         let now = std::time::Instant::now();
         p[k] += (now - *t0).as_nanos() as u64;
         *t0 = now;
     }
 }
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 
 /// Per-cell quantities of the current step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -71,9 +74,9 @@ pub struct CellLoad {
 
 /// A sphere's sum over the contacts of its own half row, in row order, and their number.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct RowSum {
-    pub f: [f64; 3],
-    pub n: u32,
+struct RowSum {
+    f: [f64; 3],
+    n: u32,
 }
 
 /// Read-only view of the system that force terms see.
@@ -177,7 +180,7 @@ pub struct Simulation {
     pub founder_positions: Vec<(f64, f64)>,
     pub last_events: Events,
     /// Wall-clock nanoseconds per phase of [`PHASES`], when enabled.
-    profile: Option<Box<[u64; 10]>>,
+    profile: Option<Box<PhaseTimes>>,
 }
 
 impl Simulation {
@@ -288,11 +291,11 @@ impl Simulation {
     /// Starts timing each phase of the step ([`PHASES`]; off by default: reading the clock
     /// costs about as much as a small colony's whole step).
     pub fn enable_profile(&mut self) {
-        self.profile = Some(Box::new([0; 10]));
+        self.profile = Some(Box::new([0; PHASES.len()]));
     }
 
     /// Wall-clock nanoseconds spent in each phase of [`PHASES`] since `enable_profile`.
-    pub fn profile(&self) -> Option<&[u64; 10]> {
+    pub fn profile(&self) -> Option<&PhaseTimes> {
         self.profile.as_deref()
     }
 
@@ -469,45 +472,45 @@ impl Simulation {
                     let last = slots - 1;
                     let mut gap_max = f64::NEG_INFINITY;
                     let mut over = false;
-                    // Bonds k − 1, k and triplet gradients k − 1, k of the walk (sphere k).
+                    // Bonds k − 1, k and the forces of the triplets centred at k − 1, k of the
+                    // walk (sphere k).
                     let mut b_prev = [0.0; 4];
                     let mut b_cur = if m > 1 {
                         stretching::bond(s, i0)
                     } else {
                         [0.0; 4]
                     };
-                    let mut g_prev = [DVec3::ZERO; 2];
-                    let mut g_cur = [DVec3::ZERO; 2];
+                    let mut t_prev = [DVec3::ZERO; 3];
+                    let mut t_cur = [DVec3::ZERO; 3];
                     for kk in 0..m {
                         let i = i0 + kk;
                         // Bond kk + 1 and the triplet centred at kk + 1 (interior if kk + 3 ≤ m).
-                        let (b_next, g_next) = if kk + 3 <= m {
+                        let (b_next, t_next) = if kk + 3 <= m {
                             let b = stretching::bond(s, i + 1);
-                            (b, bending::triplet_gradients(b_cur, b))
+                            (b, bending::triplet_forces_from_bonds(b_cur, b, kappa))
                         } else {
-                            ([0.0; 4], [DVec3::ZERO; 2])
+                            ([0.0; 4], [DVec3::ZERO; 3])
                         };
+                        // The terms of Stretching and Bending for this sphere, in their order.
                         let mut fs = DVec3::ZERO;
                         if kk > 0 {
-                            let [ux, uy, uz, len] = b_prev;
-                            fs -= ks * (len - s0) * DVec3::new(ux, uy, uz);
+                            fs -= stretching::pull(b_prev, ks, s0);
                         }
                         if kk + 1 < m {
-                            let [ux, uy, uz, len] = b_cur;
-                            fs += ks * (len - s0) * DVec3::new(ux, uy, uz);
+                            fs += stretching::pull(b_cur, ks, s0);
                         }
                         let mut fb = DVec3::ZERO;
                         if kk >= 2 {
-                            fb += kappa * g_prev[1];
+                            fb += t_prev[2];
                         }
                         if kk >= 1 && kk + 2 <= m {
-                            fb += kappa * (g_cur[0] - g_cur[1]);
+                            fb += t_cur[1];
                         }
                         if kk + 3 <= m {
-                            fb += -kappa * g_next[0];
+                            fb += t_next[0];
                         }
                         (b_prev, b_cur) = (b_cur, b_next);
-                        (g_prev, g_cur) = (g_cur, g_next);
+                        (t_prev, t_cur) = (t_cur, t_next);
                         let load = agarose::sphere_load(i, &ctx);
                         let mut f = fs + fb + agarose::on_sphere_with_load(i, &ctx, load);
                         // Contacts: the sum over the own half row (Hertz pass), then the

@@ -43,21 +43,13 @@ pub fn pair(pi: [f64; 3], pj: [f64; 3], two_a: f64, pre: f64) -> [f64; 4] {
     let (dx, dy, dz) = (pi[0] - pj[0], pi[1] - pj[1], pi[2] - pj[2]);
     let r2 = dx * dx + dy * dy + dz * dz;
     if r2 < two_a * two_a && r2 > 0.0 {
-        contact(pi, pj, two_a, pre)
+        let r = r2.sqrt();
+        let overlap = two_a - r;
+        let inv = 1.0 / r;
+        [dx * inv, dy * inv, dz * inv, pre * overlap * overlap.sqrt()]
     } else {
         [0.0; 4]
     }
-}
-
-/// [`pair`] for a pair known to overlap (0 < r < 2a), without the test: the time-step loop
-/// filters the pairs first, without branches, then evaluates the contacts.
-#[inline]
-pub fn contact(pi: [f64; 3], pj: [f64; 3], two_a: f64, pre: f64) -> [f64; 4] {
-    let (dx, dy, dz) = (pi[0] - pj[0], pi[1] - pj[1], pi[2] - pj[2]);
-    let r = (dx * dx + dy * dy + dz * dz).sqrt();
-    let overlap = two_a - r;
-    let inv = 1.0 / r;
-    [dx * inv, dy * inv, dz * inv, pre * overlap * overlap.sqrt()]
 }
 
 /// Calls `visit(j, unit normal from j to i, Hertz force magnitude)` for every sphere j of another

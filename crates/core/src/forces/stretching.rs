@@ -33,6 +33,14 @@ pub fn bond(s: &crate::state::State, i: usize) -> [f64; 4] {
     [dx * inv, dy * inv, dz * inv, len]
 }
 
+/// The pull of a bond (unit vector, length) of stiffness k and rest length s0 on its first
+/// sphere, k·(len − s0)·û; its second sphere gets the opposite.
+#[inline]
+pub fn pull(bond: [f64; 4], k: f64, rest: f64) -> DVec3 {
+    let [ux, uy, uz, len] = bond;
+    k * (len - rest) * DVec3::new(ux, uy, uz)
+}
+
 pub struct Stretching;
 
 impl ForceTerm for Stretching {
@@ -50,12 +58,10 @@ impl ForceTerm for Stretching {
         let mut f = DVec3::ZERO;
         // Bond i−1→i pulls i back along its direction when stretched; bond i→i+1 pulls forward.
         if i > r.start {
-            let [ux, uy, uz, len] = bond(s, i - 1);
-            f -= k * (len - s0) * DVec3::new(ux, uy, uz);
+            f -= pull(bond(s, i - 1), k, s0);
         }
         if i + 1 < r.end {
-            let [ux, uy, uz, len] = bond(s, i);
-            f += k * (len - s0) * DVec3::new(ux, uy, uz);
+            f += pull(bond(s, i), k, s0);
         }
         f
     }
