@@ -42,6 +42,13 @@ pub struct BenchArgs {
     /// Override a configuration key, as in `run` (repeatable): times a variant of the model.
     #[arg(long, value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Loops over fewer spheres than this run on one thread (granularity experiments; results
+    /// never depend on it).
+    #[arg(long, value_name = "SPHERES", default_value_t = microcolony::parallel::SERIAL_BELOW)]
+    pub serial_below: usize,
+    /// Smallest parallel task, in spheres (granularity experiments).
+    #[arg(long, value_name = "SPHERES", default_value_t = microcolony::parallel::MIN_CHUNK)]
+    pub chunk: usize,
 }
 
 /// The configuration the workloads start from: the preset, then every --set.
@@ -161,6 +168,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         }
     }
     let base = base_config(args)?;
+    microcolony::parallel::set_granularity(args.serial_below, args.chunk);
     let wants = |w: &str| which.as_deref().is_none_or(|x| x == w);
     let rows = pool.install(|| -> Result<Vec<Row>> {
         let mut rows = Vec::new();

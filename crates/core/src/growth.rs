@@ -175,6 +175,80 @@ pub struct EventScratch {
     vels: Vec<DVec3>,
     out: Vec<DVec3>,
     out_v: Vec<DVec3>,
+    /// (Morton key, id, cell) of each cell, for the spatial order.
+    keys: Vec<(u64, u64, u32)>,
+    sorted: State,
+    sorted_origin: Vec<u32>,
+}
+
+/// Side of the grid on which cell centres are quantised for the spatial order (µm): about a
+/// cell's width, so that neighbouring cells get nearby keys.
+pub const SORT_GRID: f64 = 1.0;
+
+/// Interleaves the bits of two 32-bit integers (Z-order).
+fn morton(x: u32, y: u32) -> u64 {
+    fn spread(v: u32) -> u64 {
+        let mut v = v as u64;
+        v = (v | (v << 16)) & 0x0000_FFFF_0000_FFFF;
+        v = (v | (v << 8)) & 0x00FF_00FF_00FF_00FF;
+        v = (v | (v << 4)) & 0x0F0F_0F0F_0F0F_0F0F;
+        v = (v | (v << 2)) & 0x3333_3333_3333_3333;
+        v = (v | (v << 1)) & 0x5555_5555_5555_5555;
+        v
+    }
+    spread(x) | (spread(y) << 1)
+}
+
+/// Writes into `out` the cells of `s` in Z-order of their centres (ties by id), and into
+/// `order` the old index of each new cell. Neighbours in space become neighbours in memory, so
+/// the pair passes touch fewer cache lines; the order depends on the state alone, so it is the
+/// same for any number of threads.
+pub fn sort_cells_spatially(
+    s: &State,
+    keys: &mut Vec<(u64, u64, u32)>,
+    order: &mut Vec<u32>,
+    out: &mut State,
+) {
+    keys.clear();
+    keys.extend((0..s.cells()).map(|c| {
+        let (x, y) = s.cell_centre(c);
+        // Offset so that any colony of less than ±2·10⁹ µm maps to non-negative cells.
+        let q = |v: f64| ((v / SORT_GRID).floor() + 2.0e9).clamp(0.0, u32::MAX as f64) as u32;
+        (morton(q(x), q(y)), s.id[c], c as u32)
+    }));
+    keys.sort_unstable();
+    out.clear();
+    out.time = s.time;
+    out.next_id = s.next_id;
+    order.clear();
+    for &(_, _, c) in keys.iter() {
+        let c = c as usize;
+        let (f, n) = (s.first[c] as usize, s.count[c] as usize);
+        let nc = out.first.len() as u32;
+        out.first.push(out.x.len() as u32);
+        out.count.push(n as u32);
+        out.rest_length.push(s.rest_length[c]);
+        out.growth_rate.push(s.growth_rate[c]);
+        out.id.push(s.id[c]);
+        out.parent.push(s.parent[c]);
+        out.founder.push(s.founder[c]);
+        out.birth_time.push(s.birth_time[c]);
+        for (dst, src) in [
+            (&mut out.x, &s.x),
+            (&mut out.y, &s.y),
+            (&mut out.z, &s.z),
+            (&mut out.vx, &s.vx),
+            (&mut out.vy, &s.vy),
+            (&mut out.vz, &s.vz),
+            (&mut out.fx, &s.fx),
+            (&mut out.fy, &s.fy),
+            (&mut out.fz, &s.fz),
+        ] {
+            dst.extend_from_slice(&src[f..f + n]);
+        }
+        out.owner.extend(std::iter::repeat_n(nc, n));
+        order.push(c as u32);
+    }
 }
 
 /// Applies insertions and divisions due at the current rest lengths. Returns what happened;
@@ -202,6 +276,9 @@ pub fn apply_events<R: Rng>(
         vels,
         out,
         out_v,
+        keys,
+        sorted,
+        sorted_origin,
     } = scratch;
     next.clear();
     next.time = s.time;
@@ -282,6 +359,16 @@ pub fn apply_events<R: Rng>(
             }
             origin.push(c as u32);
         }
+    }
+    if ev.divisions > 0 {
+        // New cells: restore the spatial order (cells drift slowly, so the order kept between
+        // divisions stays nearly spatial).
+        sort_cells_spatially(next, keys, sorted_origin, sorted);
+        for o in sorted_origin.iter_mut() {
+            *o = origin[*o as usize];
+        }
+        std::mem::swap(next, sorted);
+        std::mem::swap(origin, sorted_origin);
     }
     std::mem::swap(s, next);
     ev
@@ -395,6 +482,113 @@ mod tests {
         for &g in &s.growth_rate {
             assert!(g >= p.birth_length * 0.9 / p.doubling_time - 1e-12);
             assert!(g <= p.birth_length * 1.1 / p.doubling_time + 1e-12);
+        }
+    }
+
+    #[test]
+    fn morton_interleaves_x_in_even_bits() {
+        assert_eq!(morton(0, 0), 0);
+        assert_eq!(morton(1, 0), 1);
+        assert_eq!(morton(0, 1), 2);
+        assert_eq!(morton(3, 3), 15);
+        assert_eq!(morton(u32::MAX, 0), 0x5555_5555_5555_5555);
+    }
+
+    #[test]
+    fn spatial_sort_is_a_permutation_along_the_curve() {
+        // 30 two-sphere cells scattered by a fixed linear congruential sequence.
+        let mut s = State::default();
+        let mut r = 12345u64;
+        let mut next = || {
+            r = r
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (r >> 11) as f64 / (1u64 << 53) as f64 * 40.0 - 20.0
+        };
+        for c in 0..30u64 {
+            let (x, y) = (next(), next());
+            let p = [DVec3::new(x, y, 0.7), DVec3::new(x + 0.5, y, 0.7)];
+            let v = [DVec3::new(c as f64, 0.0, 0.0), DVec3::ZERO];
+            s.push_cell(&p, &v, 1.9 + c as f64 * 0.01, 0.1, 100 + c, c, 0, 0.5);
+        }
+        let (mut keys, mut order, mut out) = (Vec::new(), Vec::new(), State::default());
+        sort_cells_spatially(&s, &mut keys, &mut order, &mut out);
+        assert_eq!(out.cells(), s.cells());
+        assert_eq!(out.spheres(), s.spheres());
+        let mut seen = order.clone();
+        seen.sort();
+        assert_eq!(
+            seen,
+            (0..30).collect::<Vec<u32>>(),
+            "every cell exactly once"
+        );
+        let mut last = 0;
+        for (new, &old) in order.iter().enumerate() {
+            let old = old as usize;
+            // Every per-cell and per-sphere datum travels with its cell.
+            assert_eq!(out.id[new], s.id[old]);
+            assert_eq!(out.parent[new], s.parent[old]);
+            assert_eq!(out.rest_length[new], s.rest_length[old]);
+            for (i, j) in out.range(new).zip(s.range(old)) {
+                assert_eq!(out.position(i), s.position(j));
+                assert_eq!(out.velocity(i), s.velocity(j));
+                assert_eq!(out.owner[i] as usize, new);
+            }
+            // Keys never decrease along the new order.
+            let (x, y) = out.cell_centre(new);
+            let q = |v: f64| ((v / SORT_GRID).floor() + 2.0e9) as u32;
+            let k = morton(q(x), q(y));
+            assert!(k >= last);
+            last = k;
+        }
+    }
+
+    #[test]
+    fn origin_follows_the_cells_through_the_spatial_sort() {
+        let p = params();
+        let mut s = State::default();
+        let n = 15;
+        for (k, (x0, l)) in [
+            (30.0, p.birth_length),
+            (0.0, 2.0 * p.birth_length),
+            (-30.0, p.birth_length),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let m = if l > p.birth_length { n } else { 8 };
+            let s0 = (l - p.diameter) / (m - 1) as f64;
+            let pts: Vec<DVec3> = (0..m)
+                .map(|j| DVec3::new(x0 + j as f64 * s0, x0, 0.7))
+                .collect();
+            s.push_cell(
+                &pts,
+                &vec![DVec3::ZERO; m],
+                l,
+                1.0,
+                10 + k as u64,
+                u64::MAX,
+                0,
+                0.0,
+            );
+        }
+        s.next_id = 20;
+        let old = s.clone();
+        let mut scratch = EventScratch::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let ev = apply_events(&mut s, &mut scratch, &p, &mut rng);
+        assert_eq!(ev.divisions, 1);
+        assert_eq!(s.cells(), 4);
+        // The sort moved the cell at (−30, −30) to the front.
+        assert_eq!(s.id[0], 12);
+        for (c, &o) in scratch.origin.iter().enumerate() {
+            let o = o as usize;
+            assert!(
+                s.id[c] == old.id[o] || s.parent[c] == old.id[o],
+                "cell {c} (id {}) does not come from cell {o} (id {})",
+                s.id[c],
+                old.id[o]
+            );
         }
     }
 }

@@ -6,9 +6,13 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Default: below this many items loops run on the calling thread.
-pub const SERIAL_BELOW: usize = 4096;
+pub const SERIAL_BELOW: usize = 512;
+/// Default smallest parallel task, in spheres: small enough that a worker that starts late
+/// still finds work to steal (measured on 2 cores: 256 beats 1,024 from 1,200 to 24,000
+/// spheres, and a 3,600-sphere pass split in two halves ran no faster than serially).
+pub const MIN_CHUNK: usize = 256;
 static SERIAL: AtomicUsize = AtomicUsize::new(SERIAL_BELOW);
-static CHUNK: AtomicUsize = AtomicUsize::new(1024);
+static CHUNK: AtomicUsize = AtomicUsize::new(MIN_CHUNK);
 
 /// Sets the serial threshold and the smallest parallel chunk (tests use tiny values so that
 /// small systems exercise the parallel paths; results never depend on these).
@@ -17,9 +21,11 @@ pub fn set_granularity(serial_below: usize, min_chunk: usize) {
     CHUNK.store(min_chunk.max(1), Ordering::Relaxed);
 }
 
+/// Whether a loop over n items runs on the calling thread: a small loop, or a pool of one
+/// thread (where rayon's splitting would cost without gaining).
 #[inline]
 pub fn serial(n: usize) -> bool {
-    n < SERIAL.load(Ordering::Relaxed)
+    n < SERIAL.load(Ordering::Relaxed) || rayon::current_num_threads() == 1
 }
 
 #[inline]
