@@ -44,6 +44,8 @@ pub struct Geometry {
     pub cell_disk: Vec<u8>,
     // Raster scratch (kept to avoid allocation).
     raster: Vec<u8>,
+    /// Per sphere: the pixel box of its disc (x from, x to, y from, y to; inclusive).
+    boxes: Vec<[u32; 4]>,
     /// Per cell: (disk, peripheral, reach from the disk centre), filled in parallel.
     cell_scratch: Vec<(u8, bool, f64)>,
     queue: Vec<u32>,
@@ -100,19 +102,45 @@ impl Geometry {
         let (nx, ny) = (self.nx, self.ny);
         self.raster.clear();
         self.raster.resize(nx * ny, EMPTY);
+        // Stamp the discs, in bands of rows (in parallel: a pixel ends COVERED if any disc
+        // covers it, whichever band or order stamps it). Each band scans the discs' row ranges.
+        let mut boxes = std::mem::take(&mut self.boxes);
+        boxes.resize(n, [0; 4]);
+        {
+            let this = &*self;
+            parallel::map(&mut boxes, |i| {
+                let (lo_x, hi_x, lo_y, hi_y) = this.disc_box(s.x[i], s.y[i], a);
+                [lo_x as u32, hi_x as u32, lo_y as u32, hi_y as u32]
+            });
+        }
+        let rows = ny.div_ceil(4 * rayon::current_num_threads()).max(1);
+        let (x0, y0) = (self.x0, self.y0);
         let a2 = a * a;
-        for i in 0..n {
-            let (lo_x, hi_x, lo_y, hi_y) = self.disc_box(s.x[i], s.y[i], a);
-            for iy in lo_y..=hi_y {
-                let yc = self.y0 + (iy as f64 + 0.5) * px - s.y[i];
-                for ix in lo_x..=hi_x {
-                    let xc = self.x0 + (ix as f64 + 0.5) * px - s.x[i];
-                    if xc * xc + yc * yc <= a2 {
-                        self.raster[ix + nx * iy] = COVERED;
+        parallel::fold_bands(
+            &mut self.raster,
+            rows * nx,
+            n,
+            (),
+            |k, band| {
+                let (r0, r1) = (k * rows, k * rows + band.len() / nx);
+                for (i, &[lo_x, hi_x, lo_y, hi_y]) in boxes.iter().enumerate() {
+                    let (lo_y, hi_y) = ((lo_y as usize).max(r0), (hi_y as usize + 1).min(r1));
+                    for iy in lo_y..hi_y {
+                        let yc = y0 + (iy as f64 + 0.5) * px - s.y[i];
+                        let (lo, hi) = (lo_x as usize, hi_x as usize);
+                        let row = &mut band[(iy - r0) * nx + lo..=(iy - r0) * nx + hi];
+                        for (ix, p) in (lo..=hi).zip(row.iter_mut()) {
+                            let xc = x0 + (ix as f64 + 0.5) * px - s.x[i];
+                            if xc * xc + yc * yc <= a2 {
+                                *p = COVERED;
+                            }
+                        }
                     }
                 }
-            }
-        }
+            },
+            |_, _| (),
+        );
+        self.boxes = boxes;
         // Flood the background from the border; what stays EMPTY is an enclosed hole.
         self.queue.clear();
         for ix in 0..nx {
@@ -148,16 +176,30 @@ impl Geometry {
             None => ([self.centre, self.centre], 1),
         };
         let centres = &centre_buf[..n_disks];
-        let mut pix = [0usize; 2];
-        for iy in 0..ny {
-            for ix in 0..nx {
-                if self.raster[ix + nx * iy] != OUTSIDE {
-                    let x = self.x0 + (ix as f64 + 0.5) * px;
-                    let y = self.y0 + (iy as f64 + 0.5) * px;
-                    pix[nearest(centres, x, y)] += 1;
+        // Pixels of the footprint nearest each disk centre, counted in bands of rows (integer
+        // sums: thread-independent).
+        let (x0, y0) = (self.x0, self.y0);
+        let rows = ny.div_ceil(4 * rayon::current_num_threads()).max(1);
+        let pix = parallel::fold_bands(
+            &mut self.raster,
+            rows * nx,
+            n,
+            [0usize; 2],
+            |k, band| {
+                let mut pix = [0usize; 2];
+                for (j, row) in band.chunks(nx).enumerate() {
+                    let y = y0 + ((k * rows + j) as f64 + 0.5) * px;
+                    for (ix, &v) in row.iter().enumerate() {
+                        if v != OUTSIDE {
+                            let x = x0 + (ix as f64 + 0.5) * px;
+                            pix[nearest(centres, x, y)] += 1;
+                        }
+                    }
                 }
-            }
-        }
+                pix
+            },
+            |p, q| [p[0] + q[0], p[1] + q[1]],
+        );
         let total: usize = pix.iter().sum();
         self.area = total as f64 * px * px;
         self.area_radius = (self.area / std::f64::consts::PI).sqrt();

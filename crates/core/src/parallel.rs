@@ -121,6 +121,30 @@ pub fn max<F: Fn(usize) -> f64 + Sync>(n: usize, f: F) -> f64 {
     }
 }
 
+/// Splits `data` into consecutive bands of `band` elements (the last may be shorter) and folds
+/// `f(k, band k)` over them with `add`, which must be exact and associative (integer sums, or
+/// `()`), so the result is thread-independent. `work` (in spheres) decides whether it runs
+/// serially.
+pub fn fold_bands<T, R, F, A>(data: &mut [T], band: usize, work: usize, id: R, f: F, add: A) -> R
+where
+    T: Send,
+    R: Send + Sync + Copy,
+    F: Fn(usize, &mut [T]) -> R + Sync,
+    A: Fn(R, R) -> R + Sync + Send,
+{
+    let band = band.max(1);
+    if serial(work) {
+        data.chunks_mut(band)
+            .enumerate()
+            .fold(id, |acc, (k, b)| add(acc, f(k, b)))
+    } else {
+        data.par_chunks_mut(band)
+            .enumerate()
+            .map(|(k, b)| f(k, b))
+            .reduce(|| id, &add)
+    }
+}
+
 /// Variable-length rows: `f(i, row i, &mut per_row[i])` for every i, where row i is
 /// `data[offsets[i] - offsets[0]..offsets[i + 1] - offsets[0]]`. Each row is written from the
 /// inputs alone (thread-independent); the split is a recursive `join`, so nothing is allocated.
