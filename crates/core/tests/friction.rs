@@ -169,7 +169,10 @@ fn two_cells_stick_below_and_slide_above_mu_cc() {
     assert!(xa - xb > 0.2 * xa, "slide: A {xa}, B {xb}");
     // Measured: B is dragged at 0.85 of μ_cc·F_n/m (A correspondingly faster). The momentum
     // balance holds; the deficit comes from the contact geometry of the corrugated sphere
-    // chains and is reported in docs/decisions/0004-cell-friction.md.
+    // chains, which start in registry (sphere opposite sphere). Measured in session 4 with B
+    // shifted along x before settling: 0.76–0.83 in registry, 1.15–1.20 at a quarter spacing
+    // (300–1,200 steps of sliding); at half a spacing the pressed rods slip past each other
+    // vertically while settling, so F0 here is near the lateral escape threshold.
     let ratio = xb / dragged;
     assert!(
         ratio > 0.75 && ratio < 1.05,
