@@ -113,6 +113,7 @@ impl Geometry {
                 [lo_x as u32, hi_x as u32, lo_y as u32, hi_y as u32]
             });
         }
+        // Bands of rows for the parallel raster passes (a few per thread, for balance).
         let rows = ny.div_ceil(4 * rayon::current_num_threads()).max(1);
         let (x0, y0) = (self.x0, self.y0);
         let a2 = a * a;
@@ -125,9 +126,9 @@ impl Geometry {
                 let (r0, r1) = (k * rows, k * rows + band.len() / nx);
                 for (i, &[lo_x, hi_x, lo_y, hi_y]) in boxes.iter().enumerate() {
                     let (lo_y, hi_y) = ((lo_y as usize).max(r0), (hi_y as usize + 1).min(r1));
+                    let (lo, hi) = (lo_x as usize, hi_x as usize);
                     for iy in lo_y..hi_y {
                         let yc = y0 + (iy as f64 + 0.5) * px - s.y[i];
-                        let (lo, hi) = (lo_x as usize, hi_x as usize);
                         let row = &mut band[(iy - r0) * nx + lo..=(iy - r0) * nx + hi];
                         for (ix, p) in (lo..=hi).zip(row.iter_mut()) {
                             let xc = x0 + (ix as f64 + 0.5) * px - s.x[i];
@@ -178,8 +179,6 @@ impl Geometry {
         let centres = &centre_buf[..n_disks];
         // Pixels of the footprint nearest each disk centre, counted in bands of rows (integer
         // sums: thread-independent).
-        let (x0, y0) = (self.x0, self.y0);
-        let rows = ny.div_ceil(4 * rayon::current_num_threads()).max(1);
         let pix = parallel::fold_bands(
             &mut self.raster,
             rows * nx,

@@ -199,6 +199,13 @@ fn morton(x: u32, y: u32) -> u64 {
     spread(x) | (spread(y) << 1)
 }
 
+/// The Z-order key of a point (x, y), quantised on [`SORT_GRID`].
+pub fn spatial_key(x: f64, y: f64) -> u64 {
+    // Offset so that any colony of less than ±2·10⁹ µm maps to non-negative cells.
+    let q = |v: f64| ((v / SORT_GRID).floor() + 2.0e9).clamp(0.0, u32::MAX as f64) as u32;
+    morton(q(x), q(y))
+}
+
 /// Writes into `out` the cells of `s` in Z-order of their centres (ties by id), and into
 /// `order` the old index of each new cell. Neighbours in space become neighbours in memory, so
 /// the pair passes touch fewer cache lines; the order depends on the state alone, so it is the
@@ -212,9 +219,7 @@ pub fn sort_cells_spatially(
     keys.clear();
     keys.extend((0..s.cells()).map(|c| {
         let (x, y) = s.cell_centre(c);
-        // Offset so that any colony of less than ±2·10⁹ µm maps to non-negative cells.
-        let q = |v: f64| ((v / SORT_GRID).floor() + 2.0e9).clamp(0.0, u32::MAX as f64) as u32;
-        (morton(q(x), q(y)), s.id[c], c as u32)
+        (spatial_key(x, y), s.id[c], c as u32)
     }));
     keys.sort_unstable();
     out.clear();
@@ -536,8 +541,7 @@ mod tests {
             }
             // Keys never decrease along the new order.
             let (x, y) = out.cell_centre(new);
-            let q = |v: f64| ((v / SORT_GRID).floor() + 2.0e9) as u32;
-            let k = morton(q(x), q(y));
+            let k = spatial_key(x, y);
             assert!(k >= last);
             last = k;
         }
