@@ -108,6 +108,12 @@ impl NeighbourList {
         &self.half_j
     }
 
+    /// The smaller index i of every pair, in pair order.
+    #[inline]
+    pub fn pair_i(&self) -> &[u32] {
+        &self.pair_i
+    }
+
     /// Number of pairs in the half list.
     pub fn pairs(&self) -> usize {
         self.half_j.len()

@@ -28,8 +28,9 @@ pub fn serial(n: usize) -> bool {
     n < SERIAL.load(Ordering::Relaxed) || rayon::current_num_threads() == 1
 }
 
+/// The smallest parallel task, in spheres.
 #[inline]
-fn chunk() -> usize {
+pub fn chunk() -> usize {
     CHUNK.load(Ordering::Relaxed)
 }
 
@@ -193,9 +194,15 @@ pub struct SphereOut<'a> {
     pub fy: &'a mut [f64],
     pub fz: &'a mut [f64],
     pub caps: &'a mut [f64],
+    /// The conservative kick u = v + (dt/m)·F, taken while F is at hand.
+    pub ux: &'a mut [f64],
+    pub uy: &'a mut [f64],
+    pub uz: &'a mut [f64],
     /// `slots` contact slots per sphere.
     pub contacts: &'a mut [u32],
     pub counts: &'a mut [u32],
+    /// How many of the listed contacts are of the sphere's own half row (listed first).
+    pub own_counts: &'a mut [u32],
     pub slots: usize,
 }
 
@@ -206,8 +213,12 @@ impl<'a> SphereOut<'a> {
         let (fy, fy2) = self.fy.split_at_mut(k);
         let (fz, fz2) = self.fz.split_at_mut(k);
         let (caps, caps2) = self.caps.split_at_mut(k);
+        let (ux, ux2) = self.ux.split_at_mut(k);
+        let (uy, uy2) = self.uy.split_at_mut(k);
+        let (uz, uz2) = self.uz.split_at_mut(k);
         let (contacts, contacts2) = self.contacts.split_at_mut(k * self.slots);
         let (counts, counts2) = self.counts.split_at_mut(k);
+        let (own_counts, own_counts2) = self.own_counts.split_at_mut(k);
         let slots = self.slots;
         (
             SphereOut {
@@ -215,8 +226,12 @@ impl<'a> SphereOut<'a> {
                 fy,
                 fz,
                 caps,
+                ux,
+                uy,
+                uz,
                 contacts,
                 counts,
+                own_counts,
                 slots,
             },
             SphereOut {
@@ -224,27 +239,57 @@ impl<'a> SphereOut<'a> {
                 fy: fy2,
                 fz: fz2,
                 caps: caps2,
+                ux: ux2,
+                uy: uy2,
+                uz: uz2,
                 contacts: contacts2,
                 counts: counts2,
+                own_counts: own_counts2,
                 slots,
             },
         )
     }
 }
 
-/// The force pass, cell by cell: `f(c, out)` fills the outputs of cell c's spheres (`out` holds
-/// exactly them, in order) and returns (largest gap, overflow); returns the maximum and the
-/// `or` over all cells (both exact, so thread-independent). Cell c's spheres are
-/// `first[c]..first[c] + count[c]`, consecutive cells being consecutive runs of spheres.
-pub fn cell_pass<F>(first: &[u32], count: &[u32], out: SphereOut, f: F) -> (f64, bool)
-where
-    F: Fn(usize, &mut SphereOut) -> (f64, bool) + Sync,
-{
-    fn reduce(a: (f64, bool), b: (f64, bool)) -> (f64, bool) {
-        (a.0.max(b.0), a.1 || b.1)
+/// What the force pass reports about a run of spheres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PassSummary {
+    /// Largest gap to the glass.
+    pub gap: f64,
+    /// Some sphere's contact row overflowed.
+    pub overflow: bool,
+    /// Largest number of contacts of a sphere.
+    pub most_contacts: u32,
+}
+
+impl PassSummary {
+    pub const EMPTY: Self = Self {
+        gap: f64::NEG_INFINITY,
+        overflow: false,
+        most_contacts: 0,
+    };
+
+    /// Both runs together (maxima and an `or`: exact and associative).
+    #[inline]
+    pub fn join(self, b: Self) -> Self {
+        Self {
+            gap: self.gap.max(b.gap),
+            overflow: self.overflow || b.overflow,
+            most_contacts: self.most_contacts.max(b.most_contacts),
+        }
     }
+}
+
+/// The force pass, cell by cell: `f(c, out)` fills the outputs of cell c's spheres (`out` holds
+/// exactly them, in order) and returns its [`PassSummary`]; returns their combination over all
+/// cells (maxima and an `or`, all exact, so thread-independent). Cell c's spheres are
+/// `first[c]..first[c] + count[c]`, consecutive cells being consecutive runs of spheres.
+pub fn cell_pass<F>(first: &[u32], count: &[u32], out: SphereOut, f: F) -> PassSummary
+where
+    F: Fn(usize, &mut SphereOut) -> PassSummary + Sync,
+{
     #[allow(clippy::too_many_arguments)]
-    fn rec<F: Fn(usize, &mut SphereOut) -> (f64, bool) + Sync>(
+    fn rec<F: Fn(usize, &mut SphereOut) -> PassSummary + Sync>(
         lo: usize,
         hi: usize,
         first: &[u32],
@@ -252,13 +297,13 @@ where
         out: SphereOut,
         grain: usize,
         f: &F,
-    ) -> (f64, bool) {
+    ) -> PassSummary {
         if hi - lo <= grain {
-            let mut acc = (f64::NEG_INFINITY, false);
+            let mut acc = PassSummary::EMPTY;
             let mut rest = out;
             for (c, &m) in (lo..hi).zip(&count[lo..hi]) {
                 let (mut head, tail) = rest.split_at(m as usize);
-                acc = reduce(acc, f(c, &mut head));
+                acc = acc.join(f(c, &mut head));
                 rest = tail;
             }
             acc
@@ -269,12 +314,12 @@ where
                 || rec(lo, mid, first, count, left, grain, f),
                 || rec(mid, hi, first, count, right, grain, f),
             );
-            reduce(a, b)
+            a.join(b)
         }
     }
     let cells = first.len();
     if cells == 0 {
-        return (f64::NEG_INFINITY, false);
+        return PassSummary::EMPTY;
     }
     // About a chunk of spheres per task (cells hold 8–16 spheres).
     let grain = if serial(out.fx.len()) {

@@ -5,10 +5,11 @@
 //! 2. neighbour list refresh when stale,
 //! 3. conservative forces: Hertz once per pair of the half list (row i also sums sphere i's own
 //!    share), then the force pass cell by cell (each bond and bending triplet once along the
-//!    cell, agarose, glass, and the pairs in which the sphere is the larger index),
-//! 4. kick, 5. cell–cell friction (once per contact, summed the same way), 6. surface friction,
-//!    7. drift, 8. invasion check, 9. growth and events, 10. geometry refresh every
-//!    `geometry_interval` steps.
+//!    cell, agarose, glass, and the pairs in which the sphere is the larger index) with the
+//!    kick u = v + (dt/m)·F,
+//! 4. cell–cell friction (once per contact), 5. in one pass per sphere: the gather of its
+//!    contacts' friction, surface friction and drift, 6. invasion check, 7. growth and events,
+//!    8. geometry refresh every `geometry_interval` steps.
 
 use crate::config::{Config, Founders, FrictionDirection};
 use crate::forces::agarose;
@@ -30,15 +31,13 @@ use rand_chacha::ChaCha8Rng;
 
 /// The phases of a step the optional wall-clock profile separates
 /// ([`Simulation::enable_profile`]).
-pub const PHASES: [&str; 10] = [
+pub const PHASES: [&str; 8] = [
     "cell loads",
     "neighbour search",
     "hertz pairs",
-    "force pass",
-    "kick",
+    "force pass + kick",
     "friction pairs",
-    "friction gather",
-    "surface friction + drift",
+    "friction gather + surface friction + drift",
     "growth + events",
     "geometry",
 ];
@@ -70,13 +69,6 @@ pub struct CellLoad {
     pub area_per_sphere: f64,
     /// Radial edge load per sphere (nN), applied when the cell is peripheral.
     pub edge_load: f64,
-}
-
-/// A sphere's sum over the contacts of its own half row, in row order, and their number.
-#[derive(Clone, Copy, Debug, Default)]
-struct RowSum {
-    f: [f64; 3],
-    n: u32,
 }
 
 /// Read-only view of the system that force terms see.
@@ -134,8 +126,9 @@ pub struct Simulation {
     friction_cap: Vec<f64>,
     /// Per pair of the half list: [unit normal from j to i, Hertz force] (zeros: no contact).
     pair_nf: Vec<[f64; 4]>,
-    /// Per sphere: the sum of the Hertz forces of its own half row and their number.
-    own_hertz: Vec<RowSum>,
+    /// Per sphere: the number of its contacts in its own half row (listed first in
+    /// `contact_ref`).
+    own_count: Vec<u32>,
     /// Per sphere: the sum of the cell–cell friction forces of its own half row.
     own_friction: Vec<[f64; 3]>,
     /// Per pair: cell–cell friction force on sphere i (−it on j).
@@ -147,18 +140,17 @@ pub struct Simulation {
     /// pass shares the mass among them.
     contact_count: Vec<u32>,
     contact_capacity: usize,
+    /// The largest `contact_count` of the last force pass.
+    most_contacts: u32,
     /// The cell–cell friction law prepared for each shared mass m/n, indexed by n (the two
     /// spheres' contact count), refilled every step from the config.
     cell_laws: Vec<friction::Prepared>,
-    /// Kicked velocities u = v + (dt/m)·F of the cell–cell friction pass.
+    /// Kicked velocities u = v + (dt/m)·F (force pass), read by the friction passes.
     ux: Vec<f64>,
     uy: Vec<f64>,
     uz: Vec<f64>,
     /// Externally applied load per sphere (nN): zero in a colony run; tests and users may set it.
     pub external: Vec<[f64; 3]>,
-    wx: Vec<f64>,
-    wy: Vec<f64>,
-    wz: Vec<f64>,
     remap_peripheral: Vec<bool>,
     remap_disk: Vec<u8>,
     // Constants of the run.
@@ -250,19 +242,17 @@ impl Simulation {
             friction_cap: Vec::new(),
             pair_nf: Vec::new(),
             pair_fr: Vec::new(),
-            own_hertz: Vec::new(),
+            own_count: Vec::new(),
             own_friction: Vec::new(),
             contact_ref: Vec::new(),
             contact_count: Vec::new(),
             contact_capacity: 16,
+            most_contacts: 0,
             cell_laws: Vec::new(),
             ux: Vec::new(),
             uy: Vec::new(),
             uz: Vec::new(),
             external: Vec::new(),
-            wx: Vec::new(),
-            wy: Vec::new(),
-            wz: Vec::new(),
             remap_peripheral: Vec::new(),
             remap_disk: Vec::new(),
             dt: c.dynamics.dt,
@@ -333,9 +323,6 @@ impl Simulation {
         let n = self.state.spheres();
         for v in [
             &mut self.friction_cap,
-            &mut self.wx,
-            &mut self.wy,
-            &mut self.wz,
             &mut self.ux,
             &mut self.uy,
             &mut self.uz,
@@ -343,7 +330,7 @@ impl Simulation {
             v.resize(n, 0.0);
         }
         self.contact_count.resize(n, 0);
-        self.own_hertz.resize(n, RowSum::default());
+        self.own_count.resize(n, 0);
         self.own_friction.resize(n, [0.0; 3]);
         self.contact_ref.resize(n * self.contact_capacity, 0);
         self.external.resize(n, [0.0; 3]);
@@ -410,31 +397,27 @@ impl Simulation {
             self.pair_fr.resize(self.neighbours.pairs(), [0.0; 3]);
         }
         lap(&mut self.profile, 1, &mut t);
-        // Hertz contacts, once per pair (i < j): the spheres gather them below.
+        // Hertz contacts, once per pair (i < j), as one flat loop over the half list (no
+        // per-row work, so it vectorises); the force pass sums them per sphere.
         {
             let s = &self.state;
             let nl = &self.neighbours;
             let two_a = 2.0 * self.config.sphere_radius();
             let pre = hertz::prefactor(self.cell_e_star, self.config.sphere_radius());
-            let (hs, hj) = (nl.half_start(), nl.half_j());
-            parallel::for_rows(hs, &mut self.pair_nf, &mut self.own_hertz, |i, row, own| {
-                let pi = [s.x[i], s.y[i], s.z[i]];
-                let js = &hj[hs[i] as usize..hs[i + 1] as usize];
-                let mut sum = RowSum::default();
-                for (out, &j) in row.iter_mut().zip(js) {
-                    let j = j as usize;
-                    let nf = hertz::pair(pi, [s.x[j], s.y[j], s.z[j]], two_a, pre);
-                    *out = nf;
-                    // Sphere i's own share, summed while the pair is at hand (zero for a
-                    // pair that does not touch).
-                    let [nx, ny, nz, fmag] = nf;
-                    sum.f[0] += fmag * nx;
-                    sum.f[1] += fmag * ny;
-                    sum.f[2] += fmag * nz;
-                    sum.n += (fmag > 0.0) as u32;
-                }
-                *own = sum;
-            });
+            let (pi, pj) = (nl.pair_i(), nl.half_j());
+            let band = 4 * parallel::chunk();
+            let work = pi.len() / 4;
+            parallel::fold_bands(
+                &mut self.pair_nf,
+                band,
+                work,
+                (),
+                |k, out| {
+                    let r = k * band..k * band + out.len();
+                    hertz::pairs(out, &pi[r.clone()], &pj[r], [&s.x, &s.y, &s.z], two_a, pre)
+                },
+                |_, _| (),
+            );
         }
         lap(&mut self.profile, 2, &mut t);
         loop {
@@ -444,23 +427,28 @@ impl Simulation {
             let mut fz = std::mem::take(&mut self.state.fz);
             let mut cr = std::mem::take(&mut self.contact_ref);
             let mut cnt = std::mem::take(&mut self.contact_count);
+            let mut own_cnt = std::mem::take(&mut self.own_count);
             let mut caps = std::mem::take(&mut self.friction_cap);
-            let (gap, overflow) = {
+            let mut ux = std::mem::take(&mut self.ux);
+            let mut uy = std::mem::take(&mut self.uy);
+            let mut uz = std::mem::take(&mut self.uz);
+            let summary = {
                 let ctx = self.context();
                 let glass = self.glass;
                 let ext = &self.external;
                 let pair_nf = &self.pair_nf;
-                let own_hertz = &self.own_hertz;
+                let half_start = self.neighbours.half_start();
                 let (alpha, k, e_a) = (
                     self.config.surface_friction.alpha,
                     self.k,
                     ctx.agarose_modulus,
                 );
+                let dtm = self.dt / self.mass;
                 // Cell by cell: each bond and each bending triplet is evaluated once, as the
                 // walk along the cell reaches it, and the per-cell constants are read once.
                 // Every sphere sums the same terms in the same order as
                 // Stretching + Bending + Agarose + contacts + glass seen sphere by sphere.
-                let kernel = |c: usize, out: &mut parallel::SphereOut| -> (f64, bool) {
+                let kernel = |c: usize, out: &mut parallel::SphereOut| -> parallel::PassSummary {
                     let s = ctx.state;
                     let i0 = s.first[c] as usize;
                     let m = s.count[c] as usize;
@@ -470,8 +458,7 @@ impl Simulation {
                     let aps = cl.area_per_sphere;
                     let slots = out.slots;
                     let last = slots - 1;
-                    let mut gap_max = f64::NEG_INFINITY;
-                    let mut over = false;
+                    let mut sum = parallel::PassSummary::EMPTY;
                     // Bonds k − 1, k and the forces of the triplets centred at k − 1, k of the
                     // walk (sphere k).
                     let mut b_prev = [0.0; 4];
@@ -482,8 +469,35 @@ impl Simulation {
                     };
                     let mut t_prev = [DVec3::ZERO; 3];
                     let mut t_cur = [DVec3::ZERO; 3];
+                    // The cell's constants of the agarose terms.
+                    let g = ctx.geometry;
+                    let disk = g.disk_of(g.cell_disk[c]);
+                    let edge = g.peripheral[c].then_some(cl.edge_load);
+                    let (depth, e_load) = (ctx.depth, ctx.agarose_modulus);
+                    // The terms that depend on the sphere alone (agarose, glass: long chains of
+                    // dependent operations) are evaluated first for a block of spheres, in a
+                    // loop whose iterations are independent and so overlap; the walk below then
+                    // adds them in the same order as before.
+                    const BLOCK: usize = 16;
+                    let mut loads = [0.0; BLOCK];
+                    let mut agar = [DVec3::ZERO; BLOCK];
+                    let mut gaps = [0.0; BLOCK];
+                    let mut lifts = [0.0; BLOCK];
                     for kk in 0..m {
                         let i = i0 + kk;
+                        let b = kk % BLOCK;
+                        if b == 0 {
+                            for q in 0..BLOCK.min(m - kk) {
+                                let j = i + q;
+                                let (x, y) = (s.x[j], s.y[j]);
+                                let load = agarose::load_at(x, y, disk, aps, e_load, depth);
+                                loads[q] = load;
+                                agar[q] = agarose::force_at(x, y, load, disk, edge);
+                                let gap = glass.gap(x, y, s.z[j]);
+                                gaps[q] = gap;
+                                lifts[q] = glass.force(gap);
+                            }
+                        }
                         // Bond kk + 1 and the triplet centred at kk + 1 (interior if kk + 3 ≤ m).
                         let (b_next, t_next) = if kk + 3 <= m {
                             let b = stretching::bond(s, i + 1);
@@ -511,26 +525,36 @@ impl Simulation {
                         }
                         (b_prev, b_cur) = (b_cur, b_next);
                         (t_prev, t_cur) = (t_cur, t_next);
-                        let load = agarose::sphere_load(i, &ctx);
-                        let mut f = fs + fb + agarose::on_sphere_with_load(i, &ctx, load);
-                        // Contacts: the sum over the own half row (Hertz pass), then the
-                        // pairs in which i is the larger index, with the opposite sign. Those
-                        // that touch are listed without branches (a non-contact's slot is
-                        // overwritten by the next entry) for the friction passes.
-                        let own = own_hertz[i];
-                        f += DVec3::from_array(own.f);
+                        let load = loads[b];
+                        let mut f = fs + fb + agar[b];
+                        // Contacts: the sum over the own half row, then the pairs in which i is
+                        // the larger index, with the opposite sign. Those that touch are listed
+                        // (own row first) without branches (a non-contact's slot is overwritten
+                        // by the next entry) for the friction passes. A pair that does not touch
+                        // adds ±0, which leaves the sum's bits as they are.
                         let rr = &mut out.contacts[kk * slots..(kk + 1) * slots];
                         let mut count = 0usize;
+                        let mut own = [0.0; 3];
+                        for p in half_start[i]..half_start[i + 1] {
+                            let [nx, ny, nz, fmag] = pair_nf[p as usize];
+                            own[0] += fmag * nx;
+                            own[1] += fmag * ny;
+                            own[2] += fmag * nz;
+                            rr[count.min(last)] = p;
+                            count += (fmag > 0.0) as usize;
+                        }
+                        f += DVec3::from_array(own);
+                        let n_own = count.min(last);
                         for &p in ctx.neighbours.lower_of(i) {
                             rr[count.min(last)] = p;
                             count += (pair_nf[p as usize][3] > 0.0) as usize;
                         }
-                        for &p in &rr[..count.min(last)] {
+                        for &p in &rr[n_own..count.min(last)] {
                             let [nx, ny, nz, fmag] = pair_nf[p as usize];
                             f -= DVec3::new(fmag * nx, fmag * ny, fmag * nz);
                         }
-                        let gap = glass.gap(s.x[i], s.y[i], s.z[i]);
-                        f.z += glass.force(gap);
+                        let gap = gaps[b];
+                        f.z += lifts[b];
                         f += DVec3::from_array(ext[i]);
                         // k·N for α = 1 (the area cancels), without the division.
                         let cap = if alpha == 1.0 {
@@ -542,55 +566,72 @@ impl Simulation {
                         out.fy[kk] = f.y;
                         out.fz[kk] = f.z;
                         out.caps[kk] = cap;
+                        // The conservative kick, while F is at hand (the friction passes
+                        // start from it).
+                        let u = integrator::kick(s.velocity(i), f, dtm);
+                        out.ux[kk] = u.x;
+                        out.uy[kk] = u.y;
+                        out.uz[kk] = u.z;
                         // All of i's contacts (they share its mass in the friction pass). A full
                         // row counts as overflow: its last slot is the scratch above.
-                        out.counts[kk] = own.n + count.min(last) as u32;
-                        over |= count > last;
-                        gap_max = gap_max.max(gap);
+                        let n_all = count.min(last) as u32;
+                        out.counts[kk] = n_all;
+                        out.own_counts[kk] = n_own as u32;
+                        sum = sum.join(parallel::PassSummary {
+                            gap,
+                            overflow: count > last,
+                            most_contacts: n_all,
+                        });
                     }
-                    (gap_max, over)
+                    sum
                 };
                 let out = parallel::SphereOut {
                     fx: &mut fx,
                     fy: &mut fy,
                     fz: &mut fz,
                     caps: &mut caps,
+                    ux: &mut ux,
+                    uy: &mut uy,
+                    uz: &mut uz,
                     contacts: &mut cr,
                     counts: &mut cnt,
+                    own_counts: &mut own_cnt,
                     slots: cap_slots,
                 };
                 parallel::cell_pass(&ctx.state.first, &ctx.state.count, out, kernel)
             };
             self.contact_ref = cr;
             self.contact_count = cnt;
+            self.own_count = own_cnt;
             self.friction_cap = caps;
+            (self.ux, self.uy, self.uz) = (ux, uy, uz);
             self.state.fx = fx;
             self.state.fy = fy;
             self.state.fz = fz;
             lap(&mut self.profile, 3, &mut t);
-            if !overflow {
-                self.gap_at_forces = gap;
-                return gap;
+            if !summary.overflow {
+                self.gap_at_forces = summary.gap;
+                self.most_contacts = summary.most_contacts;
+                return summary.gap;
             }
             self.contact_capacity *= 2;
             self.resize_buffers();
         }
     }
 
-    /// Cell–cell friction: w = u + (dt/m)·Σ_j F_ij with u = v + (dt/m)·F the kicked velocity,
-    /// each contact's force from the friction law on the relative tangential velocity, the mass
-    /// shared among the spheres' contacts (a Jacobi step that cannot reverse any relative velocity).
+    /// Cell–cell friction, once per contact: F_ij from the friction law on the relative
+    /// tangential kicked velocity (u = v + (dt/m)·F, from the force pass), the mass shared among
+    /// the spheres' contacts (a Jacobi step that cannot reverse any relative velocity). The drift
+    /// pass gathers w = u + (dt/m)·Σ_j F_ij ([`Simulation::friction_gather`]).
     fn cell_friction(&mut self) {
         let cf = &self.config.cell_friction;
         let s = &self.state;
         let (dt, m) = (self.dt, self.mass);
-        let dtm = dt / m;
-        let cc = self.contact_capacity;
         let nl = &self.neighbours;
-        let (cr, cnt) = (&self.contact_ref, &self.contact_count);
+        let cnt = &self.contact_count;
         let mu = cf.mu;
         // A contact's mass share is m/(n_i + n_j): one prepared law per possible sum.
-        let most = cnt.iter().copied().max().unwrap_or(0) as usize;
+        let most = self.most_contacts as usize;
         self.cell_laws.clear();
         self.cell_laws.extend((0..=2 * most).map(|n| {
             let m_eff = m / n.max(1) as f64;
@@ -598,16 +639,13 @@ impl Simulation {
         }));
         let laws = &self.cell_laws;
         let mut t = self.profile.as_ref().map(|_| std::time::Instant::now());
-        parallel::map3(&mut self.ux, &mut self.uy, &mut self.uz, |i| {
-            integrator::kick(s.velocity(i), DVec3::new(s.fx[i], s.fy[i], s.fz[i]), dtm).to_array()
-        });
-        lap(&mut self.profile, 4, &mut t);
         let (ux, uy, uz) = (&self.ux, &self.uy, &self.uz);
         let u = |j: usize| DVec3::new(ux[j], uy[j], uz[j]);
         // Each contact once, from the smaller index i: swapping i and j negates du, dv and the
         // normal exactly, so the force on j is exactly the negative (friction laws are odd).
         let pair_nf = &self.pair_nf;
         let (hs, hj) = (nl.half_start(), nl.half_j());
+        let (cr, own_cnt, cc) = (&self.contact_ref, &self.own_count, self.contact_capacity);
         parallel::for_rows(
             hs,
             &mut self.pair_fr,
@@ -617,10 +655,12 @@ impl Simulation {
                 let (ui, vi) = (u(i), s.velocity(i));
                 let ci = cnt[i] as usize;
                 let mut sum = DVec3::ZERO;
-                for (k, out) in row.iter_mut().enumerate() {
-                    let [nx, ny, nz, fn_] = pair_nf[base + k];
-                    if fn_ > 0.0 {
-                        let j = hj[base + k] as usize;
+                // The touching pairs of the row, as the force pass listed them (in row order).
+                for &p in &cr[i * cc..i * cc + own_cnt[i] as usize] {
+                    let p = p as usize;
+                    let [nx, ny, nz, fn_] = pair_nf[p];
+                    {
+                        let j = hj[p] as usize;
                         let nrm = DVec3::new(nx, ny, nz);
                         let du = ui - u(j);
                         let ut = du - du.dot(nrm) * nrm;
@@ -632,28 +672,32 @@ impl Simulation {
                         // The mass is shared among the two spheres' contacts: m/(n_i + n_j).
                         let law = &laws[ci + cnt[j] as usize];
                         let fr = law.force(mu * fn_, ut, vt);
-                        *out = fr.to_array();
+                        row[p - base] = fr.to_array();
                         sum += fr;
                     }
                 }
                 *own = sum.to_array();
             },
         );
-        lap(&mut self.profile, 5, &mut t);
-        // Each sphere: its own row's sum, minus the pairs in which it is the larger index
-        // (the lower contacts the force pass listed).
-        let (pair_fr, own_fr, own_h) = (&self.pair_fr, &self.own_friction, &self.own_hertz);
-        parallel::map3(&mut self.wx, &mut self.wy, &mut self.wz, |i| {
+        lap(&mut self.profile, 4, &mut t);
+    }
+
+    /// w = u + (dt/m)·Σ_j F_ij for each sphere, after `cell_friction`: its own row's sum, minus
+    /// the pairs in which it is the larger index (the lower contacts the force pass listed).
+    fn friction_gather(&self) -> impl Fn(usize) -> DVec3 + Sync + '_ {
+        let dtm = self.dt / self.mass;
+        let cc = self.contact_capacity;
+        let (cr, cnt) = (&self.contact_ref, &self.contact_count);
+        let (pair_fr, own_fr, own_n) = (&self.pair_fr, &self.own_friction, &self.own_count);
+        let (ux, uy, uz) = (&self.ux, &self.uy, &self.uz);
+        move |i| {
             let mut f = DVec3::from_array(own_fr[i]);
             let row = i * cc;
-            let lower = (cnt[i] - own_h[i].n) as usize;
-            for &p in &cr[row..row + lower] {
+            for &p in &cr[row + own_n[i] as usize..row + cnt[i] as usize] {
                 f -= DVec3::from_array(pair_fr[p as usize]);
             }
-            let ui = u(i);
-            [ui.x + dtm * f.x, ui.y + dtm * f.y, ui.z + dtm * f.z]
-        });
-        lap(&mut self.profile, 6, &mut t);
+            DVec3::new(ux[i] + dtm * f.x, uy[i] + dtm * f.y, uz[i] + dtm * f.z)
+        }
     }
 
     /// Surface (agarose and glass) friction against the horizontal or the full velocity, then
@@ -673,33 +717,38 @@ impl Simulation {
         let dtm = dt / m;
         // Implicit vertical drag: v_z ← v_z / (1 + dt·γ_n/m).
         let normal_damp = 1.0 / (1.0 + dt * self.config.agarose.normal_drag / m);
-        let caps = &self.friction_cap;
-        let (wx, wy, wz) = (&self.wx, &self.wy, &self.wz);
-        let nl = &self.neighbours;
-        let s = &mut self.state;
-        let (fx, fy, fz) = (&s.fx, &s.fy, &s.fz);
-        let kernel = |i: usize, x: &mut [f64; 3], v: &mut [f64; 3]| -> (f64, f64) {
-            let w = if after_cell_friction {
-                DVec3::new(wx[i], wy[i], wz[i])
-            } else {
-                integrator::kick(DVec3::from_array(*v), DVec3::new(fx[i], fy[i], fz[i]), dtm)
+        // The positions and velocities are written while the rest of the simulation is read.
+        let mut s = std::mem::take(&mut self.state);
+        let r = {
+            let caps = &self.friction_cap;
+            let nl = &self.neighbours;
+            let gather = self.friction_gather();
+            let (ux, uy, uz) = (&self.ux, &self.uy, &self.uz);
+            let kernel = |i: usize, x: &mut [f64; 3], v: &mut [f64; 3]| -> (f64, f64) {
+                let w = if after_cell_friction {
+                    gather(i)
+                } else {
+                    DVec3::new(ux[i], uy[i], uz[i])
+                };
+                let vo = DVec3::from_array(*v);
+                let (wf, vf) = if full {
+                    (w, vo)
+                } else {
+                    (DVec3::new(w.x, w.y, 0.0), DVec3::new(vo.x, vo.y, 0.0))
+                };
+                let f = law.force(caps[i], wf, || vf);
+                let mut vn = w + dtm * f;
+                vn.z *= normal_damp;
+                *v = vn.to_array();
+                *x = integrator::drift(DVec3::from_array(*x), vn, dt).to_array();
+                (vn.length_squared(), nl.displacement2(i, x[0], x[1], x[2]))
             };
-            let vo = DVec3::from_array(*v);
-            let (wf, vf) = if full {
-                (w, vo)
-            } else {
-                (DVec3::new(w.x, w.y, 0.0), DVec3::new(vo.x, vo.y, 0.0))
-            };
-            let f = law.force(caps[i], wf, || vf);
-            let mut vn = w + dtm * f;
-            vn.z *= normal_damp;
-            *v = vn.to_array();
-            *x = integrator::drift(DVec3::from_array(*x), vn, dt).to_array();
-            (vn.length_squared(), nl.displacement2(i, x[0], x[1], x[2]))
+            parallel::drift_pass(
+                &mut s.x, &mut s.y, &mut s.z, &mut s.vx, &mut s.vy, &mut s.vz, kernel,
+            )
         };
-        parallel::drift_pass(
-            &mut s.x, &mut s.y, &mut s.z, &mut s.vx, &mut s.vy, &mut s.vz, kernel,
-        )
+        self.state = s;
+        r
     }
 
     /// Advances one time step from forces already evaluated at the current positions.
@@ -710,7 +759,7 @@ impl Simulation {
         }
         let mut t = self.profile.as_ref().map(|_| std::time::Instant::now());
         let (v2, disp2) = self.surface_friction_and_drift(with_cf);
-        lap(&mut self.profile, 7, &mut t);
+        lap(&mut self.profile, 5, &mut t);
         let dt = self.dt;
         self.state.time += dt;
         self.step_count += 1;
@@ -741,7 +790,7 @@ impl Simulation {
             self.resize_buffers();
             self.topology_changed = true;
         }
-        lap(&mut self.profile, 8, &mut t);
+        lap(&mut self.profile, 6, &mut t);
         self.last_events = ev;
         if self
             .step_count
@@ -749,7 +798,7 @@ impl Simulation {
         {
             self.geometry.refresh(&self.state, &self.geometry_params);
         }
-        lap(&mut self.profile, 9, &mut t);
+        lap(&mut self.profile, 7, &mut t);
         ev
     }
 
@@ -845,17 +894,19 @@ impl Simulation {
     /// the normal pointing towards sphere i; first those of its own half row, then the others.
     pub fn contacts_of(&self, i: usize) -> impl Iterator<Item = (u32, [f64; 4])> + '_ {
         let nl = &self.neighbours;
-        let hs = nl.half_start();
-        let own = (hs[i] as usize..hs[i + 1] as usize)
-            .filter(move |&p| self.pair_nf[p][3] > 0.0)
-            .map(move |p| (nl.half_j()[p], self.pair_nf[p]));
         let row = i * self.contact_capacity;
-        let lower = (self.contact_count[i] - self.own_hertz[i].n) as usize;
-        let others = self.contact_ref[row..row + lower].iter().map(move |&p| {
+        let (n_own, n_all) = (self.own_count[i] as usize, self.contact_count[i] as usize);
+        let own = self.contact_ref[row..row + n_own].iter().map(move |&p| {
             let p = p as usize;
-            let [nx, ny, nz, f] = self.pair_nf[p];
-            (nl.pair(p).0, [-nx, -ny, -nz, f])
+            (nl.half_j()[p], self.pair_nf[p])
         });
+        let others = self.contact_ref[row + n_own..row + n_all]
+            .iter()
+            .map(move |&p| {
+                let p = p as usize;
+                let [nx, ny, nz, f] = self.pair_nf[p];
+                (nl.pair(p).0, [-nx, -ny, -nz, f])
+            });
         own.chain(others)
     }
 
@@ -1037,6 +1088,7 @@ mod tests {
         let mut sim = jittered(300);
         sim.compute_forces();
         sim.cell_friction();
+        let gather = sim.friction_gather();
         let contacts = brute_contacts(&sim);
         let s = &sim.state;
         let (dt, m) = (sim.dt, sim.mass);
@@ -1062,7 +1114,7 @@ mod tests {
                 scale += fc.length();
             }
             let w_ref = ui + (dt / m) * f;
-            let w = DVec3::new(sim.wx[i], sim.wy[i], sim.wz[i]);
+            let w = gather(i);
             let tol = 1e-12 * (ui.length() + (dt / m) * scale);
             assert!(
                 (w - w_ref).length() <= tol,

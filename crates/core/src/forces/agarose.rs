@@ -4,6 +4,7 @@
 //! peripheral cells an inward radial load (a_cell/n)·E_a·d/(2πR)·λ_rad.
 
 use super::{ForceContext, ForceTerm};
+use crate::geometry::Disk;
 use glam::DVec3;
 use std::f64::consts::PI;
 
@@ -51,9 +52,38 @@ pub fn sphere_load(i: usize, ctx: &ForceContext) -> f64 {
     let c = s.owner[i] as usize;
     let g = ctx.geometry;
     let disk = g.disk_of(g.cell_disk[c]);
-    let r2 = (s.x[i] - disk.cx).powi(2) + (s.y[i] - disk.cy).powi(2);
-    ctx.cells[c].area_per_sphere
-        * vertical_stress_r2(ctx.agarose_modulus, ctx.depth, disk.radius, r2)
+    load_at(
+        s.x[i],
+        s.y[i],
+        disk,
+        ctx.cells[c].area_per_sphere,
+        ctx.agarose_modulus,
+        ctx.depth,
+    )
+}
+
+/// Vertical load N (nN) on a sphere at (x, y) of a cell with area per sphere `aps` under `disk`.
+#[inline]
+pub fn load_at(x: f64, y: f64, disk: &Disk, aps: f64, e_a: f64, depth: f64) -> f64 {
+    let r2 = (x - disk.cx).powi(2) + (y - disk.cy).powi(2);
+    aps * vertical_stress_r2(e_a, depth, disk.radius, r2)
+}
+
+/// The agarose force (nN) on a sphere at (x, y) with vertical load `load`: down, plus the
+/// inward radial `edge_load` when its cell is peripheral (`Some`).
+#[inline]
+pub fn force_at(x: f64, y: f64, load: f64, disk: &Disk, edge_load: Option<f64>) -> DVec3 {
+    let mut f = DVec3::new(0.0, 0.0, -load);
+    if let Some(mag) = edge_load {
+        let dx = x - disk.cx;
+        let dy = y - disk.cy;
+        let r = (dx * dx + dy * dy).sqrt();
+        if r > 0.0 {
+            f.x -= mag * dx / r;
+            f.y -= mag * dy / r;
+        }
+    }
+    f
 }
 
 pub struct Agarose;
@@ -73,20 +103,11 @@ impl ForceTerm for Agarose {
 /// pass also needs for the friction cap and so computes once.
 #[inline]
 pub fn on_sphere_with_load(i: usize, ctx: &ForceContext, load: f64) -> DVec3 {
-    let mut f = DVec3::new(0.0, 0.0, -load);
-    let c = ctx.state.owner[i] as usize;
-    if ctx.geometry.peripheral[c] {
-        let disk = ctx.geometry.disk_of(ctx.geometry.cell_disk[c]);
-        let dx = ctx.state.x[i] - disk.cx;
-        let dy = ctx.state.y[i] - disk.cy;
-        let r = (dx * dx + dy * dy).sqrt();
-        if r > 0.0 {
-            let mag = ctx.cells[c].edge_load;
-            f.x -= mag * dx / r;
-            f.y -= mag * dy / r;
-        }
-    }
-    f
+    let s = ctx.state;
+    let c = s.owner[i] as usize;
+    let g = ctx.geometry;
+    let edge = g.peripheral[c].then_some(ctx.cells[c].edge_load);
+    force_at(s.x[i], s.y[i], load, g.disk_of(g.cell_disk[c]), edge)
 }
 
 #[cfg(test)]
