@@ -71,6 +71,69 @@ pub struct CellLoad {
     pub edge_load: f64,
 }
 
+/// Spheres per block of [`surface_terms`].
+const SURFACE_BLOCK: usize = 16;
+
+/// The per-cell constants of the terms that depend on a sphere's position alone.
+struct SurfaceParams {
+    disk: crate::geometry::Disk,
+    /// The radial edge load per sphere when the cell is peripheral.
+    edge: Option<f64>,
+    aps: f64,
+    e_a: f64,
+    depth: f64,
+    glass: Glass,
+}
+
+/// Agarose load and force, glass gap and lift of up to [`SURFACE_BLOCK`] spheres of one cell.
+#[derive(Default)]
+struct SurfaceBlock {
+    load: [f64; SURFACE_BLOCK],
+    ax: [f64; SURFACE_BLOCK],
+    ay: [f64; SURFACE_BLOCK],
+    gap: [f64; SURFACE_BLOCK],
+    lift: [f64; SURFACE_BLOCK],
+}
+
+/// The agarose and glass terms of consecutive spheres of one cell (at most [`SURFACE_BLOCK`]),
+/// which depend on each sphere's position alone. Long chains of dependent operations (the glass
+/// height's sines, square roots, a division); in a loop of their own the spheres are
+/// independent, and with AVX2 (detected at run time) the compiler evaluates four at once. The
+/// operations are IEEE's either way, in the same order, so the bits do not depend on which.
+fn surface_terms(x: &[f64], y: &[f64], z: &[f64], p: &SurfaceParams, out: &mut SurfaceBlock) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { surface_terms_avx2(x, y, z, p, out) };
+            return;
+        }
+    }
+    surface_terms_loop(x, y, z, p, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn surface_terms_avx2(x: &[f64], y: &[f64], z: &[f64], p: &SurfaceParams, out: &mut SurfaceBlock) {
+    surface_terms_loop(x, y, z, p, out);
+}
+
+#[inline(always)]
+fn surface_terms_loop(x: &[f64], y: &[f64], z: &[f64], p: &SurfaceParams, out: &mut SurfaceBlock) {
+    let n = x.len().min(y.len()).min(z.len()).min(SURFACE_BLOCK);
+    let (x, y, z) = (&x[..n], &y[..n], &z[..n]);
+    for q in 0..n {
+        let load = agarose::load_at(x[q], y[q], &p.disk, p.aps, p.e_a, p.depth);
+        let a = agarose::force_at(x[q], y[q], load, &p.disk, p.edge);
+        let gap = p.glass.gap(x[q], y[q], z[q]);
+        out.load[q] = load;
+        out.ax[q] = a.x;
+        out.ay[q] = a.y;
+        out.gap[q] = gap;
+        out.lift[q] = p.glass.force(gap);
+    }
+}
+
 /// Read-only view of the system that force terms see.
 pub struct ForceContext<'a> {
     pub state: &'a State,
@@ -471,32 +534,21 @@ impl Simulation {
                     let mut t_cur = [DVec3::ZERO; 3];
                     // The cell's constants of the agarose terms.
                     let g = ctx.geometry;
-                    let disk = g.disk_of(g.cell_disk[c]);
-                    let edge = g.peripheral[c].then_some(cl.edge_load);
-                    let (depth, e_load) = (ctx.depth, ctx.agarose_modulus);
-                    // The terms that depend on the sphere alone (agarose, glass: long chains of
-                    // dependent operations) are evaluated first for a block of spheres, in a
-                    // loop whose iterations are independent and so overlap; the walk below then
-                    // adds them in the same order as before.
-                    const BLOCK: usize = 16;
-                    let mut loads = [0.0; BLOCK];
-                    let mut agar = [DVec3::ZERO; BLOCK];
-                    let mut gaps = [0.0; BLOCK];
-                    let mut lifts = [0.0; BLOCK];
+                    let sp = SurfaceParams {
+                        disk: *g.disk_of(g.cell_disk[c]),
+                        edge: g.peripheral[c].then_some(cl.edge_load),
+                        aps,
+                        e_a: ctx.agarose_modulus,
+                        depth: ctx.depth,
+                        glass,
+                    };
+                    let mut sb = SurfaceBlock::default();
                     for kk in 0..m {
                         let i = i0 + kk;
-                        let b = kk % BLOCK;
+                        let b = kk % SURFACE_BLOCK;
                         if b == 0 {
-                            for q in 0..BLOCK.min(m - kk) {
-                                let j = i + q;
-                                let (x, y) = (s.x[j], s.y[j]);
-                                let load = agarose::load_at(x, y, disk, aps, e_load, depth);
-                                loads[q] = load;
-                                agar[q] = agarose::force_at(x, y, load, disk, edge);
-                                let gap = glass.gap(x, y, s.z[j]);
-                                gaps[q] = gap;
-                                lifts[q] = glass.force(gap);
-                            }
+                            let r = i..i + SURFACE_BLOCK.min(m - kk);
+                            surface_terms(&s.x[r.clone()], &s.y[r.clone()], &s.z[r], &sp, &mut sb);
                         }
                         // Bond kk + 1 and the triplet centred at kk + 1 (interior if kk + 3 ≤ m).
                         let (b_next, t_next) = if kk + 3 <= m {
@@ -525,8 +577,8 @@ impl Simulation {
                         }
                         (b_prev, b_cur) = (b_cur, b_next);
                         (t_prev, t_cur) = (t_cur, t_next);
-                        let load = loads[b];
-                        let mut f = fs + fb + agar[b];
+                        let load = sb.load[b];
+                        let mut f = fs + fb + DVec3::new(sb.ax[b], sb.ay[b], -load);
                         // Contacts: the sum over the own half row, then the pairs in which i is
                         // the larger index, with the opposite sign. Those that touch are listed
                         // (own row first) without branches (a non-contact's slot is overwritten
@@ -553,8 +605,8 @@ impl Simulation {
                             let [nx, ny, nz, fmag] = pair_nf[p as usize];
                             f -= DVec3::new(fmag * nx, fmag * ny, fmag * nz);
                         }
-                        let gap = gaps[b];
-                        f.z += lifts[b];
+                        let gap = sb.gap[b];
+                        f.z += sb.lift[b];
                         f += DVec3::from_array(ext[i]);
                         // k·N for α = 1 (the area cancels), without the division.
                         let cap = if alpha == 1.0 {
