@@ -111,8 +111,7 @@ pub fn sample(sim: &Simulation) -> Sample {
         parallel::max(s.spheres(), |i| {
             let p = s.position(i);
             nl.of(i)
-                .iter()
-                .map(|&j| two_a - (p - s.position(j as usize)).length())
+                .map(|j| two_a - (p - s.position(j as usize)).length())
                 .fold(0.0, f64::max)
         })
     } else {

@@ -20,8 +20,11 @@ pub struct NeighbourList {
     pub contact: f64,
     /// Verlet skin (µm).
     pub skin: f64,
-    /// Slots per sphere in `list` (grown when a sphere has more neighbours).
+    /// Slots per sphere in `list` (grown when a sphere has more neighbours; one slot is the
+    /// scratch of the branch-free fill).
     capacity: usize,
+    /// Per sphere i: the number of its neighbours j > i, and them, `capacity` slots per sphere
+    /// (the scan's output, compacted into `half_j`).
     counts: Vec<u32>,
     list: Vec<u32>,
     // Grid (counting sort of spheres by bin).
@@ -82,11 +85,17 @@ impl NeighbourList {
         }
     }
 
-    /// Spheres of other cells within 2a + skin of sphere `i` at the last build.
+    /// Spheres of other cells within 2a + skin of sphere `i` at the last build: those of smaller
+    /// index (ascending), then those of larger index (in grid order).
     #[inline]
-    pub fn of(&self, i: usize) -> &[u32] {
-        let start = i * self.capacity;
-        &self.list[start..start + self.counts[i] as usize]
+    pub fn of(&self, i: usize) -> impl Iterator<Item = u32> + '_ {
+        let lower = self.lower_of(i).iter().map(|&p| self.pair_i[p as usize]);
+        let hs = &self.half_start;
+        lower.chain(
+            self.half_j[hs[i] as usize..hs[i + 1] as usize]
+                .iter()
+                .copied(),
+        )
     }
 
     /// The pairs (i, j) in which sphere `j` is the larger index, ordered by i: their terms act
@@ -206,8 +215,8 @@ impl NeighbourList {
                 let (bx, by) = (b % nx, b / nx);
                 let own = s.owner[i];
                 let (xi, yi, zi) = (s.x[i], s.y[i], s.z[i]);
+                let last = cap - 1;
                 let mut count = 0usize;
-                let mut over = false;
                 for yy in by.saturating_sub(1)..=(by + 1).min(ny - 1) {
                     // Bins xx − 1 ..= xx + 1 of a row are consecutive in the sorted order: one
                     // scan, in the same order as bin by bin.
@@ -218,17 +227,17 @@ impl NeighbourList {
                         let dx = xi - p[0];
                         let dy = yi - p[1];
                         let dz = zi - p[2];
-                        if dx * dx + dy * dy + dz * dz < range2 && o != own {
-                            if count < cap {
-                                row[count] = j;
-                            } else {
-                                over = true;
-                            }
-                            count += 1;
-                        }
+                        // Only j > i (each pair once). Without a branch: about a third of
+                        // the candidates pass, unpredictably; the slot at `count` is scratch
+                        // until a neighbour is kept there.
+                        let keep =
+                            (dx * dx + dy * dy + dz * dz < range2) & (o != own) & (j as usize > i);
+                        row[count.min(last)] = j;
+                        count += keep as usize;
                     }
                 }
-                (count.min(cap) as u32, over)
+                // A full row (no scratch slot left) counts as overflow.
+                (count.min(last) as u32, count >= cap)
             });
             if !overflow {
                 break;
@@ -245,74 +254,47 @@ impl NeighbourList {
         self.builds += 1;
     }
 
-    /// Half list and lower lists from the full rows, in parallel (counts, a serial prefix sum,
-    /// then each row filled from the inputs alone).
+    /// The half list (CSR) from the scan's rows, and the lower lists by a transpose: pairs are
+    /// visited in order, so each sphere's lower list comes out ordered by pair (that is, by i).
     fn build_half(&mut self, n: usize) {
         let cap = self.capacity;
         let (list, counts) = (&self.list, &self.counts);
-        let row = |i: usize| &list[i * cap..i * cap + counts[i] as usize];
         let mut none = vec![(); n];
-        // Half rows: the neighbours j > i of row i, in row order.
         self.half_start.clear();
-        self.half_start.resize(n + 1, 0);
-        parallel::map(&mut self.half_start[1..], |i| {
-            row(i).iter().filter(|&&j| j as usize > i).count() as u32
-        });
-        for i in 0..n {
-            self.half_start[i + 1] += self.half_start[i];
+        self.half_start.push(0);
+        let mut total = 0u32;
+        for &c in counts {
+            total += c;
+            self.half_start.push(total);
         }
-        let pairs = self.half_start[n] as usize;
+        let pairs = total as usize;
         assert!(pairs < u32::MAX as usize, "too many pairs");
         self.half_j.resize(pairs, 0);
         self.pair_i.resize(pairs, 0);
         let hs = &self.half_start;
         parallel::for_rows(hs, &mut self.half_j, &mut none, |i, out, _| {
-            let mut k = 0;
-            for &j in row(i) {
-                if j as usize > i {
-                    out[k] = j;
-                    k += 1;
-                }
-            }
+            out.copy_from_slice(&list[i * cap..i * cap + out.len()])
         });
         parallel::for_rows(hs, &mut self.pair_i, &mut none, |i, out, _| {
             out.fill(i as u32)
         });
-        // Lower lists: the neighbours i < j of row j, each as its pair's index in i's half row
-        // (the list is symmetric, so j is there), in row order.
+        // Lower lists: a counting sort of the pairs by their larger index j.
         self.lower_start.clear();
         self.lower_start.resize(n + 1, 0);
-        parallel::map(&mut self.lower_start[1..], |j| {
-            row(j).iter().filter(|&&i| (i as usize) < j).count() as u32
-        });
+        for &j in &self.half_j {
+            self.lower_start[j as usize + 1] += 1;
+        }
         for j in 0..n {
             self.lower_start[j + 1] += self.lower_start[j];
         }
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.lower_start[..n]);
         self.lower_p.resize(pairs, 0);
-        let half_j = &self.half_j;
-        parallel::for_rows(
-            &self.lower_start,
-            &mut self.lower_p,
-            &mut none,
-            |j, out, _| {
-                let mut k = 0;
-                for &i in row(j) {
-                    let i = i as usize;
-                    if i < j {
-                        let (a, b) = (hs[i] as usize, hs[i + 1] as usize);
-                        let at = half_j[a..b]
-                            .iter()
-                            .position(|&q| q as usize == j)
-                            .expect("neighbour list is symmetric");
-                        out[k] = (a + at) as u32;
-                        k += 1;
-                    }
-                }
-                // In pair order (that is, by i): the gathers then read the pair arrays forwards,
-                // measured 10 % faster per step than in row order.
-                out.sort_unstable();
-            },
-        );
+        for (p, &j) in self.half_j.iter().enumerate() {
+            let slot = &mut self.fill[j as usize];
+            self.lower_p[*slot as usize] = p as u32;
+            *slot += 1;
+        }
     }
 }
 
@@ -345,7 +327,7 @@ mod tests {
             nl.build(&s);
             let n = s.spheres();
             for i in 0..n {
-                let mut found: Vec<u32> = nl.of(i).iter().copied()
+                let mut found: Vec<u32> = nl.of(i)
                     .filter(|&j| (s.position(i) - s.position(j as usize)).length() < 1.4)
                     .collect();
                 found.sort();
@@ -363,7 +345,7 @@ mod tests {
                     pairs.push(a);
                 }
                 pairs.sort();
-                let mut all: Vec<u32> = nl.of(i).to_vec();
+                let mut all: Vec<u32> = nl.of(i).collect();
                 all.sort();
                 prop_assert_eq!(pairs, all);
             }
@@ -383,7 +365,7 @@ mod tests {
         let brute = (0..400)
             .filter(|&j| j != i && (s.position(i) - s.position(j)).length() < 1.7)
             .count();
-        assert_eq!(nl.of(i).len(), brute);
+        assert_eq!(nl.of(i).count(), brute);
         assert!(brute > 48);
     }
 }

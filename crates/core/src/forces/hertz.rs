@@ -185,7 +185,7 @@ pub fn for_each_contact(i: usize, ctx: &ForceContext, mut visit: impl FnMut(u32,
     let pi = [s.x[i], s.y[i], s.z[i]];
     let two_a = 2.0 * ctx.radius;
     let pre = prefactor(ctx.cell_e_star, ctx.radius);
-    for &j in ctx.neighbours.of(i) {
+    for j in ctx.neighbours.of(i) {
         let ju = j as usize;
         let [nx, ny, nz, fmag] = pair(pi, [s.x[ju], s.y[ju], s.z[ju]], two_a, pre);
         if fmag > 0.0 {
