@@ -280,20 +280,28 @@ impl PassSummary {
     }
 }
 
-/// The force pass, cell by cell: `f(c, out)` fills the outputs of cell c's spheres (`out` holds
-/// exactly them, in order) and returns its [`PassSummary`]; returns their combination over all
+/// The force pass, cell by cell: `f(c, cell c's output, out)` fills the outputs of cell c and
+/// of its spheres (`out` holds exactly them, in order) and returns its [`PassSummary`]; returns their combination over all
 /// cells (maxima and an `or`, all exact, so thread-independent). Cell c's spheres are
 /// `first[c]..first[c] + count[c]`, consecutive cells being consecutive runs of spheres.
-pub fn cell_pass<F>(first: &[u32], count: &[u32], out: SphereOut, f: F) -> PassSummary
+pub fn cell_pass<C, F>(
+    first: &[u32],
+    count: &[u32],
+    cells_out: &mut [C],
+    out: SphereOut,
+    f: F,
+) -> PassSummary
 where
-    F: Fn(usize, &mut SphereOut) -> PassSummary + Sync,
+    C: Send,
+    F: Fn(usize, &mut C, &mut SphereOut) -> PassSummary + Sync,
 {
     #[allow(clippy::too_many_arguments)]
-    fn rec<F: Fn(usize, &mut SphereOut) -> PassSummary + Sync>(
+    fn rec<C: Send, F: Fn(usize, &mut C, &mut SphereOut) -> PassSummary + Sync>(
         lo: usize,
         hi: usize,
         first: &[u32],
         count: &[u32],
+        cells_out: &mut [C],
         out: SphereOut,
         grain: usize,
         f: &F,
@@ -301,18 +309,19 @@ where
         if hi - lo <= grain {
             let mut acc = PassSummary::EMPTY;
             let mut rest = out;
-            for (c, &m) in (lo..hi).zip(&count[lo..hi]) {
+            for ((c, &m), co) in (lo..hi).zip(&count[lo..hi]).zip(cells_out.iter_mut()) {
                 let (mut head, tail) = rest.split_at(m as usize);
-                acc = acc.join(f(c, &mut head));
+                acc = acc.join(f(c, co, &mut head));
                 rest = tail;
             }
             acc
         } else {
             let mid = lo + (hi - lo) / 2;
             let (left, right) = out.split_at((first[mid] - first[lo]) as usize);
+            let (cl, cr) = cells_out.split_at_mut(mid - lo);
             let (a, b) = rayon::join(
-                || rec(lo, mid, first, count, left, grain, f),
-                || rec(mid, hi, first, count, right, grain, f),
+                || rec(lo, mid, first, count, cl, left, grain, f),
+                || rec(mid, hi, first, count, cr, right, grain, f),
             );
             a.join(b)
         }
@@ -321,13 +330,14 @@ where
     if cells == 0 {
         return PassSummary::EMPTY;
     }
+    assert_eq!(cells_out.len(), cells, "one output per cell");
     // About a chunk of spheres per task (cells hold 8–16 spheres).
     let grain = if serial(out.fx.len()) {
         cells
     } else {
         (chunk() / 12).max(1)
     };
-    rec(0, cells, first, count, out, grain, &f)
+    rec(0, cells, first, count, cells_out, out, grain, &f)
 }
 
 /// The drift pass: `f(i, &mut position, &mut velocity)` updates sphere i and returns two values

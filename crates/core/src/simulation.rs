@@ -1,12 +1,11 @@
 //! One colony run: the system (config, state), the integrator step, growth events, the colony
 //! geometry schedule and the observers. The step is
-//! 1. per-cell and per-sphere loads (rest spacing, stiffnesses, a_cell, agarose loads, friction
-//!    caps),
-//! 2. neighbour list refresh when stale,
-//! 3. conservative forces: Hertz once per pair of the half list (row i also sums sphere i's own
-//!    share), then the force pass cell by cell (each bond and bending triplet once along the
-//!    cell, agarose, glass, and the pairs in which the sphere is the larger index) with the
-//!    kick u = v + (dt/m)·F,
+//! 1. neighbour list refresh when stale,
+//! 2. Hertz once per pair of the half list,
+//! 3. the force pass cell by cell: the cell's loads (rest spacing, stiffnesses, a_cell, agarose
+//!    edge load), each bond and bending triplet once along the cell, agarose, glass, the
+//!    sphere's contacts (its own half row, then the pairs in which it is the larger index), the
+//!    friction caps, and the kick u = v + (dt/m)·F,
 //! 4. cell–cell friction (once per contact), 5. in one pass per sphere: the gather of its
 //!    contacts' friction, surface friction and drift, 6. invasion check, 7. growth and events,
 //!    8. geometry refresh every `geometry_interval` steps.
@@ -31,18 +30,17 @@ use rand_chacha::ChaCha8Rng;
 
 /// The phases of a step the optional wall-clock profile separates
 /// ([`Simulation::enable_profile`]).
-pub const PHASES: [&str; 8] = [
-    "cell loads",
+pub const PHASES: [&str; 7] = [
     "neighbour search",
     "hertz pairs",
-    "force pass + kick",
+    "cell loads, force pass, kick",
     "friction pairs",
     "friction gather + surface friction + drift",
     "growth + events",
     "geometry",
 ];
 /// Index of the neighbour search in [`PHASES`].
-pub const PHASE_NEIGHBOURS: usize = 1;
+pub const PHASE_NEIGHBOURS: usize = 0;
 /// Wall-clock nanoseconds per phase of [`PHASES`].
 pub type PhaseTimes = [u64; PHASES.len()];
 
@@ -69,6 +67,39 @@ pub struct CellLoad {
     pub area_per_sphere: f64,
     /// Radial edge load per sphere (nN), applied when the cell is peripheral.
     pub edge_load: f64,
+}
+
+/// The constants of the per-cell loads.
+struct CellLoadParams {
+    radius: f64,
+    diameter: f64,
+    youngs_modulus: f64,
+    /// E_b·I.
+    bending_modulus: f64,
+    radial_multiplier: f64,
+    /// E_a the loads use now (ramped).
+    agarose_modulus: f64,
+}
+
+impl CellLoadParams {
+    /// Per-cell quantities of cell `cell` that depend on its rest length and current shape.
+    #[inline]
+    fn of(&self, s: &State, g: &Geometry, cell: usize) -> CellLoad {
+        let (a, d, eb) = (self.radius, self.diameter, self.youngs_modulus);
+        let n = s.count[cell] as usize;
+        let s0 = (s.rest_length[cell] - d) / (n - 1) as f64;
+        let aps = agarose::capsule_area(d + s.projected_centreline(cell), d) / n as f64;
+        let disk = g.disk_of(g.cell_disk[cell]);
+        CellLoad {
+            rest_spacing: s0,
+            bond_stiffness: stretching::stiffness(eb, a, s0),
+            bending_stiffness: self.bending_modulus / s0,
+            area_per_sphere: aps,
+            edge_load: aps
+                * agarose::edge_stress(self.agarose_modulus, d, disk.radius)
+                * self.radial_multiplier,
+        }
+    }
 }
 
 /// Spheres per block of [`surface_terms`].
@@ -401,32 +432,19 @@ impl Simulation {
             .resize(self.state.cells(), CellLoad::default());
     }
 
-    /// Per-cell quantities that depend on the rest length and the current shape.
-    fn update_cell_loads(&mut self) {
+    /// The constants of [`CellLoadParams::of`] now.
+    fn cell_load_params(&self) -> CellLoadParams {
         let c = &self.config;
-        let s = &self.state;
         let a = c.sphere_radius();
-        let d = c.cell.diameter;
         let eb = c.cell.youngs_modulus_kpa;
-        let ei = eb * bending::second_moment(a);
-        let lambda = c.agarose.radial_multiplier;
-        let e_a = self.loading_modulus();
-        let g = &self.geometry;
-        let per_cell = s.spheres() / s.cells().max(1);
-        parallel::map_weighted(&mut self.cell_loads, per_cell, |cell| {
-            let r = s.range(cell);
-            let n = r.len();
-            let s0 = (s.rest_length[cell] - d) / (n - 1) as f64;
-            let aps = agarose::capsule_area(d + s.projected_centreline(cell), d) / n as f64;
-            let disk = g.disk_of(g.cell_disk[cell]);
-            CellLoad {
-                rest_spacing: s0,
-                bond_stiffness: stretching::stiffness(eb, a, s0),
-                bending_stiffness: ei / s0,
-                area_per_sphere: aps,
-                edge_load: aps * agarose::edge_stress(e_a, d, disk.radius) * lambda,
-            }
-        });
+        CellLoadParams {
+            radius: a,
+            diameter: c.cell.diameter,
+            youngs_modulus: eb,
+            bending_modulus: eb * bending::second_moment(a),
+            radial_multiplier: c.agarose.radial_multiplier,
+            agarose_modulus: self.loading_modulus(),
+        }
     }
 
     /// The view force terms see (valid after `compute_forces`).
@@ -448,8 +466,6 @@ impl Simulation {
     /// (one scan of the neighbour list). Returns the largest gap to the glass.
     pub fn compute_forces(&mut self) -> f64 {
         let mut t = self.profile.as_ref().map(|_| std::time::Instant::now());
-        self.update_cell_loads();
-        lap(&mut self.profile, 0, &mut t);
         if self.topology_changed || self.neighbours_stale {
             self.neighbours.build(&self.state);
             self.topology_changed = false;
@@ -459,7 +475,7 @@ impl Simulation {
             self.pair_nf.resize(self.neighbours.pairs(), [0.0; 4]);
             self.pair_fr.resize(self.neighbours.pairs(), [0.0; 3]);
         }
-        lap(&mut self.profile, 1, &mut t);
+        lap(&mut self.profile, 0, &mut t);
         // Hertz contacts, once per pair (i < j), as one flat loop over the half list (no
         // per-row work, so it vectorises); the force pass sums them per sphere.
         {
@@ -482,7 +498,7 @@ impl Simulation {
                 |_, _| (),
             );
         }
-        lap(&mut self.profile, 2, &mut t);
+        lap(&mut self.profile, 1, &mut t);
         loop {
             let cap_slots = self.contact_capacity;
             let mut fx = std::mem::take(&mut self.state.fx);
@@ -495,6 +511,8 @@ impl Simulation {
             let mut ux = std::mem::take(&mut self.ux);
             let mut uy = std::mem::take(&mut self.uy);
             let mut uz = std::mem::take(&mut self.uz);
+            let mut loads = std::mem::take(&mut self.cell_loads);
+            let load_params = self.cell_load_params();
             let summary = {
                 let ctx = self.context();
                 let glass = self.glass;
@@ -511,11 +529,16 @@ impl Simulation {
                 // walk along the cell reaches it, and the per-cell constants are read once.
                 // Every sphere sums the same terms in the same order as
                 // Stretching + Bending + Agarose + contacts + glass seen sphere by sphere.
-                let kernel = |c: usize, out: &mut parallel::SphereOut| -> parallel::PassSummary {
+                let kernel = |c: usize,
+                              cl_out: &mut CellLoad,
+                              out: &mut parallel::SphereOut|
+                 -> parallel::PassSummary {
                     let s = ctx.state;
                     let i0 = s.first[c] as usize;
                     let m = s.count[c] as usize;
-                    let cl = ctx.cells[c];
+                    // The cell's loads (rest spacing, stiffnesses, area per sphere, edge load).
+                    let cl = load_params.of(s, ctx.geometry, c);
+                    *cl_out = cl;
                     let (ks, s0, kappa) =
                         (cl.bond_stiffness, cl.rest_spacing, cl.bending_stiffness);
                     let aps = cl.area_per_sphere;
@@ -650,17 +673,18 @@ impl Simulation {
                     own_counts: &mut own_cnt,
                     slots: cap_slots,
                 };
-                parallel::cell_pass(&ctx.state.first, &ctx.state.count, out, kernel)
+                parallel::cell_pass(&ctx.state.first, &ctx.state.count, &mut loads, out, kernel)
             };
             self.contact_ref = cr;
             self.contact_count = cnt;
             self.own_count = own_cnt;
             self.friction_cap = caps;
             (self.ux, self.uy, self.uz) = (ux, uy, uz);
+            self.cell_loads = loads;
             self.state.fx = fx;
             self.state.fy = fy;
             self.state.fz = fz;
-            lap(&mut self.profile, 3, &mut t);
+            lap(&mut self.profile, 2, &mut t);
             if !summary.overflow {
                 self.gap_at_forces = summary.gap;
                 self.most_contacts = summary.most_contacts;
@@ -731,7 +755,7 @@ impl Simulation {
                 *own = sum.to_array();
             },
         );
-        lap(&mut self.profile, 4, &mut t);
+        lap(&mut self.profile, 3, &mut t);
     }
 
     /// w = u + (dt/m)·Σ_j F_ij for each sphere, after `cell_friction`: its own row's sum, minus
@@ -811,7 +835,7 @@ impl Simulation {
         }
         let mut t = self.profile.as_ref().map(|_| std::time::Instant::now());
         let (v2, disp2) = self.surface_friction_and_drift(with_cf);
-        lap(&mut self.profile, 5, &mut t);
+        lap(&mut self.profile, 4, &mut t);
         let dt = self.dt;
         self.state.time += dt;
         self.step_count += 1;
@@ -842,7 +866,7 @@ impl Simulation {
             self.resize_buffers();
             self.topology_changed = true;
         }
-        lap(&mut self.profile, 6, &mut t);
+        lap(&mut self.profile, 5, &mut t);
         self.last_events = ev;
         if self
             .step_count
@@ -850,7 +874,7 @@ impl Simulation {
         {
             self.geometry.refresh(&self.state, &self.geometry_params);
         }
-        lap(&mut self.profile, 7, &mut t);
+        lap(&mut self.profile, 6, &mut t);
         ev
     }
 
