@@ -280,23 +280,26 @@ impl PassSummary {
     }
 }
 
-/// The force pass, cell by cell: `f(c, cell c's output, out)` fills the outputs of cell c and
-/// of its spheres (`out` holds exactly them, in order) and returns its [`PassSummary`]; returns their combination over all
+/// The force pass, cell by cell: `f(c, cell c's output, out, scratch)` fills the outputs of
+/// cell c and of its spheres (`out` holds exactly them, in order) and returns its
+/// [`PassSummary`]; `scratch()` is made once per task, not per cell; returns their combination over all
 /// cells (maxima and an `or`, all exact, so thread-independent). Cell c's spheres are
 /// `first[c]..first[c] + count[c]`, consecutive cells being consecutive runs of spheres.
-pub fn cell_pass<C, F>(
+pub fn cell_pass<C, S, I, F>(
     first: &[u32],
     count: &[u32],
     cells_out: &mut [C],
     out: SphereOut,
+    scratch: I,
     f: F,
 ) -> PassSummary
 where
     C: Send,
-    F: Fn(usize, &mut C, &mut SphereOut) -> PassSummary + Sync,
+    I: Fn() -> S + Sync,
+    F: Fn(usize, &mut C, &mut SphereOut, &mut S) -> PassSummary + Sync,
 {
     #[allow(clippy::too_many_arguments)]
-    fn rec<C: Send, F: Fn(usize, &mut C, &mut SphereOut) -> PassSummary + Sync>(
+    fn rec<C, S, I, F>(
         lo: usize,
         hi: usize,
         first: &[u32],
@@ -304,14 +307,21 @@ where
         cells_out: &mut [C],
         out: SphereOut,
         grain: usize,
+        scratch: &I,
         f: &F,
-    ) -> PassSummary {
+    ) -> PassSummary
+    where
+        C: Send,
+        I: Fn() -> S + Sync,
+        F: Fn(usize, &mut C, &mut SphereOut, &mut S) -> PassSummary + Sync,
+    {
         if hi - lo <= grain {
             let mut acc = PassSummary::EMPTY;
             let mut rest = out;
+            let mut work = scratch();
             for ((c, &m), co) in (lo..hi).zip(&count[lo..hi]).zip(cells_out.iter_mut()) {
                 let (mut head, tail) = rest.split_at(m as usize);
-                acc = acc.join(f(c, co, &mut head));
+                acc = acc.join(f(c, co, &mut head, &mut work));
                 rest = tail;
             }
             acc
@@ -320,8 +330,8 @@ where
             let (left, right) = out.split_at((first[mid] - first[lo]) as usize);
             let (cl, cr) = cells_out.split_at_mut(mid - lo);
             let (a, b) = rayon::join(
-                || rec(lo, mid, first, count, cl, left, grain, f),
-                || rec(mid, hi, first, count, cr, right, grain, f),
+                || rec(lo, mid, first, count, cl, left, grain, scratch, f),
+                || rec(mid, hi, first, count, cr, right, grain, scratch, f),
             );
             a.join(b)
         }
@@ -337,7 +347,7 @@ where
     } else {
         (chunk() / 12).max(1)
     };
-    rec(0, cells, first, count, cells_out, out, grain, &f)
+    rec(0, cells, first, count, cells_out, out, grain, &scratch, &f)
 }
 
 /// The drift pass: `f(i, &mut position, &mut velocity)` updates sphere i and returns two values

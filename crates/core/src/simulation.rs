@@ -114,45 +114,88 @@ struct SurfaceParams {
     e_a: f64,
     depth: f64,
     glass: Glass,
+    /// Bending stiffness κ of the cell.
+    kappa: f64,
 }
 
-/// Agarose load and force, glass gap and lift of up to [`SURFACE_BLOCK`] spheres of one cell.
-#[derive(Default)]
+/// For a block of up to [`SURFACE_BLOCK`] consecutive spheres of one cell: agarose load and
+/// force, glass gap and lift per sphere; the bonds from the block's first sphere on (one more
+/// than the spheres, as far as the cell goes) and the forces of the bending triplets of
+/// consecutive bonds.
 struct SurfaceBlock {
     load: [f64; SURFACE_BLOCK],
     ax: [f64; SURFACE_BLOCK],
     ay: [f64; SURFACE_BLOCK],
     gap: [f64; SURFACE_BLOCK],
     lift: [f64; SURFACE_BLOCK],
+    bonds: [[f64; 4]; SURFACE_BLOCK + 1],
+    triplets: [[DVec3; 3]; SURFACE_BLOCK],
 }
 
-/// The agarose and glass terms of consecutive spheres of one cell (at most [`SURFACE_BLOCK`]),
-/// which depend on each sphere's position alone. Long chains of dependent operations (the glass
-/// height's sines, square roots, a division); in a loop of their own the spheres are
-/// independent, and with AVX2 (detected at run time) the compiler evaluates four at once. The
-/// operations are IEEE's either way, in the same order, so the bits do not depend on which.
-fn surface_terms(x: &[f64], y: &[f64], z: &[f64], p: &SurfaceParams, out: &mut SurfaceBlock) {
+impl Default for SurfaceBlock {
+    fn default() -> Self {
+        Self {
+            load: [0.0; SURFACE_BLOCK],
+            ax: [0.0; SURFACE_BLOCK],
+            ay: [0.0; SURFACE_BLOCK],
+            gap: [0.0; SURFACE_BLOCK],
+            lift: [0.0; SURFACE_BLOCK],
+            bonds: [[0.0; 4]; SURFACE_BLOCK + 1],
+            triplets: [[DVec3::ZERO; 3]; SURFACE_BLOCK],
+        }
+    }
+}
+
+/// The terms of a block of a cell's spheres that depend on positions alone: `spheres` spheres
+/// at the start of `x`, `y`, `z`, which run on to the cell's end or two spheres past the block
+/// (for its bonds and triplets). Long chains of dependent operations (the glass height's
+/// sines, square roots, divisions); in loops of their own the spheres are independent, and with
+/// AVX2 (detected at run time) the compiler evaluates four at once. The operations are IEEE's
+/// either way, in the same order, so the bits do not depend on which.
+fn surface_terms(
+    x: &[f64],
+    y: &[f64],
+    z: &[f64],
+    spheres: usize,
+    p: &SurfaceParams,
+    out: &mut SurfaceBlock,
+) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { surface_terms_avx2(x, y, z, p, out) };
+            unsafe { surface_terms_avx2(x, y, z, spheres, p, out) };
             return;
         }
     }
-    surface_terms_loop(x, y, z, p, out);
+    surface_terms_loop(x, y, z, spheres, p, out);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn surface_terms_avx2(x: &[f64], y: &[f64], z: &[f64], p: &SurfaceParams, out: &mut SurfaceBlock) {
-    surface_terms_loop(x, y, z, p, out);
+fn surface_terms_avx2(
+    x: &[f64],
+    y: &[f64],
+    z: &[f64],
+    spheres: usize,
+    p: &SurfaceParams,
+    out: &mut SurfaceBlock,
+) {
+    surface_terms_loop(x, y, z, spheres, p, out);
 }
 
 #[inline(always)]
-fn surface_terms_loop(x: &[f64], y: &[f64], z: &[f64], p: &SurfaceParams, out: &mut SurfaceBlock) {
-    let n = x.len().min(y.len()).min(z.len()).min(SURFACE_BLOCK);
-    let (x, y, z) = (&x[..n], &y[..n], &z[..n]);
+fn surface_terms_loop(
+    x: &[f64],
+    y: &[f64],
+    z: &[f64],
+    spheres: usize,
+    p: &SurfaceParams,
+    out: &mut SurfaceBlock,
+) {
+    let len = x.len().min(y.len()).min(z.len()).min(SURFACE_BLOCK + 2);
+    let (x, y, z) = (&x[..len], &y[..len], &z[..len]);
+    let n = spheres.min(len).min(SURFACE_BLOCK);
     for q in 0..n {
         let load = agarose::load_at(x[q], y[q], &p.disk, p.aps, p.e_a, p.depth);
         let a = agarose::force_at(x[q], y[q], load, &p.disk, p.edge);
@@ -162,6 +205,14 @@ fn surface_terms_loop(x: &[f64], y: &[f64], z: &[f64], p: &SurfaceParams, out: &
         out.ay[q] = a.y;
         out.gap[q] = gap;
         out.lift[q] = p.glass.force(gap);
+    }
+    let bonds = len.saturating_sub(1);
+    for q in 0..bonds {
+        out.bonds[q] = stretching::bond_of(x[q + 1] - x[q], y[q + 1] - y[q], z[q + 1] - z[q]);
+    }
+    for q in 0..bonds.saturating_sub(1).min(SURFACE_BLOCK) {
+        out.triplets[q] =
+            bending::triplet_forces_from_bonds(out.bonds[q], out.bonds[q + 1], p.kappa);
     }
 }
 
@@ -531,7 +582,8 @@ impl Simulation {
                 // Stretching + Bending + Agarose + contacts + glass seen sphere by sphere.
                 let kernel = |c: usize,
                               cl_out: &mut CellLoad,
-                              out: &mut parallel::SphereOut|
+                              out: &mut parallel::SphereOut,
+                              sb: &mut SurfaceBlock|
                  -> parallel::PassSummary {
                     let s = ctx.state;
                     let i0 = s.first[c] as usize;
@@ -564,19 +616,26 @@ impl Simulation {
                         e_a: ctx.agarose_modulus,
                         depth: ctx.depth,
                         glass,
+                        kappa,
                     };
-                    let mut sb = SurfaceBlock::default();
                     for kk in 0..m {
                         let i = i0 + kk;
                         let b = kk % SURFACE_BLOCK;
                         if b == 0 {
-                            let r = i..i + SURFACE_BLOCK.min(m - kk);
-                            surface_terms(&s.x[r.clone()], &s.y[r.clone()], &s.z[r], &sp, &mut sb);
+                            let spheres = SURFACE_BLOCK.min(m - kk);
+                            let r = i..i + (spheres + 2).min(m - kk);
+                            surface_terms(
+                                &s.x[r.clone()],
+                                &s.y[r.clone()],
+                                &s.z[r],
+                                spheres,
+                                &sp,
+                                sb,
+                            );
                         }
                         // Bond kk + 1 and the triplet centred at kk + 1 (interior if kk + 3 ≤ m).
                         let (b_next, t_next) = if kk + 3 <= m {
-                            let b = stretching::bond(s, i + 1);
-                            (b, bending::triplet_forces_from_bonds(b_cur, b, kappa))
+                            (sb.bonds[b + 1], sb.triplets[b])
                         } else {
                             ([0.0; 4], [DVec3::ZERO; 3])
                         };
@@ -673,7 +732,14 @@ impl Simulation {
                     own_counts: &mut own_cnt,
                     slots: cap_slots,
                 };
-                parallel::cell_pass(&ctx.state.first, &ctx.state.count, &mut loads, out, kernel)
+                parallel::cell_pass(
+                    &ctx.state.first,
+                    &ctx.state.count,
+                    &mut loads,
+                    out,
+                    SurfaceBlock::default,
+                    kernel,
+                )
             };
             self.contact_ref = cr;
             self.contact_count = cnt;

@@ -23,11 +23,16 @@ pub fn force_on_b(a: DVec3, b: DVec3, k: f64, rest: f64) -> DVec3 {
 /// Bond i→i+1 as (unit vector, length) from the positions; zeros for a zero-length bond.
 #[inline]
 pub fn bond(s: &crate::state::State, i: usize) -> [f64; 4] {
-    let (dx, dy, dz) = (
+    bond_of(
         s.x[i + 1] - s.x[i],
         s.y[i + 1] - s.y[i],
         s.z[i + 1] - s.z[i],
-    );
+    )
+}
+
+/// A bond (unit vector, length) from its vector (dx, dy, dz).
+#[inline]
+pub fn bond_of(dx: f64, dy: f64, dz: f64) -> [f64; 4] {
     let len = (dx * dx + dy * dy + dz * dz).sqrt();
     let inv = if len > 0.0 { 1.0 / len } else { 0.0 };
     [dx * inv, dy * inv, dz * inv, len]
