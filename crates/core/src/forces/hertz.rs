@@ -70,18 +70,10 @@ pub fn pairs(out: &mut [[f64; 4]], i: &[u32], j: &[u32], pos: [&[f64]; 3], two_a
         out.len() == i.len() && out.len() == j.len(),
         "one output per pair"
     );
-    let n = pos[0].len().min(pos[1].len()).min(pos[2].len());
-    // The vector loads below are unchecked: check every index once (a vectorised max).
-    let top = i.iter().chain(j).fold(0u32, |m, &v| m.max(v));
-    assert!(
-        out.is_empty() || (top as usize) < n,
-        "sphere index out of range"
-    );
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above), and every index is below the
-            // length of the position arrays (checked above).
+            // SAFETY: the CPU has AVX2 (checked just above).
             unsafe { pairs_avx2(out, i, j, pos, two_a, pre) };
             return;
         }
@@ -107,8 +99,8 @@ fn pairs_scalar(
 /// [`pair`], four pairs at a time: the same operations in the same order, lane by lane.
 ///
 /// # Safety
-/// The CPU must have AVX2, and every index of `i` and `j` must be below the length of each
-/// position array.
+/// The CPU must have AVX2. (Every index is checked against the position arrays before it is
+/// gathered.)
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn pairs_avx2(
@@ -126,12 +118,27 @@ unsafe fn pairs_avx2(
     let pre_v = _mm256_set1_pd(pre);
     let zero = _mm256_setzero_pd();
     let one = _mm256_set1_pd(1.0);
+    let len = x.len().min(y.len()).min(z.len());
+    // The largest index that may be gathered (indices are compared as unsigned).
+    let top = _mm_set1_epi32(len.saturating_sub(1).min(u32::MAX as usize) as u32 as i32);
     let mut k = 0;
     while k + 4 <= n {
-        // SAFETY: k + 4 ≤ n = len of out, i and j; the gathered indices are in range (caller).
+        // SAFETY: k + 4 ≤ n = len of out, i and j.
+        let (vi, vj) = unsafe {
+            (
+                _mm_loadu_si128(i.as_ptr().add(k) as *const __m128i),
+                _mm_loadu_si128(j.as_ptr().add(k) as *const __m128i),
+            )
+        };
+        // Each index ≤ top, i.e. min(v, top) = v, lane by lane (unsigned).
+        let ok_i = _mm_cmpeq_epi32(_mm_min_epu32(vi, top), vi);
+        let ok_j = _mm_cmpeq_epi32(_mm_min_epu32(vj, top), vj);
+        assert!(
+            len > 0 && _mm_movemask_epi8(_mm_and_si128(ok_i, ok_j)) == 0xffff,
+            "sphere index out of range"
+        );
+        // SAFETY: every gathered index is below the length of x, y and z (checked above).
         let (xi, yi, zi, xj, yj, zj) = unsafe {
-            let vi = _mm_loadu_si128(i.as_ptr().add(k) as *const __m128i);
-            let vj = _mm_loadu_si128(j.as_ptr().add(k) as *const __m128i);
             (
                 _mm256_i32gather_pd::<8>(x.as_ptr(), vi),
                 _mm256_i32gather_pd::<8>(y.as_ptr(), vi),
@@ -250,6 +257,19 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// An index past the positions is refused before anything is read (the AVX2 kernel
+    /// gathers without bounds checks of its own).
+    #[test]
+    #[should_panic(expected = "out of")]
+    fn batched_pairs_refuse_an_index_out_of_range() {
+        let x = vec![0.0; 8];
+        let mut out = vec![[0.0; 4]; 8];
+        let i: Vec<u32> = (0..8).collect();
+        let mut j: Vec<u32> = (0..8).rev().collect();
+        j[2] = 8;
+        pairs(&mut out, &i, &j, [&x, &x, &x], 1.4, 1.0);
     }
 
     #[test]
