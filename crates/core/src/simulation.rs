@@ -1074,7 +1074,10 @@ mod tests {
     /// A jittered dense colony (contacts and glass indentations all different), with random
     /// velocities, advanced a few steps so the Verlet list is older than the positions.
     fn jittered(cells: usize) -> Simulation {
-        let mut c = Config::default();
+        jittered_with(cells, Config::default())
+    }
+
+    fn jittered_with(cells: usize, mut c: Config) -> Simulation {
         c.run.stop_at_invasion = false;
         let mut sim = Simulation::new(c.clone()).unwrap();
         let mut s = builders::dense_colony(&c, cells);
@@ -1128,6 +1131,21 @@ mod tests {
 
     /// The pair-once force pass gives the per-sphere forces, contacts and caps of a direct
     /// gather over brute-force contacts (libm sin for the glass) to rounding.
+    #[test]
+    /// Cells longer than one block of the force pass's per-block loops (`SURFACE_BLOCK`
+    /// spheres): the bonds and triplets carried across block boundaries are right.
+    #[test]
+    fn force_pass_matches_reference_for_cells_longer_than_a_block() {
+        let mut c = Config::default();
+        c.cell.spheres_at_birth = 2 * SURFACE_BLOCK - 5;
+        // Closer spheres are stiffer bonds: a step below the validated stability limit.
+        c.dynamics.dt = 2f64.powi(-20);
+        let mut sim = jittered_with(300, c);
+        assert!(sim.state.count.iter().all(|&m| m as usize > SURFACE_BLOCK));
+        let (_, entries) = check_forces_against_reference(&mut sim);
+        assert!(entries > sim.state.spheres(), "{entries} contact entries");
+    }
+
     #[test]
     fn force_pass_matches_brute_force_reference() {
         let mut sim = jittered(2000);
