@@ -44,6 +44,8 @@ pub struct Geometry {
     pub cell_disk: Vec<u8>,
     // Raster scratch (kept to avoid allocation).
     raster: Vec<u8>,
+    /// Per pixel: 1 where the footprint borders the outside.
+    boundary: Vec<u8>,
     /// Per sphere: the pixel box of its disc (x from, x to, y from, y to; inclusive).
     boxes: Vec<[u32; 4]>,
     /// Per cell: (disk, peripheral, reach from the disk centre), filled in parallel.
@@ -129,12 +131,22 @@ impl Geometry {
                     let (lo, hi) = (lo_x as usize, hi_x as usize);
                     for iy in lo_y..hi_y {
                         let yc = y0 + (iy as f64 + 0.5) * px - s.y[i];
-                        let row = &mut band[(iy - r0) * nx + lo..=(iy - r0) * nx + hi];
-                        for (ix, p) in (lo..=hi).zip(row.iter_mut()) {
+                        // xc grows with ix, so the covered pixels of a row are one run: found
+                        // from both ends with the pixel test itself, then filled.
+                        let inside = |ix: usize| {
                             let xc = x0 + (ix as f64 + 0.5) * px - s.x[i];
-                            if xc * xc + yc * yc <= a2 {
-                                *p = COVERED;
-                            }
+                            xc * xc + yc * yc <= a2
+                        };
+                        let mut l = lo;
+                        while l <= hi && !inside(l) {
+                            l += 1;
+                        }
+                        let mut r = hi;
+                        while r > l && !inside(r) {
+                            r -= 1;
+                        }
+                        if l <= r {
+                            band[(iy - r0) * nx + l..=(iy - r0) * nx + r].fill(COVERED);
                         }
                     }
                 }
@@ -178,20 +190,32 @@ impl Geometry {
         };
         let centres = &centre_buf[..n_disks];
         // Pixels of the footprint nearest each disk centre, counted in bands of rows (integer
-        // sums: thread-independent).
+        // sums: thread-independent), and the mask of the footprint's boundary pixels (those
+        // with an outside pixel beside them), which the periphery test reads.
+        self.boundary.clear();
+        self.boundary.resize(nx * ny, 0);
+        let raster = &self.raster;
         let pix = parallel::fold_bands(
-            &mut self.raster,
+            &mut self.boundary,
             rows * nx,
             n,
             [0usize; 2],
             |k, band| {
                 let mut pix = [0usize; 2];
-                for (j, row) in band.chunks(nx).enumerate() {
-                    let y = y0 + ((k * rows + j) as f64 + 0.5) * px;
-                    for (ix, &v) in row.iter().enumerate() {
+                for (j, mask) in band.chunks_mut(nx).enumerate() {
+                    let iy = k * rows + j;
+                    let y = y0 + (iy as f64 + 0.5) * px;
+                    let row = &raster[iy * nx..(iy + 1) * nx];
+                    for (ix, (&v, m)) in row.iter().zip(mask.iter_mut()).enumerate() {
                         if v != OUTSIDE {
-                            let x = x0 + (ix as f64 + 0.5) * px;
-                            pix[nearest(centres, x, y)] += 1;
+                            // One disk: every pixel is its own (no distances needed).
+                            let d = if n_disks == 1 {
+                                0
+                            } else {
+                                nearest(centres, x0 + (ix as f64 + 0.5) * px, y)
+                            };
+                            pix[d] += 1;
+                            *m = boundary_at(raster, nx, ny, ix, iy) as u8;
                         }
                     }
                 }
@@ -269,32 +293,38 @@ impl Geometry {
         }
     }
 
-    fn is_boundary(&self, ix: usize, iy: usize) -> bool {
-        let nx = self.nx;
-        let k = ix + nx * iy;
-        if self.raster[k] == OUTSIDE {
-            return false;
-        }
-        (ix > 0 && self.raster[k - 1] == OUTSIDE)
-            || (ix + 1 < nx && self.raster[k + 1] == OUTSIDE)
-            || (iy > 0 && self.raster[k - nx] == OUTSIDE)
-            || (iy + 1 < self.ny && self.raster[k + nx] == OUTSIDE)
-    }
-
+    /// Whether the disc of radius `a` at (x, y) covers a boundary pixel (valid after the
+    /// boundary mask of `refresh`).
     fn covers_boundary(&self, x: f64, y: f64, a: f64) -> bool {
         let px = self.pixel;
         let (lo_x, hi_x, lo_y, hi_y) = self.disc_box(x, y, a);
         for iy in lo_y..=hi_y {
             let yc = self.y0 + (iy as f64 + 0.5) * px - y;
+            let mask = &self.boundary[iy * self.nx..(iy + 1) * self.nx];
             for ix in lo_x..=hi_x {
-                let xc = self.x0 + (ix as f64 + 0.5) * px - x;
-                if xc * xc + yc * yc <= a * a && self.is_boundary(ix, iy) {
-                    return true;
+                if mask[ix] != 0 {
+                    let xc = self.x0 + (ix as f64 + 0.5) * px - x;
+                    if xc * xc + yc * yc <= a * a {
+                        return true;
+                    }
                 }
             }
         }
         false
     }
+}
+
+/// A pixel of the footprint with an outside pixel beside it (4-neighbourhood).
+#[inline]
+fn boundary_at(raster: &[u8], nx: usize, ny: usize, ix: usize, iy: usize) -> bool {
+    let k = ix + nx * iy;
+    if raster[k] == OUTSIDE {
+        return false;
+    }
+    (ix > 0 && raster[k - 1] == OUTSIDE)
+        || (ix + 1 < nx && raster[k + 1] == OUTSIDE)
+        || (iy > 0 && raster[k - nx] == OUTSIDE)
+        || (iy + 1 < ny && raster[k + nx] == OUTSIDE)
 }
 
 fn nearest(centres: &[(f64, f64)], x: f64, y: f64) -> usize {
