@@ -300,9 +300,9 @@ impl Geometry {
         let (lo_x, hi_x, lo_y, hi_y) = self.disc_box(x, y, a);
         for iy in lo_y..=hi_y {
             let yc = self.y0 + (iy as f64 + 0.5) * px - y;
-            let mask = &self.boundary[iy * self.nx..(iy + 1) * self.nx];
-            for ix in lo_x..=hi_x {
-                if mask[ix] != 0 {
+            let mask = &self.boundary[iy * self.nx + lo_x..=iy * self.nx + hi_x];
+            for (ix, &m) in (lo_x..=hi_x).zip(mask) {
+                if m != 0 {
                     let xc = self.x0 + (ix as f64 + 0.5) * px - x;
                     if xc * xc + yc * yc <= a * a {
                         return true;

@@ -1129,9 +1129,6 @@ mod tests {
         out
     }
 
-    /// The pair-once force pass gives the per-sphere forces, contacts and caps of a direct
-    /// gather over brute-force contacts (libm sin for the glass) to rounding.
-    #[test]
     /// Cells longer than one block of the force pass's per-block loops (`SURFACE_BLOCK`
     /// spheres): the bonds and triplets carried across block boundaries are right.
     #[test]
@@ -1146,6 +1143,8 @@ mod tests {
         assert!(entries > sim.state.spheres(), "{entries} contact entries");
     }
 
+    /// The pair-once force pass gives the per-sphere forces, contacts and caps of a direct
+    /// gather over brute-force contacts (libm sin for the glass) to rounding.
     #[test]
     fn force_pass_matches_brute_force_reference() {
         let mut sim = jittered(2000);
