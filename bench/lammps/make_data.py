@@ -24,7 +24,9 @@ import sys
 
 
 def dense_colony(cells, diameter, birth_length, spheres_at_birth, n=12):
-    """Return (centres, cell_index) exactly as builders::dense_colony builds them."""
+    """Return (centres, cell_index) as builders::dense_colony builds them, before it re-orders
+    the cells along a Z-order curve (which moves no sphere and keeps every cell whole, so the
+    contact set and the same-cell exclusion are the same)."""
     d = diameter
     a = 0.5 * d
     nb = float(spheres_at_birth)

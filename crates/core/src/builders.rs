@@ -5,7 +5,8 @@ use crate::config::Config;
 use crate::state::State;
 use glam::DVec3;
 
-/// A dense single-layer colony of about `cells` cells of 12 spheres in a disk around the origin.
+/// A dense single-layer colony of about `cells` cells of 12 spheres in a disk around the origin,
+/// its cells in Z-order of their centres.
 pub fn dense_colony(config: &Config, cells: usize) -> State {
     let d = config.cell.diameter;
     let a = 0.5 * d;
@@ -55,5 +56,9 @@ pub fn dense_colony(config: &Config, cells: usize) -> State {
         );
     }
     s.next_id = cells as u64;
-    s
+    // In the order a simulation keeps its cells (decision 0009), not ring by ring: a large
+    // colony in ring order puts touching cells a whole ring apart in memory.
+    let mut sorted = State::default();
+    crate::growth::sort_cells_spatially(&s, &mut Vec::new(), &mut Vec::new(), &mut sorted);
+    sorted
 }

@@ -147,52 +147,32 @@ impl Default for SurfaceBlock {
 }
 
 /// The terms of a block of a cell's spheres that depend on positions alone: `spheres` spheres
-/// at the start of `x`, `y`, `z`, which run on to the cell's end or two spheres past the block
+/// at the start of `pos` = [x, y, z], which run on to the cell's end or two spheres past the block
 /// (for its bonds and triplets). Long chains of dependent operations (the glass height's
 /// sines, square roots, divisions); in loops of their own the spheres are independent, and with
 /// AVX2 (detected at run time) the compiler evaluates four at once. The operations are IEEE's
 /// either way, in the same order, so the bits do not depend on which.
-fn surface_terms(
-    x: &[f64],
-    y: &[f64],
-    z: &[f64],
-    spheres: usize,
-    p: &SurfaceParams,
-    out: &mut SurfaceBlock,
-) {
+fn surface_terms(pos: [&[f64]; 3], spheres: usize, p: &SurfaceParams, out: &mut SurfaceBlock) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { surface_terms_avx2(x, y, z, spheres, p, out) };
+            unsafe { surface_terms_avx2(pos, spheres, p, out) };
             return;
         }
     }
-    surface_terms_loop(x, y, z, spheres, p, out);
+    surface_terms_loop(pos, spheres, p, out);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn surface_terms_avx2(
-    x: &[f64],
-    y: &[f64],
-    z: &[f64],
-    spheres: usize,
-    p: &SurfaceParams,
-    out: &mut SurfaceBlock,
-) {
-    surface_terms_loop(x, y, z, spheres, p, out);
+fn surface_terms_avx2(pos: [&[f64]; 3], spheres: usize, p: &SurfaceParams, out: &mut SurfaceBlock) {
+    surface_terms_loop(pos, spheres, p, out);
 }
 
 #[inline(always)]
-fn surface_terms_loop(
-    x: &[f64],
-    y: &[f64],
-    z: &[f64],
-    spheres: usize,
-    p: &SurfaceParams,
-    out: &mut SurfaceBlock,
-) {
+fn surface_terms_loop(pos: [&[f64]; 3], spheres: usize, p: &SurfaceParams, out: &mut SurfaceBlock) {
+    let [x, y, z] = pos;
     let len = x.len().min(y.len()).min(z.len()).min(SURFACE_BLOCK + 2);
     let (x, y, z) = (&x[..len], &y[..len], &z[..len]);
     let n = spheres.min(len).min(SURFACE_BLOCK);
@@ -624,14 +604,8 @@ impl Simulation {
                         if b == 0 {
                             let spheres = SURFACE_BLOCK.min(m - kk);
                             let r = i..i + (spheres + 2).min(m - kk);
-                            surface_terms(
-                                &s.x[r.clone()],
-                                &s.y[r.clone()],
-                                &s.z[r],
-                                spheres,
-                                &sp,
-                                sb,
-                            );
+                            let pos = [&s.x[r.clone()], &s.y[r.clone()], &s.z[r]];
+                            surface_terms(pos, spheres, &sp, sb);
                         }
                         // Bond kk + 1 and the triplet centred at kk + 1 (interior if kk + 3 ≤ m).
                         let (b_next, t_next) = if kk + 3 <= m {

@@ -74,22 +74,15 @@ pub fn pairs(out: &mut [[f64; 4]], i: &[u32], j: &[u32], pos: [&[f64]; 3], two_a
     {
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { pairs_avx2(out, i, j, pos, two_a, pre) };
+            unsafe { pairs_avx2(out, [i, j], pos, two_a, pre) };
             return;
         }
     }
-    pairs_scalar(out, i, j, pos, two_a, pre);
+    pairs_scalar(out, [i, j], pos, two_a, pre);
 }
 
-fn pairs_scalar(
-    out: &mut [[f64; 4]],
-    i: &[u32],
-    j: &[u32],
-    pos: [&[f64]; 3],
-    two_a: f64,
-    pre: f64,
-) {
-    let [x, y, z] = pos;
+fn pairs_scalar(out: &mut [[f64; 4]], ij: [&[u32]; 2], pos: [&[f64]; 3], two_a: f64, pre: f64) {
+    let ([i, j], [x, y, z]) = (ij, pos);
     for ((o, &a), &b) in out.iter_mut().zip(i).zip(j) {
         let (a, b) = (a as usize, b as usize);
         *o = pair([x[a], y[a], z[a]], [x[b], y[b], z[b]], two_a, pre);
@@ -105,14 +98,13 @@ fn pairs_scalar(
 #[target_feature(enable = "avx2")]
 unsafe fn pairs_avx2(
     out: &mut [[f64; 4]],
-    i: &[u32],
-    j: &[u32],
+    ij: [&[u32]; 2],
     pos: [&[f64]; 3],
     two_a: f64,
     pre: f64,
 ) {
     use std::arch::x86_64::*;
-    let [x, y, z] = pos;
+    let ([i, j], [x, y, z]) = (ij, pos);
     let n = out.len();
     let two = _mm256_set1_pd(two_a);
     let pre_v = _mm256_set1_pd(pre);
@@ -180,7 +172,7 @@ unsafe fn pairs_avx2(
         }
         k += 4;
     }
-    pairs_scalar(&mut out[k..], &i[k..], &j[k..], pos, two_a, pre);
+    pairs_scalar(&mut out[k..], [&i[k..], &j[k..]], pos, two_a, pre);
 }
 
 /// Calls `visit(j, unit normal from j to i, Hertz force magnitude)` for every sphere j of another
