@@ -60,7 +60,7 @@ impl NeighbourList {
         Self {
             contact,
             skin,
-            capacity: 48,
+            capacity: 16,
             counts: Vec::new(),
             list: Vec::new(),
             bin_start: Vec::new(),
@@ -354,7 +354,8 @@ mod tests {
 
     #[test]
     fn dense_packing_overflows_capacity_gracefully() {
-        // 400 single-sphere cells in a 3×3 µm square: far more than 48 neighbours each.
+        // 400 single-sphere cells in a 3×3 µm square: far more neighbours each than the initial
+        // slots of a row (16), so the rows must grow.
         let pts: Vec<(f64, f64, f64)> = (0..400)
             .map(|k| ((k % 20) as f64 * 0.15, (k / 20) as f64 * 0.15, 0.7))
             .collect();

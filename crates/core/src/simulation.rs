@@ -371,7 +371,7 @@ impl Simulation {
             own_friction: Vec::new(),
             contact_ref: Vec::new(),
             contact_count: Vec::new(),
-            contact_capacity: 16,
+            contact_capacity: 8,
             most_contacts: 0,
             cell_laws: Vec::new(),
             ux: Vec::new(),
