@@ -53,32 +53,6 @@ pub fn map_weighted<T: Send, F: Fn(usize) -> T + Sync>(out: &mut [T], weight: us
     }
 }
 
-/// `(a[i], b[i], c[i]) = f(i)`.
-pub fn map3<F: Fn(usize) -> [f64; 3] + Sync>(a: &mut [f64], b: &mut [f64], c: &mut [f64], f: F) {
-    let n = a.len();
-    if serial(n) {
-        // Zipped iterators: no bounds checks on the three outputs.
-        for (i, ((a, b), c)) in a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut()).enumerate() {
-            let r = f(i);
-            *a = r[0];
-            *b = r[1];
-            *c = r[2];
-        }
-    } else {
-        a.par_iter_mut()
-            .zip(b.par_iter_mut())
-            .zip(c.par_iter_mut())
-            .with_min_len(chunk())
-            .enumerate()
-            .for_each(|(i, ((a, b), c))| {
-                let r = f(i);
-                *a = r[0];
-                *b = r[1];
-                *c = r[2];
-            });
-    }
-}
-
 /// Fills row i (`cap` slots of `rows`) and `counts[i]` from `f(i, row)` → (count, overflowed);
 /// returns whether any row overflowed.
 pub fn fill_rows<F: Fn(usize, &mut [u32]) -> (u32, bool) + Sync>(

@@ -249,7 +249,7 @@ pub struct Simulation {
     cell_loads: Vec<CellLoad>,
     // Per sphere.
     friction_cap: Vec<f64>,
-    /// Per pair of the half list: [unit normal from j to i, Hertz force] (zeros: no contact).
+    /// Per pair of the half list: [unit normal from j to i, Hertz force] (force 0: no contact).
     pair_nf: Vec<[f64; 4]>,
     /// Per sphere: the number of its contacts in its own half row (listed first in
     /// `contact_ref`).
@@ -542,6 +542,8 @@ impl Simulation {
             let mut ux = std::mem::take(&mut self.ux);
             let mut uy = std::mem::take(&mut self.uy);
             let mut uz = std::mem::take(&mut self.uz);
+            // The kernel computes each cell's loads (`load_params`) and writes them here; the
+            // context's `cells` is empty meanwhile and is not read.
             let mut loads = std::mem::take(&mut self.cell_loads);
             let load_params = self.cell_load_params();
             let summary = {
@@ -580,11 +582,7 @@ impl Simulation {
                     // Bonds k − 1, k and the forces of the triplets centred at k − 1, k of the
                     // walk (sphere k).
                     let mut b_prev = [0.0; 4];
-                    let mut b_cur = if m > 1 {
-                        stretching::bond(s, i0)
-                    } else {
-                        [0.0; 4]
-                    };
+                    let mut b_cur = [0.0; 4];
                     let mut t_prev = [DVec3::ZERO; 3];
                     let mut t_cur = [DVec3::ZERO; 3];
                     // The cell's constants of the agarose terms.
@@ -606,6 +604,8 @@ impl Simulation {
                             let r = i..i + (spheres + 2).min(m - kk);
                             let pos = [&s.x[r.clone()], &s.y[r.clone()], &s.z[r]];
                             surface_terms(pos, spheres, &sp, sb);
+                            // Bond kk (the walk carries it across blocks; the block has it too).
+                            b_cur = if kk + 1 < m { sb.bonds[0] } else { [0.0; 4] };
                         }
                         // Bond kk + 1 and the triplet centred at kk + 1 (interior if kk + 3 ≤ m).
                         let (b_next, t_next) = if kk + 3 <= m {
@@ -775,22 +775,20 @@ impl Simulation {
                 for &p in &cr[i * cc..i * cc + own_cnt[i] as usize] {
                     let p = p as usize;
                     let [nx, ny, nz, fn_] = pair_nf[p];
-                    {
-                        let j = hj[p] as usize;
-                        let nrm = DVec3::new(nx, ny, nz);
-                        let du = ui - u(j);
-                        let ut = du - du.dot(nrm) * nrm;
-                        // Only the explicit law reads the start-of-step velocity.
-                        let vt = || {
-                            let dv = vi - s.velocity(j);
-                            dv - dv.dot(nrm) * nrm
-                        };
-                        // The mass is shared among the two spheres' contacts: m/(n_i + n_j).
-                        let law = &laws[ci + cnt[j] as usize];
-                        let fr = law.force(mu * fn_, ut, vt);
-                        row[p - base] = fr.to_array();
-                        sum += fr;
-                    }
+                    let j = hj[p] as usize;
+                    let nrm = DVec3::new(nx, ny, nz);
+                    let du = ui - u(j);
+                    let ut = du - du.dot(nrm) * nrm;
+                    // Only the explicit law reads the start-of-step velocity.
+                    let vt = || {
+                        let dv = vi - s.velocity(j);
+                        dv - dv.dot(nrm) * nrm
+                    };
+                    // The mass is shared among the two spheres' contacts: m/(n_i + n_j).
+                    let law = &laws[ci + cnt[j] as usize];
+                    let fr = law.force(mu * fn_, ut, vt);
+                    row[p - base] = fr.to_array();
+                    sum += fr;
                 }
                 *own = sum.to_array();
             },
