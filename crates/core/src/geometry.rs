@@ -208,13 +208,7 @@ impl Geometry {
                     let row = &raster[iy * nx..(iy + 1) * nx];
                     for (ix, (&v, m)) in row.iter().zip(mask.iter_mut()).enumerate() {
                         if v != OUTSIDE {
-                            // One disk: every pixel is its own (no distances needed).
-                            let d = if n_disks == 1 {
-                                0
-                            } else {
-                                nearest(centres, x0 + (ix as f64 + 0.5) * px, y)
-                            };
-                            pix[d] += 1;
+                            pix[nearest(centres, x0 + (ix as f64 + 0.5) * px, y)] += 1;
                             *m = boundary_at(raster, nx, ny, ix, iy) as u8;
                         }
                     }
@@ -327,7 +321,12 @@ fn boundary_at(raster: &[u8], nx: usize, ny: usize, ix: usize, iy: usize) -> boo
         || (iy + 1 < ny && raster[k + nx] == OUTSIDE)
 }
 
+#[inline]
 fn nearest(centres: &[(f64, f64)], x: f64, y: f64) -> usize {
+    // One disk: every point is its own (no distances needed).
+    if centres.len() == 1 {
+        return 0;
+    }
     let mut best = 0;
     let mut bd = f64::MAX;
     for (k, &(cx, cy)) in centres.iter().enumerate() {
