@@ -1,7 +1,8 @@
 //! `microcolony bench`: standard workloads, timed as whole runs (never as tests).
 //! W1: the real job (one default colony from one cell to 500 cells, past invasion);
 //! W2: a dense 2,000-cell colony (24,000 spheres) advanced 2,000 steps;
-//! W3: dense colonies of 1,000 / 10,000 / 100,000 cells advanced a fixed number of steps.
+//! W3: dense colonies of 1,000 / 10,000 / 100,000 cells advanced a fixed number of steps, in
+//! timed windows after one untimed step (the median window is reported).
 
 use anyhow::{bail, Result};
 use clap::Args;
@@ -30,9 +31,16 @@ pub struct BenchArgs {
     /// Cells of W2's colony (default 2000; smaller colonies show the cache effects).
     #[arg(long, default_value_t = 2000)]
     pub w2_cells: usize,
-    /// Steps of each W3 colony.
+    /// Steps of each timed window of a W3 colony.
     #[arg(long, default_value_t = 50)]
     pub w3_steps: u64,
+    /// Cells of the W3 colonies (comma-separated; smaller ones make a quick check).
+    #[arg(long, value_delimiter = ',', default_values_t = [1_000usize, 10_000, 100_000])]
+    pub w3_cells: Vec<usize>,
+    /// Timed windows per W3 colony, after one untimed step (the first neighbour build and the
+    /// growth of the rows); the median window is reported.
+    #[arg(long, default_value_t = 3)]
+    pub w3_repeats: u64,
     /// Also print where the time goes, per phase of the step (ns per sphere-step).
     #[arg(long)]
     pub profile: bool,
@@ -79,6 +87,14 @@ struct Row {
     peak_rss_mib: f64,
     /// ns per sphere-step in each phase of the step (`microcolony::simulation::PHASES`).
     phases: Vec<(String, f64)>,
+    /// W3 only: ns per sphere-step of every timed window, in order (the row reports their
+    /// median; `steps` and `wall_s` are the median window's).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    windows_ns_per_sphere_step: Vec<f64>,
+    /// W3 only: the neighbour build of the untimed first step, in ns per sphere (the windows
+    /// of a large, slowly moving colony may need no build at all).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    first_build_ns_per_sphere: Option<f64>,
 }
 
 fn peak_rss_mib() -> f64 {
@@ -98,11 +114,16 @@ fn peak_rss_mib() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-fn dense(base: &Config, name: &str, cells: usize, steps: u64, threads: usize) -> Result<Row> {
+fn dense_sim(base: &Config, cells: usize) -> Result<Simulation> {
     let mut c = base.clone();
     c.run.stop_at_invasion = false;
     let mut sim = Simulation::new(c.clone())?;
     sim.set_state(builders::dense_colony(&c, cells));
+    Ok(sim)
+}
+
+fn dense(base: &Config, name: &str, cells: usize, steps: u64, threads: usize) -> Result<Row> {
+    let mut sim = dense_sim(base, cells)?;
     sim.enable_profile();
     let start = Instant::now();
     for _ in 0..steps {
@@ -110,6 +131,60 @@ fn dense(base: &Config, name: &str, cells: usize, steps: u64, threads: usize) ->
     }
     let wall = start.elapsed().as_secs_f64();
     Ok(row(name, &sim, wall, threads))
+}
+
+/// A W3 colony: one untimed step, then `repeats` timed windows of `steps` steps each; the row
+/// of the median window (its phases, builds and wall time), with every window's cost listed.
+/// The host's noise comes in bursts of seconds, which one short window of a small colony
+/// cannot tell from its own cost.
+fn scaling(
+    base: &Config,
+    name: &str,
+    cells: usize,
+    steps: u64,
+    repeats: u64,
+    threads: usize,
+) -> Result<Row> {
+    let mut sim = dense_sim(base, cells)?;
+    sim.enable_profile();
+    sim.step();
+    let first_build = sim
+        .profile()
+        .map(|p| p[PHASE_NEIGHBOURS] as f64)
+        .unwrap_or(f64::NAN)
+        / sim.state.spheres().max(1) as f64;
+    let mut rows = Vec::new();
+    for _ in 0..repeats.max(1) {
+        let (builds, sphere_steps, step_count) =
+            (sim.neighbours.builds, sim.sphere_steps, sim.step_count);
+        sim.enable_profile();
+        let start = Instant::now();
+        for _ in 0..steps {
+            sim.step();
+        }
+        let wall = start.elapsed().as_secs_f64();
+        let mut r = row(name, &sim, wall, threads);
+        // The window alone, not the run so far.
+        let ss = (sim.sphere_steps - sphere_steps) as f64;
+        r.steps = sim.step_count - step_count;
+        r.neighbour_builds = sim.neighbours.builds - builds;
+        r.ns_per_sphere_step = wall * 1e9 / ss;
+        r.sphere_steps_per_s = ss / wall;
+        for (p, t) in r
+            .phases
+            .iter_mut()
+            .zip(sim.profile().copied().unwrap_or_default())
+        {
+            p.1 = t as f64 / ss;
+        }
+        rows.push(r);
+    }
+    let windows: Vec<f64> = rows.iter().map(|r| r.ns_per_sphere_step).collect();
+    rows.sort_by(|a, b| a.ns_per_sphere_step.total_cmp(&b.ns_per_sphere_step));
+    let mut median = rows.swap_remove(rows.len() / 2);
+    median.windows_ns_per_sphere_step = windows;
+    median.first_build_ns_per_sphere = Some(first_build);
+    Ok(median)
 }
 
 fn row(name: &str, sim: &Simulation, wall: f64, threads: usize) -> Row {
@@ -137,6 +212,8 @@ fn row(name: &str, sim: &Simulation, wall: f64, threads: usize) -> Row {
         sphere_steps_per_s: ss / wall,
         neighbour_builds: sim.neighbours.builds,
         peak_rss_mib: peak_rss_mib(),
+        windows_ns_per_sphere_step: Vec::new(),
+        first_build_ns_per_sphere: None,
     }
 }
 
@@ -179,12 +256,13 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
             rows.push(dense(&base, "W2", args.w2_cells, args.w2_steps, threads)?);
         }
         if wants("W3") {
-            for cells in [1_000, 10_000, 100_000] {
-                rows.push(dense(
+            for &cells in &args.w3_cells {
+                rows.push(scaling(
                     &base,
                     &format!("W3-{cells}"),
                     cells,
                     args.w3_steps,
+                    args.w3_repeats,
                     threads,
                 )?);
             }
@@ -222,6 +300,22 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                 100.0 * r.neighbour_share,
                 r.contacts_per_sphere,
                 r.peak_rss_mib
+            );
+        }
+        for r in rows
+            .iter()
+            .filter(|r| !r.windows_ns_per_sphere_step.is_empty())
+        {
+            let w: Vec<String> = r
+                .windows_ns_per_sphere_step
+                .iter()
+                .map(|x| format!("{x:.1}"))
+                .collect();
+            println!(
+                "{}: ns/sphere-step of each window: {}; first neighbour build {:.0} ns/sphere",
+                r.workload,
+                w.join(" / "),
+                r.first_build_ns_per_sphere.unwrap_or(f64::NAN)
             );
         }
         if args.profile {

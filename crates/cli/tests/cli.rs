@@ -177,3 +177,67 @@ fn reproduce_quick_writes_a_report() {
     }
     assert!(out.join("report").join("figures").join("fig4.png").exists());
 }
+
+/// `bench --json` prints one object per workload with the keys the issue names; a W3 row is
+/// the median of its timed windows, each of which is listed.
+#[test]
+fn bench_json_lists_workloads_and_w3_windows() {
+    let out = bin()
+        .args([
+            "bench",
+            "--json",
+            "--threads",
+            "1",
+            "--w1-cells",
+            "3",
+            "--w2-cells",
+            "30",
+            "--w2-steps",
+            "4",
+            "--w3-cells",
+            "20,40",
+            "--w3-steps",
+            "3",
+            "--w3-repeats",
+            "3",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    let names: Vec<&str> = rows
+        .iter()
+        .map(|r| r["workload"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["W1", "W2", "W3-20", "W3-40"]);
+    for r in rows {
+        for k in ["spheres", "steps", "threads", "ns_per_sphere_step"] {
+            assert!(r.get(k).is_some(), "{} lacks {k}", r["workload"]);
+        }
+        assert_eq!(r["threads"], 1);
+    }
+    assert_eq!(rows[1]["steps"], 4);
+    for r in &rows[2..] {
+        let w: Vec<f64> = r["windows_ns_per_sphere_step"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(w.len(), 3);
+        let mut sorted = w.clone();
+        sorted.sort_by(f64::total_cmp);
+        assert_eq!(
+            r["ns_per_sphere_step"].as_f64().unwrap(),
+            sorted[1],
+            "the median"
+        );
+        assert_eq!(r["steps"], 3, "one window's steps");
+        assert!(r["first_build_ns_per_sphere"].as_f64().unwrap() > 0.0);
+    }
+}
