@@ -274,8 +274,10 @@ pub struct Simulation {
     ux: Vec<f64>,
     uy: Vec<f64>,
     uz: Vec<f64>,
-    /// Externally applied load per sphere (nN): zero in a colony run; tests and users may set it.
-    pub external: Vec<[f64; 3]>,
+    /// Externally applied load per sphere (nN), through [`Simulation::external_mut`]: none in a
+    /// colony run, where the force pass then reads nothing for it.
+    external: Vec<[f64; 3]>,
+    external_used: bool,
     remap_peripheral: Vec<bool>,
     remap_disk: Vec<u8>,
     // Constants of the run.
@@ -378,6 +380,7 @@ impl Simulation {
             uy: Vec::new(),
             uz: Vec::new(),
             external: Vec::new(),
+            external_used: false,
             remap_peripheral: Vec::new(),
             remap_disk: Vec::new(),
             dt: c.dynamics.dt,
@@ -458,7 +461,9 @@ impl Simulation {
         self.own_count.resize(n, 0);
         self.own_friction.resize(n, [0.0; 3]);
         self.contact_ref.resize(n * self.contact_capacity, 0);
-        self.external.resize(n, [0.0; 3]);
+        if self.external_used {
+            self.external.resize(n, [0.0; 3]);
+        }
         self.cell_loads
             .resize(self.state.cells(), CellLoad::default());
     }
@@ -549,7 +554,7 @@ impl Simulation {
             let summary = {
                 let ctx = self.context();
                 let glass = self.glass;
-                let ext = &self.external;
+                let ext = self.external_used.then_some(&self.external[..]);
                 let pair_nf = &self.pair_nf;
                 let half_start = self.neighbours.half_start();
                 let (alpha, k, e_a) = (
@@ -663,7 +668,9 @@ impl Simulation {
                         }
                         let gap = sb.gap[b];
                         f.z += sb.lift[b];
-                        f += DVec3::from_array(ext[i]);
+                        if let Some(ext) = ext {
+                            f += DVec3::from_array(ext[i]);
+                        }
                         // k·N for α = 1 (the area cancels), without the division.
                         let cap = if alpha == 1.0 {
                             k * load
@@ -992,6 +999,19 @@ impl Simulation {
             steps: self.step_count,
             sphere_steps: self.sphere_steps,
         }
+    }
+
+    /// The externally applied load per sphere (nN), zero until set; from the first call on the
+    /// force pass adds it.
+    pub fn external_mut(&mut self) -> &mut [[f64; 3]] {
+        self.external_used = true;
+        self.external.resize(self.state.spheres(), [0.0; 3]);
+        &mut self.external
+    }
+
+    /// The externally applied load per sphere (empty if never set).
+    pub fn external(&self) -> &[[f64; 3]] {
+        &self.external
     }
 
     /// Per-cell loads of the last force evaluation.

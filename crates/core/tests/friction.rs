@@ -79,7 +79,7 @@ fn rod_holds_below_k_n_and_slides_above() {
         sim.compute_forces();
         let caps = sim.friction_cap().to_vec();
         for (i, cap) in caps.iter().enumerate() {
-            sim.external[i] = [factor * cap, 0.0, 0.0];
+            sim.external_mut()[i] = [factor * cap, 0.0, 0.0];
         }
         let x0 = sim.state.x.clone();
         // Short, so that the caps (which follow a_cell and R) do not change while it slides.
@@ -123,8 +123,8 @@ fn two_cells_stick_below_and_slide_above_mu_cc() {
         // Press them together with F0 per sphere; let the overlap settle.
         let f0 = 5.0;
         for i in 0..n {
-            sim.external[i] = [0.0, f0, 0.0];
-            sim.external[n + i] = [0.0, -f0, 0.0];
+            sim.external_mut()[i] = [0.0, f0, 0.0];
+            sim.external_mut()[n + i] = [0.0, -f0, 0.0];
         }
         for _ in 0..20_000 {
             sim.step();
@@ -135,7 +135,7 @@ fn two_cells_stick_below_and_slide_above_mu_cc() {
         }
         let p = factor * 2.0 * c.cell_friction.mu * f0;
         for i in 0..n {
-            sim.external[i][0] = p;
+            sim.external_mut()[i][0] = p;
         }
         let xa0: f64 = sim.state.x[..n].iter().sum::<f64>() / n as f64;
         let xb0: f64 = sim.state.x[n..].iter().sum::<f64>() / n as f64;
