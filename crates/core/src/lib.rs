@@ -8,7 +8,8 @@
 //! [`forces`] (one force law per module), [`friction`] (low-speed friction laws),
 //! [`integrator`] (how: symplectic Euler), [`growth`] (growth and division events),
 //! [`neighbour`] (cell-list search), [`geometry`] (the colony as a disk), [`measure`]
-//! (observers' measurements), [`simulation`] (a run). No I/O happens here.
+//! (observers' measurements), [`simulation`] (a run), [`simd`] (vector paths chosen at run
+//! time). No I/O happens here.
 
 pub mod builders;
 pub mod config;
@@ -20,6 +21,7 @@ pub mod integrator;
 pub mod measure;
 pub mod neighbour;
 pub mod parallel;
+pub mod simd;
 pub mod simulation;
 pub mod state;
 

@@ -129,7 +129,22 @@ pub fn for_rows<T: Send, R: Send, F: Fn(usize, &mut [T], &mut R) + Sync>(
     per_row: &mut [R],
     f: F,
 ) {
-    fn rec<T: Send, R: Send, F: Fn(usize, &mut [T], &mut R) + Sync>(
+    for_row_runs(offsets, data, per_row, |rows, data, per_row| {
+        let base = offsets[rows.start] as usize;
+        for (i, r) in rows.zip(per_row.iter_mut()) {
+            let (a, b) = (offsets[i] as usize - base, offsets[i + 1] as usize - base);
+            f(i, &mut data[a..b], r);
+        }
+    })
+}
+
+/// [`for_rows`] handing out runs of consecutive rows: `f(rows, their data, their per_row)`,
+/// the data of `rows` starting at `offsets[rows.start]`. The kernel loops over the run itself.
+pub fn for_row_runs<T: Send, R: Send, F>(offsets: &[u32], data: &mut [T], per_row: &mut [R], f: F)
+where
+    F: Fn(std::ops::Range<usize>, &mut [T], &mut [R]) + Sync,
+{
+    fn rec<T: Send, R: Send, F>(
         lo: usize,
         hi: usize,
         offsets: &[u32],
@@ -137,13 +152,11 @@ pub fn for_rows<T: Send, R: Send, F: Fn(usize, &mut [T], &mut R) + Sync>(
         per_row: &mut [R],
         grain: usize,
         f: &F,
-    ) {
+    ) where
+        F: Fn(std::ops::Range<usize>, &mut [T], &mut [R]) + Sync,
+    {
         if hi - lo <= grain {
-            let base = offsets[lo] as usize;
-            for (i, r) in (lo..hi).zip(per_row.iter_mut()) {
-                let (a, b) = (offsets[i] as usize - base, offsets[i + 1] as usize - base);
-                f(i, &mut data[a..b], r);
-            }
+            f(lo..hi, data, per_row);
         } else {
             let mid = lo + (hi - lo) / 2;
             let (left, right) = data.split_at_mut((offsets[mid] - offsets[lo]) as usize);
@@ -159,7 +172,16 @@ pub fn for_rows<T: Send, R: Send, F: Fn(usize, &mut [T], &mut R) + Sync>(
         return;
     }
     let grain = if serial(n) { n.max(1) } else { chunk() };
-    rec(0, n, offsets, data, &mut per_row[..n], grain, &f);
+    let data_len = (offsets[n] - offsets[0]) as usize;
+    rec(
+        0,
+        n,
+        offsets,
+        &mut data[..data_len],
+        &mut per_row[..n],
+        grain,
+        &f,
+    );
 }
 
 /// The per-sphere outputs of the force pass for a run of consecutive spheres.
@@ -324,61 +346,52 @@ where
     rec(0, cells, first, count, cells_out, out, grain, &scratch, &f)
 }
 
-/// The drift pass: `f(i, &mut position, &mut velocity)` updates sphere i and returns two values
-/// whose maxima over all spheres are returned.
-#[allow(clippy::too_many_arguments)]
-pub fn drift_pass<F>(
-    x: &mut [f64],
-    y: &mut [f64],
-    z: &mut [f64],
-    vx: &mut [f64],
-    vy: &mut [f64],
-    vz: &mut [f64],
-    f: F,
-) -> (f64, f64)
+/// The drift pass over runs of consecutive spheres: `f(first, [x, y, z], [vx, vy, vz])` updates
+/// spheres `first..first + x.len()` (the slices hold exactly them) and returns two values whose
+/// maxima over all spheres are returned. The kernel loops over its run itself, so nothing is
+/// called per sphere.
+pub fn drift_pass<F>(pos: [&mut [f64]; 3], vel: [&mut [f64]; 3], f: F) -> (f64, f64)
 where
-    F: Fn(usize, &mut [f64; 3], &mut [f64; 3]) -> (f64, f64) + Sync,
+    F: Fn(usize, [&mut [f64]; 3], [&mut [f64]; 3]) -> (f64, f64) + Sync,
 {
-    let n = x.len();
-    let one = |i: usize,
-               x: &mut f64,
-               y: &mut f64,
-               z: &mut f64,
-               vx: &mut f64,
-               vy: &mut f64,
-               vz: &mut f64| {
-        let mut p = [*x, *y, *z];
-        let mut v = [*vx, *vy, *vz];
-        let r = f(i, &mut p, &mut v);
-        (*x, *y, *z) = (p[0], p[1], p[2]);
-        (*vx, *vy, *vz) = (v[0], v[1], v[2]);
-        r
-    };
-    let reduce = |a: (f64, f64), b: (f64, f64)| (a.0.max(b.0), a.1.max(b.1));
-    if serial(n) {
-        let mut acc = (0.0, 0.0);
-        for i in 0..n {
-            acc = reduce(
-                acc,
-                one(
-                    i, &mut x[i], &mut y[i], &mut z[i], &mut vx[i], &mut vy[i], &mut vz[i],
-                ),
-            );
+    fn rec<F>(
+        first: usize,
+        pos: [&mut [f64]; 3],
+        vel: [&mut [f64]; 3],
+        grain: usize,
+        f: &F,
+    ) -> (f64, f64)
+    where
+        F: Fn(usize, [&mut [f64]; 3], [&mut [f64]; 3]) -> (f64, f64) + Sync,
+    {
+        let n = pos[0].len();
+        if n <= grain {
+            return f(first, pos, vel);
         }
-        acc
-    } else {
-        (
-            x.par_iter_mut(),
-            y.par_iter_mut(),
-            z.par_iter_mut(),
-            vx.par_iter_mut(),
-            vy.par_iter_mut(),
-            vz.par_iter_mut(),
-        )
-            .into_par_iter()
-            .with_min_len(chunk())
-            .enumerate()
-            .map(|(i, (x, y, z, vx, vy, vz))| one(i, x, y, z, vx, vy, vz))
-            .reduce(|| (0.0, 0.0), reduce)
+        let mid = n / 2;
+        let [x, y, z] = pos;
+        let [vx, vy, vz] = vel;
+        let ((x, x2), (y, y2), (z, z2)) = (
+            x.split_at_mut(mid),
+            y.split_at_mut(mid),
+            z.split_at_mut(mid),
+        );
+        let ((vx, vx2), (vy, vy2), (vz, vz2)) = (
+            vx.split_at_mut(mid),
+            vy.split_at_mut(mid),
+            vz.split_at_mut(mid),
+        );
+        let (a, b) = rayon::join(
+            || rec(first, [x, y, z], [vx, vy, vz], grain, f),
+            || rec(first + mid, [x2, y2, z2], [vx2, vy2, vz2], grain, f),
+        );
+        (a.0.max(b.0), a.1.max(b.1))
     }
+    let n = pos[0].len();
+    assert!(
+        pos.iter().chain(vel.iter()).all(|a| a.len() == n),
+        "one position and one velocity per sphere"
+    );
+    let grain = if serial(n) { n.max(1) } else { chunk() };
+    rec(0, pos, vel, grain, &f)
 }

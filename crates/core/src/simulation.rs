@@ -23,6 +23,7 @@ use crate::integrator;
 use crate::measure::{self, Invasion, Sample};
 use crate::neighbour::NeighbourList;
 use crate::parallel;
+use crate::simd;
 use crate::state::State;
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
@@ -155,8 +156,8 @@ impl Default for SurfaceBlock {
 fn surface_terms(pos: [&[f64]; 3], spheres: usize, p: &SurfaceParams, out: &mut SurfaceBlock) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
+        if crate::simd::avx2() {
+            // SAFETY: the CPU has AVX2 (`simd::avx2` detected it).
             unsafe { surface_terms_avx2(pos, spheres, p, out) };
             return;
         }
@@ -563,6 +564,7 @@ impl Simulation {
                     ctx.agarose_modulus,
                 );
                 let dtm = self.dt / self.mass;
+                let avx2 = simd::avx2();
                 // Cell by cell: each bond and each bending triplet is evaluated once, as the
                 // walk along the cell reaches it, and the per-cell constants are read once.
                 // Every sphere sums the same terms in the same order as
@@ -719,7 +721,12 @@ impl Simulation {
                     &mut loads,
                     out,
                     SurfaceBlock::default,
-                    kernel,
+                    |c: usize,
+                     cl: &mut CellLoad,
+                     out: &mut parallel::SphereOut,
+                     sb: &mut SurfaceBlock| {
+                        simd::maybe_avx2(avx2, || kernel(c, cl, out, sb))
+                    },
                 )
             };
             self.contact_ref = cr;
@@ -769,36 +776,43 @@ impl Simulation {
         let pair_nf = &self.pair_nf;
         let (hs, hj) = (nl.half_start(), nl.half_j());
         let (cr, own_cnt, cc) = (&self.contact_ref, &self.own_count, self.contact_capacity);
-        parallel::for_rows(
+        // One run of consecutive rows per call (the loop is in the kernel, compiled for AVX2
+        // where the CPU has it).
+        let kernel =
+            |rows: std::ops::Range<usize>, fr_out: &mut [[f64; 3]], owns: &mut [[f64; 3]]| {
+                let base = hs[rows.start] as usize;
+                for (i, own) in rows.zip(owns.iter_mut()) {
+                    let (ui, vi) = (u(i), s.velocity(i));
+                    let ci = cnt[i] as usize;
+                    let mut sum = DVec3::ZERO;
+                    // The touching pairs of the row, as the force pass listed them (in row order).
+                    for &p in &cr[i * cc..i * cc + own_cnt[i] as usize] {
+                        let p = p as usize;
+                        let [nx, ny, nz, fn_] = pair_nf[p];
+                        let j = hj[p] as usize;
+                        let nrm = DVec3::new(nx, ny, nz);
+                        let du = ui - u(j);
+                        let ut = du - du.dot(nrm) * nrm;
+                        // Only the explicit law reads the start-of-step velocity.
+                        let vt = || {
+                            let dv = vi - s.velocity(j);
+                            dv - dv.dot(nrm) * nrm
+                        };
+                        // The mass is shared among the two spheres' contacts: m/(n_i + n_j).
+                        let law = &laws[ci + cnt[j] as usize];
+                        let fr = law.force(mu * fn_, ut, vt);
+                        fr_out[p - base] = fr.to_array();
+                        sum += fr;
+                    }
+                    *own = sum.to_array();
+                }
+            };
+        let avx2 = simd::avx2();
+        parallel::for_row_runs(
             hs,
             &mut self.pair_fr,
             &mut self.own_friction,
-            |i, row, own| {
-                let base = hs[i] as usize;
-                let (ui, vi) = (u(i), s.velocity(i));
-                let ci = cnt[i] as usize;
-                let mut sum = DVec3::ZERO;
-                // The touching pairs of the row, as the force pass listed them (in row order).
-                for &p in &cr[i * cc..i * cc + own_cnt[i] as usize] {
-                    let p = p as usize;
-                    let [nx, ny, nz, fn_] = pair_nf[p];
-                    let j = hj[p] as usize;
-                    let nrm = DVec3::new(nx, ny, nz);
-                    let du = ui - u(j);
-                    let ut = du - du.dot(nrm) * nrm;
-                    // Only the explicit law reads the start-of-step velocity.
-                    let vt = || {
-                        let dv = vi - s.velocity(j);
-                        dv - dv.dot(nrm) * nrm
-                    };
-                    // The mass is shared among the two spheres' contacts: m/(n_i + n_j).
-                    let law = &laws[ci + cnt[j] as usize];
-                    let fr = law.force(mu * fn_, ut, vt);
-                    row[p - base] = fr.to_array();
-                    sum += fr;
-                }
-                *own = sum.to_array();
-            },
+            |rows, fr_out, owns| simd::maybe_avx2(avx2, || kernel(rows, fr_out, owns)),
         );
         lap(&mut self.profile, 3, &mut t);
     }
@@ -845,27 +859,47 @@ impl Simulation {
             let nl = &self.neighbours;
             let gather = self.friction_gather();
             let (ux, uy, uz) = (&self.ux, &self.uy, &self.uz);
-            let kernel = |i: usize, x: &mut [f64; 3], v: &mut [f64; 3]| -> (f64, f64) {
-                let w = if after_cell_friction {
-                    gather(i)
-                } else {
-                    DVec3::new(ux[i], uy[i], uz[i])
-                };
-                let vo = DVec3::from_array(*v);
-                let (wf, vf) = if full {
-                    (w, vo)
-                } else {
-                    (DVec3::new(w.x, w.y, 0.0), DVec3::new(vo.x, vo.y, 0.0))
-                };
-                let f = law.force(caps[i], wf, || vf);
-                let mut vn = w + dtm * f;
-                vn.z *= normal_damp;
-                *v = vn.to_array();
-                *x = integrator::drift(DVec3::from_array(*x), vn, dt).to_array();
-                (vn.length_squared(), nl.displacement2(i, x[0], x[1], x[2]))
+            // One run of consecutive spheres `first..`: the loop is here, so the compiler sees
+            // the whole body (no call and no copies per sphere).
+            let kernel = |first: usize, pos: [&mut [f64]; 3], vel: [&mut [f64]; 3]| {
+                let [xs, ys, zs] = pos;
+                let [vxs, vys, vzs] = vel;
+                let mut most = (0.0f64, 0.0f64);
+                for (k, (((x, y), z), ((vx, vy), vz))) in xs
+                    .iter_mut()
+                    .zip(ys.iter_mut())
+                    .zip(zs.iter_mut())
+                    .zip(vxs.iter_mut().zip(vys.iter_mut()).zip(vzs.iter_mut()))
+                    .enumerate()
+                {
+                    let i = first + k;
+                    let w = if after_cell_friction {
+                        gather(i)
+                    } else {
+                        DVec3::new(ux[i], uy[i], uz[i])
+                    };
+                    let vo = DVec3::new(*vx, *vy, *vz);
+                    let (wf, vf) = if full {
+                        (w, vo)
+                    } else {
+                        (DVec3::new(w.x, w.y, 0.0), DVec3::new(vo.x, vo.y, 0.0))
+                    };
+                    let f = law.force(caps[i], wf, || vf);
+                    let mut vn = w + dtm * f;
+                    vn.z *= normal_damp;
+                    (*vx, *vy, *vz) = (vn.x, vn.y, vn.z);
+                    let xn = integrator::drift(DVec3::new(*x, *y, *z), vn, dt);
+                    (*x, *y, *z) = (xn.x, xn.y, xn.z);
+                    most.0 = most.0.max(vn.length_squared());
+                    most.1 = most.1.max(nl.displacement2(i, xn.x, xn.y, xn.z));
+                }
+                most
             };
+            let avx2 = simd::avx2();
             parallel::drift_pass(
-                &mut s.x, &mut s.y, &mut s.z, &mut s.vx, &mut s.vy, &mut s.vz, kernel,
+                [&mut s.x, &mut s.y, &mut s.z],
+                [&mut s.vx, &mut s.vy, &mut s.vz],
+                |first, pos, vel| simd::maybe_avx2(avx2, || kernel(first, pos, vel)),
             )
         };
         self.state = s;

@@ -72,8 +72,8 @@ pub fn pairs(out: &mut [[f64; 4]], i: &[u32], j: &[u32], pos: [&[f64]; 3], two_a
     );
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
+        if crate::simd::avx2() {
+            // SAFETY: the CPU has AVX2 (`simd::avx2` detected it).
             unsafe { pairs_avx2(out, [i, j], pos, two_a, pre) };
             return;
         }

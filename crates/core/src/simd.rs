@@ -1,0 +1,47 @@
+//! Vector code chosen at run time (decision 0010). Where the CPU has AVX2, the hot loops run
+//! in functions compiled for it: the explicit kernels (`hertz::pairs`, the surface terms) and,
+//! through [`maybe_avx2`], the passes of the step. The operations are IEEE's either way, in
+//! the same order and without fused multiply-adds, so the results are the same bits; the test
+//! of [`crate::simulation`] runs a colony both ways and compares every bit.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+static SCALAR_ONLY: AtomicBool = AtomicBool::new(false);
+
+/// Whether the vector paths are taken: the CPU has AVX2 and [`set_scalar_only`] is off.
+#[inline]
+pub fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        !SCALAR_ONLY.load(Ordering::Relaxed) && std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Forces the scalar paths (tests compare them with the vector ones; results never depend
+/// on it).
+pub fn set_scalar_only(on: bool) {
+    SCALAR_ONLY.store(on, Ordering::Relaxed);
+}
+
+/// Runs `f`, compiled for AVX2 when `avx2` (from [`avx2`]) is true: `f` is inlined into a
+/// function with the feature enabled, whose wider encodings save instructions.
+#[inline(always)]
+pub fn maybe_avx2<R>(avx2: bool, f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        unsafe fn with_avx2<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        if avx2 {
+            // SAFETY: `avx2` comes from `avx2()`, which detected the feature.
+            return unsafe { with_avx2(f) };
+        }
+    }
+    let _ = avx2;
+    f()
+}

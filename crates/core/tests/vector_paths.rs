@@ -1,0 +1,47 @@
+//! Decision 0010: the vector paths chosen at run time (AVX2 kernels, and the passes compiled
+//! for AVX2) give the scalar code's bits. A colony grown both ways must be the same bits in
+//! every position and velocity. (Its own test binary: the switch is global to the process.)
+
+use microcolony::{simd, Config, Simulation};
+
+fn grow(scalar_only: bool) -> (Vec<[u64; 6]>, usize, u64) {
+    simd::set_scalar_only(scalar_only);
+    microcolony::parallel::set_granularity(0, 8);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let mut c = Config {
+        seed: 11,
+        ..Default::default()
+    };
+    c.run.max_minutes = 60.0;
+    c.run.stop_at_invasion = false;
+    let mut sim = Simulation::new(c).unwrap();
+    let out = pool.install(|| sim.run(&mut ()));
+    let s = &sim.state;
+    let bits = (0..s.spheres())
+        .map(|i| [s.x[i], s.y[i], s.z[i], s.vx[i], s.vy[i], s.vz[i]].map(f64::to_bits))
+        .collect();
+    (bits, s.cells(), out.steps)
+}
+
+#[test]
+fn vector_and_scalar_paths_grow_the_same_bits() {
+    let vector = grow(false);
+    let scalar = grow(true);
+    #[cfg(target_arch = "x86_64")]
+    if !std::is_x86_feature_detected!("avx2") {
+        eprintln!("this CPU has no AVX2: both runs took the scalar paths");
+    }
+    assert!(vector.1 >= 4, "grew to {} cells", vector.1);
+    assert_eq!(vector.1, scalar.1, "cells");
+    assert_eq!(vector.2, scalar.2, "steps");
+    let differ = vector
+        .0
+        .iter()
+        .zip(&scalar.0)
+        .filter(|(a, b)| a != b)
+        .count();
+    assert_eq!(differ, 0, "{differ} of {} spheres differ", vector.0.len());
+}
