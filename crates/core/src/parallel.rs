@@ -278,8 +278,8 @@ impl PassSummary {
 
 /// The force pass, cell by cell: `f(c, cell c's output, out, scratch)` fills the outputs of
 /// cell c and of its spheres (`out` holds exactly them, in order) and returns its
-/// [`PassSummary`]; `scratch()` is made once per task, not per cell; returns their combination over all
-/// cells (maxima and an `or`, all exact, so thread-independent). Cell c's spheres are
+/// [`PassSummary`]; `scratch()` is made once per task, not per cell. Returns their combination
+/// over all cells (maxima and an `or`, all exact, so thread-independent). Cell c's spheres are
 /// `first[c]..first[c] + count[c]`, consecutive cells being consecutive runs of spheres.
 pub fn cell_pass<C, S, I, F>(
     first: &[u32],

@@ -507,8 +507,8 @@ impl Simulation {
             self.neighbours.build(&self.state);
             self.topology_changed = false;
             self.neighbours_stale = false;
-            // The pair arrays follow the list (resize keeps the capacity: it allocates only when the
-            // list outgrows every earlier one).
+            // The pair arrays follow the list (resize keeps the capacity: it allocates only
+            // when the list outgrows every earlier one).
             self.pair_nf.resize(self.neighbours.pairs(), [0.0; 4]);
             self.pair_fr.resize(self.neighbours.pairs(), [0.0; 3]);
         }
