@@ -130,7 +130,7 @@ fn dense(base: &Config, name: &str, cells: usize, steps: u64, threads: usize) ->
         sim.step();
     }
     let wall = start.elapsed().as_secs_f64();
-    Ok(row(name, &sim, wall, threads))
+    Ok(row(name, &sim, Mark::default(), wall, threads))
 }
 
 /// A W3 colony: one untimed step, then `repeats` timed windows of `steps` steps each; the row
@@ -155,29 +155,14 @@ fn scaling(
         / sim.state.spheres().max(1) as f64;
     let mut rows = Vec::new();
     for _ in 0..repeats.max(1) {
-        let (builds, sphere_steps, step_count) =
-            (sim.neighbours.builds, sim.sphere_steps, sim.step_count);
+        let since = Mark::now(&sim);
         sim.enable_profile();
         let start = Instant::now();
         for _ in 0..steps {
             sim.step();
         }
         let wall = start.elapsed().as_secs_f64();
-        let mut r = row(name, &sim, wall, threads);
-        // The window alone, not the run so far.
-        let ss = (sim.sphere_steps - sphere_steps) as f64;
-        r.steps = sim.step_count - step_count;
-        r.neighbour_builds = sim.neighbours.builds - builds;
-        r.ns_per_sphere_step = wall * 1e9 / ss;
-        r.sphere_steps_per_s = ss / wall;
-        for (p, t) in r
-            .phases
-            .iter_mut()
-            .zip(sim.profile().copied().unwrap_or_default())
-        {
-            p.1 = t as f64 / ss;
-        }
-        rows.push(r);
+        rows.push(row(name, &sim, since, wall, threads));
     }
     let windows: Vec<f64> = rows.iter().map(|r| r.ns_per_sphere_step).collect();
     rows.sort_by(|a, b| a.ns_per_sphere_step.total_cmp(&b.ns_per_sphere_step));
@@ -187,8 +172,28 @@ fn scaling(
     Ok(median)
 }
 
-fn row(name: &str, sim: &Simulation, wall: f64, threads: usize) -> Row {
-    let ss = sim.sphere_steps as f64;
+/// A run's counters where a timed stretch starts (all zero for a whole run).
+#[derive(Clone, Copy, Default)]
+struct Mark {
+    steps: u64,
+    sphere_steps: u64,
+    builds: u64,
+}
+
+impl Mark {
+    fn now(sim: &Simulation) -> Self {
+        Self {
+            steps: sim.step_count,
+            sphere_steps: sim.sphere_steps,
+            builds: sim.neighbours.builds,
+        }
+    }
+}
+
+/// The row of the stretch from `since` to now, which took `wall` seconds (the profile must
+/// have been enabled at `since`).
+fn row(name: &str, sim: &Simulation, since: Mark, wall: f64, threads: usize) -> Row {
+    let ss = (sim.sphere_steps - since.sphere_steps) as f64;
     let n = sim.state.spheres().max(1) as f64;
     let contacts: usize = (0..sim.state.spheres())
         .map(|i| sim.contacts_of(i).count())
@@ -205,12 +210,12 @@ fn row(name: &str, sim: &Simulation, wall: f64, threads: usize) -> Row {
             .collect(),
         workload: name.into(),
         spheres: sim.state.spheres(),
-        steps: sim.step_count,
+        steps: sim.step_count - since.steps,
         threads,
         wall_s: wall,
         ns_per_sphere_step: wall * 1e9 / ss,
         sphere_steps_per_s: ss / wall,
-        neighbour_builds: sim.neighbours.builds,
+        neighbour_builds: sim.neighbours.builds - since.builds,
         peak_rss_mib: peak_rss_mib(),
         windows_ns_per_sphere_step: Vec::new(),
         first_build_ns_per_sphere: None,
@@ -226,7 +231,7 @@ fn w1(base: &Config, cells: usize, threads: usize) -> Result<Row> {
     let start = Instant::now();
     sim.run(&mut ());
     let wall = start.elapsed().as_secs_f64();
-    Ok(row("W1", &sim, wall, threads))
+    Ok(row("W1", &sim, Mark::default(), wall, threads))
 }
 
 pub fn bench(args: &BenchArgs) -> Result<()> {
