@@ -1,8 +1,8 @@
 //! Vector code chosen at run time (decision 0010). Where the CPU has AVX2, the hot loops run
 //! in functions compiled for it: the explicit kernels (`hertz::pairs`, the surface terms) and,
 //! through [`maybe_avx2`], the passes of the step. The operations are IEEE's either way, in
-//! the same order and without fused multiply-adds, so the results are the same bits; the test
-//! of [`crate::simulation`] runs a colony both ways and compares every bit.
+//! the same order and without fused multiply-adds, so the results are the same bits;
+//! `tests/vector_paths.rs` grows a colony both ways and compares every bit.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 

@@ -152,7 +152,9 @@ impl Default for SurfaceBlock {
 /// (for its bonds and triplets). Long chains of dependent operations (the glass height's
 /// sines, square roots, divisions); in loops of their own the spheres are independent, and with
 /// AVX2 (detected at run time) the compiler evaluates four at once. The operations are IEEE's
-/// either way, in the same order, so the bits do not depend on which.
+/// either way, in the same order, so the bits do not depend on which. Kept out of line although
+/// the force kernel that calls it is itself compiled for AVX2: inlined there, W2 ran 50 fewer
+/// instructions per sphere-step but its force pass took 46–51 ns instead of 42–44 (alternated).
 fn surface_terms(pos: [&[f64]; 3], spheres: usize, p: &SurfaceParams, out: &mut SurfaceBlock) {
     #[cfg(target_arch = "x86_64")]
     {
