@@ -1045,11 +1045,6 @@ impl Simulation {
         &mut self.external
     }
 
-    /// The externally applied load per sphere (empty if never set).
-    pub fn external(&self) -> &[[f64; 3]] {
-        &self.external
-    }
-
     /// Per-cell loads of the last force evaluation.
     pub fn cell_loads(&self) -> &[CellLoad] {
         &self.cell_loads
