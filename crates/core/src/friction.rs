@@ -8,6 +8,8 @@
 use crate::config::FrictionScheme;
 use glam::DVec3;
 
+pub mod contacts;
+
 /// Parameters of one friction law at one contact.
 #[derive(Clone, Copy, Debug)]
 pub struct Law {
@@ -136,6 +138,15 @@ impl Prepared {
                 -(self.m_dt * (x / (1.0 + x))) * v_star
             }
         }
+    }
+
+    /// m_eff/dt, the force per unit of v* that stops it in one step.
+    pub fn m_dt(&self) -> f64 {
+        self.m_dt
+    }
+
+    pub fn scheme(&self) -> FrictionScheme {
+        self.scheme
     }
 
     /// F = −factor·v*: m/dt when the cap can stop v* (stick), cap/|v*| otherwise (slide; the

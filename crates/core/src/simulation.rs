@@ -257,8 +257,6 @@ pub struct Simulation {
     /// Per sphere: the number of its contacts in its own half row (listed first in
     /// `contact_ref`).
     own_count: Vec<u32>,
-    /// Per sphere: the sum of the cell–cell friction forces of its own half row.
-    own_friction: Vec<[f64; 3]>,
     /// Per pair: cell–cell friction force on sphere i (−it on j).
     pair_fr: Vec<[f64; 3]>,
     /// Contacts of the current step in which the sphere is the larger index, `contact_capacity`
@@ -373,7 +371,6 @@ impl Simulation {
             pair_nf: Vec::new(),
             pair_fr: Vec::new(),
             own_count: Vec::new(),
-            own_friction: Vec::new(),
             contact_ref: Vec::new(),
             contact_count: Vec::new(),
             contact_capacity: 8,
@@ -462,7 +459,6 @@ impl Simulation {
         }
         self.contact_count.resize(n, 0);
         self.own_count.resize(n, 0);
-        self.own_friction.resize(n, [0.0; 3]);
         self.contact_ref.resize(n * self.contact_capacity, 0);
         if self.external_used {
             self.external.resize(n, [0.0; 3]);
@@ -757,11 +753,8 @@ impl Simulation {
     /// pass gathers w = u + (dt/m)·Σ_j F_ij ([`Simulation::friction_gather`]).
     fn cell_friction(&mut self) {
         let cf = &self.config.cell_friction;
-        let s = &self.state;
         let (dt, m) = (self.dt, self.mass);
         let nl = &self.neighbours;
-        let cnt = &self.contact_count;
-        let mu = cf.mu;
         // A contact's mass share is m/(n_i + n_j): one prepared law per possible sum.
         let most = self.most_contacts as usize;
         self.cell_laws.clear();
@@ -769,69 +762,52 @@ impl Simulation {
             let m_eff = m / n.max(1) as f64;
             friction::Prepared::new(cf.scheme, cf.drag, cf.stokes_reference_speed, m_eff, dt)
         }));
-        let laws = &self.cell_laws;
         let mut t = self.profile.as_ref().map(|_| std::time::Instant::now());
-        let (ux, uy, uz) = (&self.ux, &self.uy, &self.uz);
-        let u = |j: usize| DVec3::new(ux[j], uy[j], uz[j]);
-        // Each contact once, from the smaller index i: swapping i and j negates du, dv and the
-        // normal exactly, so the force on j is exactly the negative (friction laws are odd).
-        let pair_nf = &self.pair_nf;
-        let (hs, hj) = (nl.half_start(), nl.half_j());
-        let (cr, own_cnt, cc) = (&self.contact_ref, &self.own_count, self.contact_capacity);
-        // One run of consecutive rows per call (the loop is in the kernel, compiled for AVX2
-        // where the CPU has it).
-        let kernel =
-            |rows: std::ops::Range<usize>, fr_out: &mut [[f64; 3]], owns: &mut [[f64; 3]]| {
-                let base = hs[rows.start] as usize;
-                for (i, own) in rows.zip(owns.iter_mut()) {
-                    let (ui, vi) = (u(i), s.velocity(i));
-                    let ci = cnt[i] as usize;
-                    let mut sum = DVec3::ZERO;
-                    // The touching pairs of the row, as the force pass listed them (in row order).
-                    for &p in &cr[i * cc..i * cc + own_cnt[i] as usize] {
-                        let p = p as usize;
-                        let [nx, ny, nz, fn_] = pair_nf[p];
-                        let j = hj[p] as usize;
-                        let nrm = DVec3::new(nx, ny, nz);
-                        let du = ui - u(j);
-                        let ut = du - du.dot(nrm) * nrm;
-                        // Only the explicit law reads the start-of-step velocity.
-                        let vt = || {
-                            let dv = vi - s.velocity(j);
-                            dv - dv.dot(nrm) * nrm
-                        };
-                        // The mass is shared among the two spheres' contacts: m/(n_i + n_j).
-                        let law = &laws[ci + cnt[j] as usize];
-                        let fr = law.force(mu * fn_, ut, vt);
-                        fr_out[p - base] = fr.to_array();
-                        sum += fr;
-                    }
-                    *own = sum.to_array();
-                }
-            };
-        let avx2 = simd::avx2();
-        parallel::for_row_runs(
-            hs,
+        // Each candidate pair of the half list once, from the smaller index i, as one flat loop
+        // (`friction::contacts`): swapping i and j negates du, dv and the normal exactly, so the
+        // force on j is exactly the negative (friction laws are odd). Pairs that do not touch
+        // get a force nobody reads.
+        let s = &self.state;
+        let inputs = friction::contacts::Inputs {
+            i: nl.pair_i(),
+            j: nl.half_j(),
+            nf: &self.pair_nf,
+            u: [&self.ux, &self.uy, &self.uz],
+            v: [&s.vx, &s.vy, &s.vz],
+            count: &self.contact_count,
+            laws: &self.cell_laws,
+            mu: cf.mu,
+        };
+        let band = 4 * parallel::chunk();
+        let work = self.pair_fr.len() / 4;
+        parallel::fold_bands(
             &mut self.pair_fr,
-            &mut self.own_friction,
-            |rows, fr_out, owns| simd::maybe_avx2(avx2, || kernel(rows, fr_out, owns)),
+            band,
+            work,
+            (),
+            |k, out| friction::contacts::pairs(out, k * band, &inputs),
+            |_, _| (),
         );
         lap(&mut self.profile, 3, &mut t);
     }
 
-    /// w = u + (dt/m)·Σ_j F_ij for each sphere, after `cell_friction`: its own row's sum, minus
-    /// the pairs in which it is the larger index (the lower contacts the force pass listed).
+    /// w = u + (dt/m)·Σ_j F_ij for each sphere, after `cell_friction`: its contacts as the
+    /// force pass listed them, those of its own half row (i the smaller index) first, added,
+    /// then those in which it is the larger index, subtracted. One loop, the sign a select:
+    /// x + (−y) is x − y to the bit.
     fn friction_gather(&self) -> impl Fn(usize) -> DVec3 + Sync + '_ {
         let dtm = self.dt / self.mass;
         let cc = self.contact_capacity;
         let (cr, cnt) = (&self.contact_ref, &self.contact_count);
-        let (pair_fr, own_fr, own_n) = (&self.pair_fr, &self.own_friction, &self.own_count);
+        let (pair_fr, own_n) = (&self.pair_fr, &self.own_count);
         let (ux, uy, uz) = (&self.ux, &self.uy, &self.uz);
         move |i| {
-            let mut f = DVec3::from_array(own_fr[i]);
+            let mut f = DVec3::ZERO;
             let row = i * cc;
-            for &p in &cr[row + own_n[i] as usize..row + cnt[i] as usize] {
-                f -= DVec3::from_array(pair_fr[p as usize]);
+            let own = own_n[i] as usize;
+            for (k, &p) in cr[row..row + cnt[i] as usize].iter().enumerate() {
+                let sign = if k < own { 1.0 } else { -1.0 };
+                f += sign * DVec3::from_array(pair_fr[p as usize]);
             }
             DVec3::new(ux[i] + dtm * f.x, uy[i] + dtm * f.y, uz[i] + dtm * f.z)
         }
