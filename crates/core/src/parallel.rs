@@ -197,8 +197,8 @@ pub struct SphereOut<'a> {
     /// `slots` contact slots per sphere.
     pub contacts: &'a mut [u32],
     pub counts: &'a mut [u32],
-    /// How many of the listed contacts are of the sphere's own half row (listed first).
-    pub own_counts: &'a mut [u32],
+    /// How many contacts are listed (those in which the sphere is the larger index).
+    pub lower_counts: &'a mut [u32],
     pub slots: usize,
 }
 
@@ -214,7 +214,7 @@ impl<'a> SphereOut<'a> {
         let (uz, uz2) = self.uz.split_at_mut(k);
         let (contacts, contacts2) = self.contacts.split_at_mut(k * self.slots);
         let (counts, counts2) = self.counts.split_at_mut(k);
-        let (own_counts, own_counts2) = self.own_counts.split_at_mut(k);
+        let (lower_counts, lower_counts2) = self.lower_counts.split_at_mut(k);
         let slots = self.slots;
         (
             SphereOut {
@@ -227,7 +227,7 @@ impl<'a> SphereOut<'a> {
                 uz,
                 contacts,
                 counts,
-                own_counts,
+                lower_counts,
                 slots,
             },
             SphereOut {
@@ -240,7 +240,7 @@ impl<'a> SphereOut<'a> {
                 uz: uz2,
                 contacts: contacts2,
                 counts: counts2,
-                own_counts: own_counts2,
+                lower_counts: lower_counts2,
                 slots,
             },
         )

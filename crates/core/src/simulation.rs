@@ -254,9 +254,8 @@ pub struct Simulation {
     friction_cap: Vec<f64>,
     /// Per pair of the half list: [unit normal from j to i, Hertz force] (force 0: no contact).
     pair_nf: Vec<[f64; 4]>,
-    /// Per sphere: the number of its contacts in its own half row (listed first in
-    /// `contact_ref`).
-    own_count: Vec<u32>,
+    /// Per sphere: the number of its contacts listed in `contact_ref`.
+    lower_count: Vec<u32>,
     /// Per pair: cell–cell friction force on sphere i (−it on j).
     pair_fr: Vec<[f64; 3]>,
     /// Contacts of the current step in which the sphere is the larger index, `contact_capacity`
@@ -370,7 +369,7 @@ impl Simulation {
             friction_cap: Vec::new(),
             pair_nf: Vec::new(),
             pair_fr: Vec::new(),
-            own_count: Vec::new(),
+            lower_count: Vec::new(),
             contact_ref: Vec::new(),
             contact_count: Vec::new(),
             contact_capacity: 8,
@@ -458,7 +457,7 @@ impl Simulation {
             v.resize(n, 0.0);
         }
         self.contact_count.resize(n, 0);
-        self.own_count.resize(n, 0);
+        self.lower_count.resize(n, 0);
         self.contact_ref.resize(n * self.contact_capacity, 0);
         if self.external_used {
             self.external.resize(n, [0.0; 3]);
@@ -541,7 +540,7 @@ impl Simulation {
             let mut fz = std::mem::take(&mut self.state.fz);
             let mut cr = std::mem::take(&mut self.contact_ref);
             let mut cnt = std::mem::take(&mut self.contact_count);
-            let mut own_cnt = std::mem::take(&mut self.own_count);
+            let mut low_cnt = std::mem::take(&mut self.lower_count);
             let mut caps = std::mem::take(&mut self.friction_cap);
             let mut ux = std::mem::take(&mut self.ux);
             let mut uy = std::mem::take(&mut self.uy);
@@ -641,30 +640,27 @@ impl Simulation {
                         let load = sb.load[b];
                         let mut f = fs + fb + DVec3::new(sb.ax[b], sb.ay[b], -load);
                         // Contacts: the sum over the own half row, then the pairs in which i is
-                        // the larger index, with the opposite sign. Those that touch are listed
-                        // (own row first) without branches (a non-contact's slot is overwritten
-                        // by the next entry) for the friction passes. A pair that does not touch
-                        // adds ±0, which leaves the sum's bits as they are.
-                        let rr = &mut out.contacts[kk * slots..(kk + 1) * slots];
-                        let mut count = 0usize;
+                        // the larger index, with the opposite sign; a pair that does not touch
+                        // adds ±0, which leaves the sum's bits as they are (f is never −0).
+                        // Those of the lower list that touch are listed for the drift's gather
+                        // without branches (a non-contact's slot is overwritten by the next).
                         let mut own = [0.0; 3];
-                        for p in half_start[i]..half_start[i + 1] {
-                            let [nx, ny, nz, fmag] = pair_nf[p as usize];
+                        let mut n_own = 0usize;
+                        let row = &pair_nf[half_start[i] as usize..half_start[i + 1] as usize];
+                        for &[nx, ny, nz, fmag] in row {
                             own[0] += fmag * nx;
                             own[1] += fmag * ny;
                             own[2] += fmag * nz;
-                            rr[count.min(last)] = p;
-                            count += (fmag > 0.0) as usize;
+                            n_own += (fmag > 0.0) as usize;
                         }
                         f += DVec3::from_array(own);
-                        let n_own = count.min(last);
+                        let rr = &mut out.contacts[kk * slots..(kk + 1) * slots];
+                        let mut n_low = 0usize;
                         for &p in ctx.neighbours.lower_of(i) {
-                            rr[count.min(last)] = p;
-                            count += (pair_nf[p as usize][3] > 0.0) as usize;
-                        }
-                        for &p in &rr[n_own..count.min(last)] {
                             let [nx, ny, nz, fmag] = pair_nf[p as usize];
                             f -= DVec3::new(fmag * nx, fmag * ny, fmag * nz);
+                            rr[n_low.min(last)] = p;
+                            n_low += (fmag > 0.0) as usize;
                         }
                         let gap = sb.gap[b];
                         f.z += sb.lift[b];
@@ -688,13 +684,13 @@ impl Simulation {
                         out.uy[kk] = u.y;
                         out.uz[kk] = u.z;
                         // All of i's contacts (they share its mass in the friction pass). A full
-                        // row counts as overflow: its last slot is the scratch above.
-                        let n_all = count.min(last) as u32;
+                        // list counts as overflow: its last slot is the scratch above.
+                        let n_all = (n_own + n_low) as u32;
                         out.counts[kk] = n_all;
-                        out.own_counts[kk] = n_own as u32;
+                        out.lower_counts[kk] = n_low.min(last) as u32;
                         sum = sum.join(parallel::PassSummary {
                             gap,
-                            overflow: count > last,
+                            overflow: n_low > last,
                             most_contacts: n_all,
                         });
                     }
@@ -710,7 +706,7 @@ impl Simulation {
                     uz: &mut uz,
                     contacts: &mut cr,
                     counts: &mut cnt,
-                    own_counts: &mut own_cnt,
+                    lower_counts: &mut low_cnt,
                     slots: cap_slots,
                 };
                 parallel::cell_pass(
@@ -729,7 +725,7 @@ impl Simulation {
             };
             self.contact_ref = cr;
             self.contact_count = cnt;
-            self.own_count = own_cnt;
+            self.lower_count = low_cnt;
             self.friction_cap = caps;
             (self.ux, self.uy, self.uz) = (ux, uy, uz);
             self.cell_loads = loads;
@@ -798,16 +794,17 @@ impl Simulation {
     fn friction_gather(&self) -> impl Fn(usize) -> DVec3 + Sync + '_ {
         let dtm = self.dt / self.mass;
         let cc = self.contact_capacity;
-        let (cr, cnt) = (&self.contact_ref, &self.contact_count);
-        let (pair_fr, own_n) = (&self.pair_fr, &self.own_count);
+        let (cr, low) = (&self.contact_ref, &self.lower_count);
+        let (hs, pair_fr) = (self.neighbours.half_start(), &self.pair_fr);
         let (ux, uy, uz) = (&self.ux, &self.uy, &self.uz);
         move |i| {
             let mut f = DVec3::ZERO;
+            for fr in &pair_fr[hs[i] as usize..hs[i + 1] as usize] {
+                f += DVec3::from_array(*fr);
+            }
             let row = i * cc;
-            let own = own_n[i] as usize;
-            for (k, &p) in cr[row..row + cnt[i] as usize].iter().enumerate() {
-                let sign = if k < own { 1.0 } else { -1.0 };
-                f += sign * DVec3::from_array(pair_fr[p as usize]);
+            for &p in &cr[row..row + low[i] as usize] {
+                f -= DVec3::from_array(pair_fr[p as usize]);
             }
             DVec3::new(ux[i] + dtm * f.x, uy[i] + dtm * f.y, uz[i] + dtm * f.z)
         }
@@ -1035,13 +1032,12 @@ impl Simulation {
     /// the normal pointing towards sphere i; first those of its own half row, then the others.
     pub fn contacts_of(&self, i: usize) -> impl Iterator<Item = (u32, [f64; 4])> + '_ {
         let nl = &self.neighbours;
+        let hs = nl.half_start();
+        let own = (hs[i] as usize..hs[i + 1] as usize)
+            .filter(|&p| self.pair_nf[p][3] > 0.0)
+            .map(move |p| (nl.half_j()[p], self.pair_nf[p]));
         let row = i * self.contact_capacity;
-        let (n_own, n_all) = (self.own_count[i] as usize, self.contact_count[i] as usize);
-        let own = self.contact_ref[row..row + n_own].iter().map(move |&p| {
-            let p = p as usize;
-            (nl.half_j()[p], self.pair_nf[p])
-        });
-        let others = self.contact_ref[row + n_own..row + n_all]
+        let others = self.contact_ref[row..row + self.lower_count[i] as usize]
             .iter()
             .map(move |&p| {
                 let p = p as usize;
