@@ -1,16 +1,22 @@
 //! Cell–cell friction of every candidate pair of the half neighbour list, as one flat loop
-//! over the pairs (as `hertz::pairs`): no loop per row, whose exits at 0–5 contacts the
-//! branch predictor missed. The pairs that do not touch (F_n = 0) get a force that nobody
-//! reads; those that touch get the law of [`Prepared::force`] on the relative tangential
-//! kicked velocity, exactly (the tests compare the bits).
+//! over the pairs (as `hertz::pairs`), not a loop per row over each sphere's 0–5 contacts
+//! (measured faster: W2's friction pass 20.6 → 17.9 ns per sphere-step). A pair that touches
+//! (F_n > 0) gets the law of [`Prepared::force`] on the relative tangential kicked velocity,
+//! exactly (the tests compare the bits); one that does not gets +0, which the drift's gather
+//! adds without changing its sum.
 //!
-//! For the Coulomb law (the default) on x86-64 with AVX2, four pairs go per instruction
-//! (decision 0010): the operations are IEEE's in the scalar law's order, without fused
+//! For the Coulomb law (the default) on x86-64 with AVX2 (decision 0010), each block of 64
+//! pairs is scanned for those that touch (about half), and those are evaluated four per
+//! instruction: the operations are IEEE's in the scalar law's order, without fused
 //! multiply-adds, the stick-or-slide choice a select with both candidates computed.
 
 use super::Prepared;
 use crate::config::FrictionScheme;
 use glam::DVec3;
+
+/// Pairs per block of the vector kernel (the touching ones are listed, then evaluated).
+#[cfg(target_arch = "x86_64")]
+const BLOCK: usize = 64;
 
 /// What the pairs read: for pair p its spheres `i[p] < j[p]` and the record [unit normal,
 /// normal force] `nf[p]`; per sphere the kicked velocity `u` = [x, y, z], the start-of-step
@@ -28,7 +34,7 @@ pub struct Inputs<'a> {
 }
 
 /// The friction force on i of pairs `first..first + out.len()` into `out` (the force on j is
-/// its negative).
+/// its negative); +0 for a pair that does not touch.
 ///
 /// # Panics
 /// If a pair or sphere index is out of range, or two counts sum past the laws.
@@ -74,8 +80,10 @@ fn pairs_scalar(out: &mut [[f64; 3]], first: usize, inputs: &Inputs) {
     }
 }
 
-/// [`pairs_scalar`] for the Coulomb law, four pairs per instruction; the last `len % 4`
-/// through the scalar law (the same bits).
+/// [`pairs_scalar`] for the Coulomb law: per block of [`BLOCK`] pairs, every record zeroed
+/// and the touching pairs listed, then those evaluated four per instruction (the last group
+/// padded with its last pair); the last `len % 4` pairs through the scalar law (the same
+/// bits).
 ///
 /// # Safety
 /// The CPU must have AVX2. (Every index is checked before it is used.)
@@ -102,93 +110,143 @@ unsafe fn coulomb_avx2(out: &mut [[f64; 3]], first: usize, inputs: &Inputs) {
     let top_law = _mm_set1_epi32(laws.saturating_sub(1) as i32);
     let mu = _mm256_set1_pd(inputs.mu);
     let sign = _mm256_set1_pd(-0.0);
+    let zero = _mm256_setzero_pd();
     let o = out.as_mut_ptr() as *mut f64;
-    let mut k = 0;
-    while k + 4 <= n {
-        let p = first + k;
-        // SAFETY: p + 4 ≤ the length of nf, i and j (asserted above); every gathered index
-        // is checked against its array below before it is used; out[k..k + 4] is 12 f64.
-        unsafe {
-            let vi = _mm_loadu_si128(inputs.i.as_ptr().add(p) as *const __m128i);
-            let vj = _mm_loadu_si128(inputs.j.as_ptr().add(p) as *const __m128i);
-            let ok_i = _mm_cmpeq_epi32(_mm_min_epu32(vi, top_sphere), vi);
-            let ok_j = _mm_cmpeq_epi32(_mm_min_epu32(vj, top_sphere), vj);
-            assert!(
-                spheres > 0 && _mm_movemask_epi8(_mm_and_si128(ok_i, ok_j)) == 0xffff,
-                "sphere index out of range"
-            );
-            let cnt = inputs.count.as_ptr() as *const i32;
-            let vn = _mm_add_epi32(
-                _mm_i32gather_epi32::<4>(cnt, vi),
-                _mm_i32gather_epi32::<4>(cnt, vj),
-            );
-            let ok_n = _mm_cmpeq_epi32(_mm_min_epu32(vn, top_law), vn);
-            assert!(
-                laws > 0 && _mm_movemask_epi8(ok_n) == 0xffff,
-                "contact counts past the prepared laws"
-            );
-            // Records [nx, ny, nz, F_n] of the four pairs, transposed to lanes.
-            let nf = inputs.nf.as_ptr().add(p) as *const f64;
-            let r0 = _mm256_loadu_pd(nf);
-            let r1 = _mm256_loadu_pd(nf.add(4));
-            let r2 = _mm256_loadu_pd(nf.add(8));
-            let r3 = _mm256_loadu_pd(nf.add(12));
-            let t0 = _mm256_unpacklo_pd(r0, r1);
-            let t1 = _mm256_unpackhi_pd(r0, r1);
-            let t2 = _mm256_unpacklo_pd(r2, r3);
-            let t3 = _mm256_unpackhi_pd(r2, r3);
-            let nx = _mm256_permute2f128_pd::<0x20>(t0, t2);
-            let nz = _mm256_permute2f128_pd::<0x31>(t0, t2);
-            let ny = _mm256_permute2f128_pd::<0x20>(t1, t3);
-            let fn_ = _mm256_permute2f128_pd::<0x31>(t1, t3);
-            let dux = _mm256_sub_pd(
-                _mm256_i32gather_pd::<8>(ux.as_ptr(), vi),
-                _mm256_i32gather_pd::<8>(ux.as_ptr(), vj),
-            );
-            let duy = _mm256_sub_pd(
-                _mm256_i32gather_pd::<8>(uy.as_ptr(), vi),
-                _mm256_i32gather_pd::<8>(uy.as_ptr(), vj),
-            );
-            let duz = _mm256_sub_pd(
-                _mm256_i32gather_pd::<8>(uz.as_ptr(), vi),
-                _mm256_i32gather_pd::<8>(uz.as_ptr(), vj),
-            );
-            let m = _mm256_i32gather_pd::<8>(m_dt.as_ptr(), vn);
-            // u_t = du − (du·n)·n, the dot product summed x, y, z as glam does.
-            let d = _mm256_add_pd(
-                _mm256_add_pd(_mm256_mul_pd(dux, nx), _mm256_mul_pd(duy, ny)),
-                _mm256_mul_pd(duz, nz),
-            );
-            let tx = _mm256_sub_pd(dux, _mm256_mul_pd(d, nx));
-            let ty = _mm256_sub_pd(duy, _mm256_mul_pd(d, ny));
-            let tz = _mm256_sub_pd(duz, _mm256_mul_pd(d, nz));
-            let s2 = _mm256_add_pd(
-                _mm256_add_pd(_mm256_mul_pd(tx, tx), _mm256_mul_pd(ty, ty)),
-                _mm256_mul_pd(tz, tz),
-            );
-            // Stick when (m/dt)²·s² ≤ cap²: m/dt; slide: cap/|u_t|. A NaN compares false
-            // (slide), as in the scalar law.
-            let cap = _mm256_mul_pd(mu, fn_);
-            let stick = _mm256_cmp_pd::<_CMP_LE_OQ>(
-                _mm256_mul_pd(_mm256_mul_pd(m, m), s2),
-                _mm256_mul_pd(cap, cap),
-            );
-            let slide = _mm256_div_pd(cap, _mm256_sqrt_pd(s2));
-            let neg = _mm256_xor_pd(_mm256_blendv_pd(slide, m, stick), sign);
-            let fx = _mm256_mul_pd(neg, tx);
-            let fy = _mm256_mul_pd(neg, ty);
-            let fz = _mm256_mul_pd(neg, tz);
-            // Lanes back to the records [fx, fy, fz] of the four consecutive pairs.
-            let a = _mm256_unpacklo_pd(fx, fy); // x0 y0 x2 y2
-            let e = _mm256_blend_pd::<0b1010>(fz, fx); // z0 x1 z2 x3
-            let g = _mm256_unpackhi_pd(fy, fz); // y1 z1 y3 z3
-            let q = o.add(3 * k);
-            _mm256_storeu_pd(q, _mm256_permute2f128_pd::<0x20>(a, e));
-            _mm256_storeu_pd(q.add(4), _mm256_permute2f128_pd::<0x30>(g, a));
-            _mm256_storeu_pd(q.add(8), _mm256_permute2f128_pd::<0x31>(e, g));
+    let nf = inputs.nf.as_ptr() as *const f64;
+    let mut listed = [0u32; BLOCK + 3];
+    let mut start = 0;
+    while start + 4 <= n {
+        let block = (n - start).min(BLOCK) & !3;
+        // The pairs that touch, listed without branches; every record zeroed (those that do
+        // not touch are read as +0 by the drift's gather).
+        let mut count = 0usize;
+        let mut k = 0;
+        while k < block {
+            // SAFETY: first + start + k + 4 ≤ first + n ≤ nf.len(); out[start + k..][..4] is
+            // 12 f64; count + 4 ≤ BLOCK.
+            unsafe {
+                let r = nf.add(4 * (first + start + k));
+                let f01 = _mm256_unpackhi_pd(_mm256_loadu_pd(r), _mm256_loadu_pd(r.add(4)));
+                let f23 = _mm256_unpackhi_pd(_mm256_loadu_pd(r.add(8)), _mm256_loadu_pd(r.add(12)));
+                let fs = _mm256_permute2f128_pd::<0x31>(f01, f23);
+                let touch = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(fs, zero)) as usize;
+                let q = o.add(3 * (start + k));
+                _mm256_storeu_pd(q, zero);
+                _mm256_storeu_pd(q.add(4), zero);
+                _mm256_storeu_pd(q.add(8), zero);
+                for l in 0..4 {
+                    *listed.get_unchecked_mut(count) = (start + k + l) as u32;
+                    count += (touch >> l) & 1;
+                }
+            }
+            k += 4;
         }
-        k += 4;
+        // The last group padded with its last pair (evaluated twice, stored twice).
+        if count > 0 {
+            for q in count..(count + 3) & !3 {
+                listed[q] = listed[count - 1];
+            }
+        }
+        let mut g = 0;
+        while g < count {
+            // SAFETY: g + 4 ≤ the padded count ≤ BLOCK + 3; every listed index k < n, so
+            // first + k < nf.len(), i.len(), j.len() and out[k] exists; the gathered sphere
+            // and law indices are checked below before they are used.
+            unsafe {
+                let l = [
+                    listed[g] as usize,
+                    listed[g + 1] as usize,
+                    listed[g + 2] as usize,
+                    listed[g + 3] as usize,
+                ];
+                let pi = |q: usize| *inputs.i.get_unchecked(first + l[q]) as i32;
+                let pj = |q: usize| *inputs.j.get_unchecked(first + l[q]) as i32;
+                let vi = _mm_set_epi32(pi(3), pi(2), pi(1), pi(0));
+                let vj = _mm_set_epi32(pj(3), pj(2), pj(1), pj(0));
+                let ok_i = _mm_cmpeq_epi32(_mm_min_epu32(vi, top_sphere), vi);
+                let ok_j = _mm_cmpeq_epi32(_mm_min_epu32(vj, top_sphere), vj);
+                assert!(
+                    spheres > 0 && _mm_movemask_epi8(_mm_and_si128(ok_i, ok_j)) == 0xffff,
+                    "sphere index out of range"
+                );
+                let cnt = inputs.count.as_ptr() as *const i32;
+                let vn = _mm_add_epi32(
+                    _mm_i32gather_epi32::<4>(cnt, vi),
+                    _mm_i32gather_epi32::<4>(cnt, vj),
+                );
+                let ok_n = _mm_cmpeq_epi32(_mm_min_epu32(vn, top_law), vn);
+                assert!(
+                    laws > 0 && _mm_movemask_epi8(ok_n) == 0xffff,
+                    "contact counts past the prepared laws"
+                );
+                // Records [nx, ny, nz, F_n] of the four pairs, transposed to lanes.
+                let rec = |q: usize| _mm256_loadu_pd(nf.add(4 * (first + l[q])));
+                let (r0, r1, r2, r3) = (rec(0), rec(1), rec(2), rec(3));
+                let t0 = _mm256_unpacklo_pd(r0, r1);
+                let t1 = _mm256_unpackhi_pd(r0, r1);
+                let t2 = _mm256_unpacklo_pd(r2, r3);
+                let t3 = _mm256_unpackhi_pd(r2, r3);
+                let nx = _mm256_permute2f128_pd::<0x20>(t0, t2);
+                let nz = _mm256_permute2f128_pd::<0x31>(t0, t2);
+                let ny = _mm256_permute2f128_pd::<0x20>(t1, t3);
+                let fn_ = _mm256_permute2f128_pd::<0x31>(t1, t3);
+                let dux = _mm256_sub_pd(
+                    _mm256_i32gather_pd::<8>(ux.as_ptr(), vi),
+                    _mm256_i32gather_pd::<8>(ux.as_ptr(), vj),
+                );
+                let duy = _mm256_sub_pd(
+                    _mm256_i32gather_pd::<8>(uy.as_ptr(), vi),
+                    _mm256_i32gather_pd::<8>(uy.as_ptr(), vj),
+                );
+                let duz = _mm256_sub_pd(
+                    _mm256_i32gather_pd::<8>(uz.as_ptr(), vi),
+                    _mm256_i32gather_pd::<8>(uz.as_ptr(), vj),
+                );
+                let m = _mm256_i32gather_pd::<8>(m_dt.as_ptr(), vn);
+                // u_t = du − (du·n)·n, the dot product summed x, y, z as glam does.
+                let d = _mm256_add_pd(
+                    _mm256_add_pd(_mm256_mul_pd(dux, nx), _mm256_mul_pd(duy, ny)),
+                    _mm256_mul_pd(duz, nz),
+                );
+                let tx = _mm256_sub_pd(dux, _mm256_mul_pd(d, nx));
+                let ty = _mm256_sub_pd(duy, _mm256_mul_pd(d, ny));
+                let tz = _mm256_sub_pd(duz, _mm256_mul_pd(d, nz));
+                let s2 = _mm256_add_pd(
+                    _mm256_add_pd(_mm256_mul_pd(tx, tx), _mm256_mul_pd(ty, ty)),
+                    _mm256_mul_pd(tz, tz),
+                );
+                // Stick when (m/dt)²·s² ≤ cap²: m/dt; slide: cap/|u_t|. A NaN compares false
+                // (slide), as in the scalar law.
+                let cap = _mm256_mul_pd(mu, fn_);
+                let stick = _mm256_cmp_pd::<_CMP_LE_OQ>(
+                    _mm256_mul_pd(_mm256_mul_pd(m, m), s2),
+                    _mm256_mul_pd(cap, cap),
+                );
+                let slide = _mm256_div_pd(cap, _mm256_sqrt_pd(s2));
+                let neg = _mm256_xor_pd(_mm256_blendv_pd(slide, m, stick), sign);
+                let fx = _mm256_mul_pd(neg, tx);
+                let fy = _mm256_mul_pd(neg, ty);
+                let fz = _mm256_mul_pd(neg, tz);
+                // Lanes back to the records [fx, fy, fz] of the four pairs.
+                let xy02 = _mm256_unpacklo_pd(fx, fy);
+                let xy13 = _mm256_unpackhi_pd(fx, fy);
+                let z01 = _mm256_castpd256_pd128(fz);
+                let z23 = _mm256_extractf128_pd::<1>(fz);
+                let at = |q: usize| o.add(3 * l[q]);
+                _mm_storeu_pd(at(0), _mm256_castpd256_pd128(xy02));
+                _mm_storel_pd(at(0).add(2), z01);
+                _mm_storeu_pd(at(1), _mm256_castpd256_pd128(xy13));
+                _mm_storeh_pd(at(1).add(2), z01);
+                _mm_storeu_pd(at(2), _mm256_extractf128_pd::<1>(xy02));
+                _mm_storel_pd(at(2).add(2), z23);
+                _mm_storeu_pd(at(3), _mm256_extractf128_pd::<1>(xy13));
+                _mm_storeh_pd(at(3).add(2), z23);
+            }
+            g += 4;
+        }
+        start += block;
     }
+    let k = start;
     pairs_scalar(&mut out[k..], first + k, inputs);
 }
 
@@ -204,8 +262,8 @@ mod tests {
     }
 
     /// Every touching pair of random lists gets the bits of the scalar law, sticking and
-    /// sliding, at rest (u_t = 0), for any length and start; pairs that do not touch are
-    /// never read and are not compared.
+    /// sliding, at rest (u_t = 0), for any length and start; every pair that does not touch
+    /// gets +0.
     #[test]
     fn flat_kernel_gives_the_scalar_law_bits() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
@@ -269,6 +327,9 @@ mod tests {
             for k in 0..len {
                 let fn_ = nf[first + k][3];
                 if fn_ <= 0.0 {
+                    // The drift's gather adds these: exactly +0.
+                    assert_eq!(fast[k].map(f64::to_bits), [0; 3], "round {round}, pair {k}");
+                    assert_eq!(slow[k].map(f64::to_bits), [0; 3], "round {round}, pair {k}");
                     continue;
                 }
                 assert_eq!(
