@@ -9,6 +9,7 @@ use crate::config::FrictionScheme;
 use glam::DVec3;
 
 pub mod contacts;
+pub mod surface;
 
 /// Parameters of one friction law at one contact.
 #[derive(Clone, Copy, Debug)]
@@ -143,6 +144,11 @@ impl Prepared {
     /// m_eff/dt, the force per unit of v* that stops it in one step.
     pub fn m_dt(&self) -> f64 {
         self.m_dt
+    }
+
+    /// The regularized law's (x/(1 + x), γ/(1 + x)), x = dt·γ/m_eff.
+    pub fn visc(&self) -> (f64, f64) {
+        (self.visc_share, self.visc_drag)
     }
 
     pub fn scheme(&self) -> FrictionScheme {

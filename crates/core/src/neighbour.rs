@@ -1,7 +1,8 @@
 //! O(N) neighbour search: a uniform 2-d grid (cell list) over x, y with bins of the interaction
 //! range plus a Verlet skin, giving for each sphere the spheres of *other* cells within
 //! 2a + skin. The list is rebuilt only when some sphere has moved more than skin/2 since the last
-//! build (the drift pass reports the largest displacement via [`NeighbourList::displacement2`]),
+//! build (the drift pass measures the largest displacement from
+//! [`NeighbourList::reference_positions`]),
 //! or when spheres were inserted or renumbered (growth events), so between builds every
 //! overlapping pair is guaranteed to be in the list.
 //!
@@ -139,13 +140,9 @@ impl NeighbourList {
         self.counts.len()
     }
 
-    /// Squared displacement of sphere `i` (now at x, y, z) since the last build.
-    #[inline]
-    pub fn displacement2(&self, i: usize, x: f64, y: f64, z: f64) -> f64 {
-        match (self.x0.get(i), self.y0.get(i), self.z0.get(i)) {
-            (Some(a), Some(b), Some(c)) => (x - a).powi(2) + (y - b).powi(2) + (z - c).powi(2),
-            _ => f64::INFINITY,
-        }
+    /// The sphere positions at the last build, [x, y, z] (one entry per sphere then).
+    pub fn reference_positions(&self) -> [&[f64]; 3] {
+        [&self.x0, &self.y0, &self.z0]
     }
 
     /// Rebuilds the grid and the lists from the current positions.

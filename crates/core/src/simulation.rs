@@ -815,58 +815,70 @@ impl Simulation {
     /// neighbour build).
     fn surface_friction_and_drift(&mut self, after_cell_friction: bool) -> (f64, f64) {
         let sf = &self.config.surface_friction;
-        let law = friction::Prepared::new(
-            sf.scheme,
-            sf.drag,
-            sf.stokes_reference_speed,
-            self.mass,
-            self.dt,
-        );
-        let full = sf.direction == FrictionDirection::Full;
         let (dt, m) = (self.dt, self.mass);
-        let dtm = dt / m;
-        // Implicit vertical drag: v_z ← v_z / (1 + dt·γ_n/m).
-        let normal_damp = 1.0 / (1.0 + dt * self.config.agarose.normal_drag / m);
+        let drift = friction::surface::Drift {
+            law: friction::Prepared::new(sf.scheme, sf.drag, sf.stokes_reference_speed, m, dt),
+            full: sf.direction == FrictionDirection::Full,
+            dtm: dt / m,
+            dt,
+            // Implicit vertical drag: v_z ← v_z / (1 + dt·γ_n/m).
+            normal_damp: 1.0 / (1.0 + dt * self.config.agarose.normal_drag / m),
+        };
         // The positions and velocities are written while the rest of the simulation is read.
         let mut s = std::mem::take(&mut self.state);
         let r = {
             let caps = &self.friction_cap;
-            let nl = &self.neighbours;
+            let refs = self.neighbours.reference_positions();
             let gather = self.friction_gather();
             let (ux, uy, uz) = (&self.ux, &self.uy, &self.uz);
-            // One run of consecutive spheres `first..`: the loop is here, so the compiler sees
-            // the whole body (no call and no copies per sphere).
+            // One run of consecutive spheres `first..`, in blocks: first every sphere's w
+            // (kicked velocity and cell–cell friction), then the surface law and the drift of
+            // the block (`friction::surface`, four spheres per instruction for the default law).
             let kernel = |first: usize, pos: [&mut [f64]; 3], vel: [&mut [f64]; 3]| {
-                let [xs, ys, zs] = pos;
-                let [vxs, vys, vzs] = vel;
+                const BLOCK: usize = 64;
+                let mut w = [[0.0f64; BLOCK]; 3];
                 let mut most = (0.0f64, 0.0f64);
-                for (k, (((x, y), z), ((vx, vy), vz))) in xs
-                    .iter_mut()
-                    .zip(ys.iter_mut())
-                    .zip(zs.iter_mut())
-                    .zip(vxs.iter_mut().zip(vys.iter_mut()).zip(vzs.iter_mut()))
-                    .enumerate()
-                {
-                    let i = first + k;
-                    let w = if after_cell_friction {
-                        gather(i)
+                let n = pos[0].len();
+                let ([mut xs, mut ys, mut zs], [mut vxs, mut vys, mut vzs]) = (pos, vel);
+                let mut k0 = 0;
+                while k0 < n {
+                    let len = BLOCK.min(n - k0);
+                    for (k, i) in (first + k0..first + k0 + len).enumerate() {
+                        let wi = if after_cell_friction {
+                            gather(i)
+                        } else {
+                            DVec3::new(ux[i], uy[i], uz[i])
+                        };
+                        (w[0][k], w[1][k], w[2][k]) = (wi.x, wi.y, wi.z);
+                    }
+                    let (x, xr) = std::mem::take(&mut xs).split_at_mut(len);
+                    let (y, yr) = std::mem::take(&mut ys).split_at_mut(len);
+                    let (z, zr) = std::mem::take(&mut zs).split_at_mut(len);
+                    let (vx, vxr) = std::mem::take(&mut vxs).split_at_mut(len);
+                    let (vy, vyr) = std::mem::take(&mut vys).split_at_mut(len);
+                    let (vz, vzr) = std::mem::take(&mut vzs).split_at_mut(len);
+                    (xs, ys, zs, vxs, vys, vzs) = (xr, yr, zr, vxr, vyr, vzr);
+                    let ws = [&w[0][..len], &w[1][..len], &w[2][..len]];
+                    let i = first + k0;
+                    // The positions at the last neighbour build (a sphere added since has
+                    // none: its displacement counts as infinite and forces a rebuild).
+                    let covered = refs[0].len() >= i + len;
+                    let x_ref = if covered {
+                        refs.map(|a| &a[i..i + len])
                     } else {
-                        DVec3::new(ux[i], uy[i], uz[i])
+                        ws
                     };
-                    let vo = DVec3::new(*vx, *vy, *vz);
-                    let (wf, vf) = if full {
-                        (w, vo)
-                    } else {
-                        (DVec3::new(w.x, w.y, 0.0), DVec3::new(vo.x, vo.y, 0.0))
-                    };
-                    let f = law.force(caps[i], wf, || vf);
-                    let mut vn = w + dtm * f;
-                    vn.z *= normal_damp;
-                    (*vx, *vy, *vz) = (vn.x, vn.y, vn.z);
-                    let xn = integrator::drift(DVec3::new(*x, *y, *z), vn, dt);
-                    (*x, *y, *z) = (xn.x, xn.y, xn.z);
-                    most.0 = most.0.max(vn.length_squared());
-                    most.1 = most.1.max(nl.displacement2(i, xn.x, xn.y, xn.z));
+                    let b = friction::surface::drift_block(
+                        &drift,
+                        ws,
+                        &caps[i..i + len],
+                        [x, y, z],
+                        [vx, vy, vz],
+                        x_ref,
+                    );
+                    most.0 = most.0.max(b.0);
+                    most.1 = most.1.max(if covered { b.1 } else { f64::INFINITY });
+                    k0 += len;
                 }
                 most
             };
