@@ -1,5 +1,6 @@
 //! Vector code chosen at run time (decision 0010). Where the CPU has AVX2, the hot loops run
-//! in functions compiled for it: the explicit kernels (`hertz::pairs`, the surface terms) and,
+//! in functions compiled for it: the explicit kernels (`hertz::pairs`, the surface terms,
+//! `friction::contacts::pairs`, `friction::surface::drift_block`) and,
 //! through [`maybe_avx2`], the passes of the step. The operations are IEEE's either way, in
 //! the same order and without fused multiply-adds, so the results are the same bits;
 //! `tests/vector_paths.rs` grows a colony both ways and compares every bit.
