@@ -34,7 +34,8 @@ pub struct NeighbourList {
     bin_of: Vec<u32>,
     fill: Vec<u32>,
     /// Positions and owners in bin order, so the search scans memory sequentially.
-    sorted_xyz: Vec<[f64; 3]>,
+    /// Positions in the sorted order, one array per coordinate.
+    sorted_xyz: [Vec<f64>; 3],
     sorted_owner: Vec<u32>,
     nx: usize,
     ny: usize,
@@ -68,7 +69,7 @@ impl NeighbourList {
             sorted: Vec::new(),
             bin_of: Vec::new(),
             fill: Vec::new(),
-            sorted_xyz: Vec::new(),
+            sorted_xyz: [Vec::new(), Vec::new(), Vec::new()],
             sorted_owner: Vec::new(),
             half_start: Vec::new(),
             half_j: Vec::new(),
@@ -188,12 +189,10 @@ impl NeighbourList {
                 self.fill[b] += 1;
             }
         }
-        self.sorted_xyz.clear();
-        self.sorted_xyz.extend(
-            self.sorted
-                .iter()
-                .map(|&j| [s.x[j as usize], s.y[j as usize], s.z[j as usize]]),
-        );
+        for (out, coord) in self.sorted_xyz.iter_mut().zip([&s.x, &s.y, &s.z]) {
+            out.clear();
+            out.extend(self.sorted.iter().map(|&j| coord[j as usize]));
+        }
         self.sorted_owner.clear();
         self.sorted_owner
             .extend(self.sorted.iter().map(|&j| s.owner[j as usize]));
@@ -214,24 +213,18 @@ impl NeighbourList {
                 let (xi, yi, zi) = (s.x[i], s.y[i], s.z[i]);
                 let last = cap - 1;
                 let mut count = 0usize;
+                let avx2 = crate::simd::avx2();
                 for yy in by.saturating_sub(1)..=(by + 1).min(ny - 1) {
                     // Bins xx − 1 ..= xx + 1 of a row are consecutive in the sorted order: one
                     // scan, in the same order as bin by bin.
                     let lo = bin_start[bx.saturating_sub(1) + nx * yy] as usize;
                     let hi = bin_start[(bx + 1).min(nx - 1) + nx * yy + 1] as usize;
-                    for ((p, &o), &j) in sxyz[lo..hi].iter().zip(&sown[lo..hi]).zip(&sorted[lo..hi])
-                    {
-                        let dx = xi - p[0];
-                        let dy = yi - p[1];
-                        let dz = zi - p[2];
-                        // Only j > i (each pair once). Without a branch: about a third of
-                        // the candidates pass, unpredictably; the slot at `count` is scratch
-                        // until a neighbour is kept there.
-                        let keep =
-                            (dx * dx + dy * dy + dz * dz < range2) & (o != own) & (j as usize > i);
-                        row[count.min(last)] = j;
-                        count += keep as usize;
-                    }
+                    let cand = Candidates {
+                        xyz: [&sxyz[0][lo..hi], &sxyz[1][lo..hi], &sxyz[2][lo..hi]],
+                        owner: &sown[lo..hi],
+                        index: &sorted[lo..hi],
+                    };
+                    count = scan(avx2, &cand, [xi, yi, zi], (own, i), range2, row, count);
                 }
                 // A full row (no scratch slot left) counts as overflow.
                 (count.min(last) as u32, count >= cap)
@@ -295,6 +288,122 @@ impl NeighbourList {
     }
 }
 
+/// A contiguous range of candidates in the sorted order: positions, owning cells, indices.
+struct Candidates<'a> {
+    xyz: [&'a [f64]; 3],
+    owner: &'a [u32],
+    index: &'a [u32],
+}
+
+/// Appends to `row` (from `count` on) every candidate j within `range2` of `p` that belongs to
+/// another cell than `own` and has j > i, in order, and returns the new count. Without a
+/// branch: about a third of the candidates pass, unpredictably; the slot at `count` is scratch
+/// until a neighbour is kept there (`row`'s last slot is scratch too: a count past it is
+/// overflow). With AVX2 four candidates are tested at once, with the same operations.
+#[inline(always)]
+fn scan(
+    avx2: bool,
+    c: &Candidates,
+    p: [f64; 3],
+    (own, i): (u32, usize),
+    range2: f64,
+    row: &mut [u32],
+    count: usize,
+) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx2 {
+            // SAFETY: `avx2` comes from `simd::avx2()`, which detected the feature.
+            return unsafe { scan_avx2(c, p, (own, i), range2, row, count) };
+        }
+    }
+    let _ = avx2;
+    scan_scalar(c, p, (own, i), range2, row, count, 0)
+}
+
+#[inline(always)]
+fn scan_scalar(
+    c: &Candidates,
+    p: [f64; 3],
+    (own, i): (u32, usize),
+    range2: f64,
+    row: &mut [u32],
+    mut count: usize,
+    from: usize,
+) -> usize {
+    let last = row.len() - 1;
+    let [x, y, z] = c.xyz;
+    for q in from..c.index.len() {
+        let (dx, dy, dz) = (p[0] - x[q], p[1] - y[q], p[2] - z[q]);
+        let j = c.index[q];
+        let keep = (dx * dx + dy * dy + dz * dz < range2) & (c.owner[q] != own) & (j as usize > i);
+        row[count.min(last)] = j;
+        count += keep as usize;
+    }
+    count
+}
+
+/// [`scan_scalar`], four candidates at a time.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn scan_avx2(
+    c: &Candidates,
+    p: [f64; 3],
+    (own, i): (u32, usize),
+    range2: f64,
+    row: &mut [u32],
+    mut count: usize,
+) -> usize {
+    use std::arch::x86_64::*;
+    let n = c.index.len();
+    let [x, y, z] = c.xyz;
+    assert!(x.len() == n && y.len() == n && z.len() == n && c.owner.len() == n);
+    let last = row.len() - 1;
+    let (px, py, pz) = (
+        _mm256_set1_pd(p[0]),
+        _mm256_set1_pd(p[1]),
+        _mm256_set1_pd(p[2]),
+    );
+    let r2 = _mm256_set1_pd(range2);
+    let own_v = _mm_set1_epi32(own as i32);
+    // j > i as signed 32-bit lanes after flipping the sign bit (an unsigned comparison).
+    let flip = _mm_set1_epi32(i32::MIN);
+    let i_v = _mm_xor_si128(_mm_set1_epi32(i.min(u32::MAX as usize) as u32 as i32), flip);
+    let mut q = 0;
+    while q + 4 <= n {
+        // SAFETY: q + 4 ≤ n, the length of every candidate slice.
+        let (keep, js) = unsafe {
+            let ld = |a: &[f64]| _mm256_loadu_pd(a.as_ptr().add(q));
+            let dx = _mm256_sub_pd(px, ld(x));
+            let dy = _mm256_sub_pd(py, ld(y));
+            let dz = _mm256_sub_pd(pz, ld(z));
+            let d2 = _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                _mm256_mul_pd(dz, dz),
+            );
+            let near = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d2, r2));
+            let o = _mm_loadu_si128(c.owner.as_ptr().add(q) as *const __m128i);
+            let js = _mm_loadu_si128(c.index.as_ptr().add(q) as *const __m128i);
+            let other = _mm_xor_si128(_mm_cmpeq_epi32(o, own_v), _mm_set1_epi32(-1));
+            let after = _mm_cmpgt_epi32(_mm_xor_si128(js, flip), i_v);
+            let ok = _mm_movemask_ps(_mm_castsi128_ps(_mm_and_si128(other, after)));
+            ((near & ok) as usize, js)
+        };
+        let mut lanes = [0u32; 4];
+        // SAFETY: lanes holds four u32.
+        unsafe { _mm_storeu_si128(lanes.as_mut_ptr() as *mut __m128i, js) };
+        for (l, &j) in lanes.iter().enumerate() {
+            row[count.min(last)] = j;
+            count += (keep >> l) & 1;
+        }
+        q += 4;
+    }
+    scan_scalar(c, p, (own, i), range2, row, count, q)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -345,6 +454,36 @@ mod tests {
                 let mut all: Vec<u32> = nl.of(i).collect();
                 all.sort();
                 prop_assert_eq!(pairs, all);
+            }
+        }
+    }
+
+    /// The vector scan keeps the same candidates in the same order as the scalar one, for
+    /// every remainder length, with the scratch slot and an overflowing row.
+    #[test]
+    fn vector_scan_is_the_scalar_scan() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for len in [0usize, 1, 3, 4, 7, 64, 203] {
+            let xyz: [Vec<f64>; 3] =
+                std::array::from_fn(|_| (0..len).map(|_| rng.gen_range(-2.0..2.0)).collect());
+            let owner: Vec<u32> = (0..len).map(|_| rng.gen_range(0..4)).collect();
+            let index: Vec<u32> = (0..len).map(|_| rng.gen_range(0..300)).collect();
+            let c = Candidates {
+                xyz: [&xyz[0], &xyz[1], &xyz[2]],
+                owner: &owner,
+                index: &index,
+            };
+            for cap in [4usize, 256] {
+                let (mut a, mut b) = (vec![7u32; cap], vec![7u32; cap]);
+                let p = [0.1, -0.2, 0.3];
+                let na = scan(crate::simd::avx2(), &c, p, (2, 150), 1.7 * 1.7, &mut a, 1);
+                let nb = scan_scalar(&c, p, (2, 150), 1.7 * 1.7, &mut b, 1, 0);
+                assert_eq!(na, nb, "len {len}, cap {cap}");
+                assert_eq!(a[..na.min(cap)], b[..nb.min(cap)], "len {len}, cap {cap}");
+                if len == 203 && cap == 256 {
+                    assert!(nb > 10 && nb < 150, "both kinds tested: {nb} kept");
+                }
             }
         }
     }
