@@ -224,7 +224,13 @@ impl NeighbourList {
                         owner: &sown[lo..hi],
                         index: &sorted[lo..hi],
                     };
-                    count = scan(avx2, &cand, [xi, yi, zi], (own, i), range2, row, count);
+                    let probe = Probe {
+                        p: [xi, yi, zi],
+                        own,
+                        i,
+                        range2,
+                    };
+                    count = scan(avx2, &cand, &probe, row, count);
                 }
                 // A full row (no scratch slot left) counts as overflow.
                 (count.min(last) as u32, count >= cap)
@@ -295,42 +301,42 @@ struct Candidates<'a> {
     index: &'a [u32],
 }
 
-/// Appends to `row` (from `count` on) every candidate j within `range2` of `p` that belongs to
-/// another cell than `own` and has j > i, in order, and returns the new count. Without a
+/// The sphere i whose row a scan fills: its position, its cell, and the squared range.
+#[derive(Clone, Copy)]
+struct Probe {
+    p: [f64; 3],
+    own: u32,
+    i: usize,
+    range2: f64,
+}
+
+/// Appends to `row` (from `count` on) every candidate j within the probe's range of its
+/// position that belongs to another cell and has j > i, in order, and returns the new count. Without a
 /// branch: about a third of the candidates pass, unpredictably; the slot at `count` is scratch
 /// until a neighbour is kept there (`row`'s last slot is scratch too: a count past it is
 /// overflow). With AVX2 four candidates are tested at once, with the same operations.
 #[inline(always)]
-fn scan(
-    avx2: bool,
-    c: &Candidates,
-    p: [f64; 3],
-    (own, i): (u32, usize),
-    range2: f64,
-    row: &mut [u32],
-    count: usize,
-) -> usize {
+fn scan(avx2: bool, c: &Candidates, probe: &Probe, row: &mut [u32], count: usize) -> usize {
     #[cfg(target_arch = "x86_64")]
     {
         if avx2 {
             // SAFETY: `avx2` comes from `simd::avx2()`, which detected the feature.
-            return unsafe { scan_avx2(c, p, (own, i), range2, row, count) };
+            return unsafe { scan_avx2(c, probe, row, count) };
         }
     }
     let _ = avx2;
-    scan_scalar(c, p, (own, i), range2, row, count, 0)
+    scan_scalar(c, probe, row, count, 0)
 }
 
 #[inline(always)]
 fn scan_scalar(
     c: &Candidates,
-    p: [f64; 3],
-    (own, i): (u32, usize),
-    range2: f64,
+    probe: &Probe,
     row: &mut [u32],
     mut count: usize,
     from: usize,
 ) -> usize {
+    let Probe { p, own, i, range2 } = *probe;
     let last = row.len() - 1;
     let [x, y, z] = c.xyz;
     for q in from..c.index.len() {
@@ -349,15 +355,9 @@ fn scan_scalar(
 /// The CPU must have AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn scan_avx2(
-    c: &Candidates,
-    p: [f64; 3],
-    (own, i): (u32, usize),
-    range2: f64,
-    row: &mut [u32],
-    mut count: usize,
-) -> usize {
+unsafe fn scan_avx2(c: &Candidates, probe: &Probe, row: &mut [u32], mut count: usize) -> usize {
     use std::arch::x86_64::*;
+    let Probe { p, own, i, range2 } = *probe;
     let n = c.index.len();
     let [x, y, z] = c.xyz;
     assert!(x.len() == n && y.len() == n && z.len() == n && c.owner.len() == n);
@@ -401,7 +401,7 @@ unsafe fn scan_avx2(
         }
         q += 4;
     }
-    scan_scalar(c, p, (own, i), range2, row, count, q)
+    scan_scalar(c, probe, row, count, q)
 }
 
 #[cfg(test)]
@@ -476,9 +476,14 @@ mod tests {
             };
             for cap in [4usize, 256] {
                 let (mut a, mut b) = (vec![7u32; cap], vec![7u32; cap]);
-                let p = [0.1, -0.2, 0.3];
-                let na = scan(crate::simd::avx2(), &c, p, (2, 150), 1.7 * 1.7, &mut a, 1);
-                let nb = scan_scalar(&c, p, (2, 150), 1.7 * 1.7, &mut b, 1, 0);
+                let probe = Probe {
+                    p: [0.1, -0.2, 0.3],
+                    own: 2,
+                    i: 150,
+                    range2: 1.7 * 1.7,
+                };
+                let na = scan(crate::simd::avx2(), &c, &probe, &mut a, 1);
+                let nb = scan_scalar(&c, &probe, &mut b, 1, 0);
                 assert_eq!(na, nb, "len {len}, cap {cap}");
                 assert_eq!(a[..na.min(cap)], b[..nb.min(cap)], "len {len}, cap {cap}");
                 if len == 203 && cap == 256 {

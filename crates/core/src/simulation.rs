@@ -868,14 +868,14 @@ impl Simulation {
                     } else {
                         ws
                     };
-                    let b = friction::surface::drift_block(
-                        &drift,
-                        ws,
-                        &caps[i..i + len],
-                        [x, y, z],
-                        [vx, vy, vz],
+                    let block = friction::surface::Block {
+                        w: ws,
+                        caps: &caps[i..i + len],
+                        pos: [x, y, z],
+                        vel: [vx, vy, vz],
                         x_ref,
-                    );
+                    };
+                    let b = friction::surface::drift_block(&drift, block);
                     most.0 = most.0.max(b.0);
                     most.1 = most.1.max(if covered { b.1 } else { f64::INFINITY });
                     k0 += len;

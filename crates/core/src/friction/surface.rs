@@ -50,48 +50,49 @@ pub fn vectorised(d: &Drift) -> bool {
     d.law.scheme() == FrictionScheme::Regularized && !d.full && crate::simd::avx2()
 }
 
-/// [`drift_one`] for every sphere k of a block: velocities `w[k]`, caps, positions and
-/// velocities updated in place, reference positions `x_ref`. Returns the largest |v_new|² and
-/// the largest displacement² (NaN ignored, as `f64::max` does). Four spheres per instruction
-/// where [`vectorised`] is true.
+/// A block of consecutive spheres as the drift sees them, one entry per sphere in every slice:
+/// the velocities w (kicked, with the cell–cell friction), the Coulomb forces, the positions
+/// and velocities (updated in place) and the positions at the last neighbour build.
+pub struct Block<'a> {
+    pub w: [&'a [f64]; 3],
+    pub caps: &'a [f64],
+    pub pos: [&'a mut [f64]; 3],
+    pub vel: [&'a mut [f64]; 3],
+    pub x_ref: [&'a [f64]; 3],
+}
+
+/// [`drift_one`] for every sphere of a block. Returns the largest |v_new|² and the largest
+/// displacement² since the last build (NaN ignored, as `f64::max` does). Four spheres per
+/// instruction where [`vectorised`] is true.
 ///
 /// # Panics
 /// If the slices differ in length.
-pub fn drift_block(
-    d: &Drift,
-    w: [&[f64]; 3],
-    caps: &[f64],
-    pos: [&mut [f64]; 3],
-    vel: [&mut [f64]; 3],
-    x_ref: [&[f64]; 3],
-) -> (f64, f64) {
-    let n = caps.len();
+pub fn drift_block(d: &Drift, b: Block) -> (f64, f64) {
+    let n = b.caps.len();
     assert!(
-        w.iter().chain(x_ref.iter()).all(|a| a.len() == n)
-            && pos.iter().chain(vel.iter()).all(|a| a.len() == n),
+        b.w.iter().chain(b.x_ref.iter()).all(|a| a.len() == n)
+            && b.pos.iter().chain(b.vel.iter()).all(|a| a.len() == n),
         "one entry per sphere"
     );
     #[cfg(target_arch = "x86_64")]
     {
         if vectorised(d) {
             // SAFETY: the CPU has AVX2 (`vectorised` checked it); the lengths agree.
-            return unsafe { drift_block_avx2(d, w, caps, pos, vel, x_ref) };
+            return unsafe { drift_block_avx2(d, b) };
         }
     }
-    drift_block_scalar(d, w, caps, pos, vel, x_ref, 0)
+    drift_block_scalar(d, b, 0)
 }
 
-fn drift_block_scalar(
-    d: &Drift,
-    w: [&[f64]; 3],
-    caps: &[f64],
-    pos: [&mut [f64]; 3],
-    vel: [&mut [f64]; 3],
-    x_ref: [&[f64]; 3],
-    from: usize,
-) -> (f64, f64) {
-    let [x, y, z] = pos;
-    let [vx, vy, vz] = vel;
+/// [`drift_block`] sphere by sphere, from sphere `from` of the block on.
+fn drift_block_scalar(d: &Drift, b: Block, from: usize) -> (f64, f64) {
+    let Block {
+        w,
+        caps,
+        pos: [x, y, z],
+        vel: [vx, vy, vz],
+        x_ref,
+    } = b;
     let mut most = (0.0f64, 0.0f64);
     for k in from..caps.len() {
         let wk = DVec3::new(w[0][k], w[1][k], w[2][k]);
@@ -114,15 +115,15 @@ fn drift_block_scalar(
 /// The CPU must have AVX2, and all slices must have the length of `caps`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn drift_block_avx2(
-    d: &Drift,
-    w: [&[f64]; 3],
-    caps: &[f64],
-    pos: [&mut [f64]; 3],
-    vel: [&mut [f64]; 3],
-    x_ref: [&[f64]; 3],
-) -> (f64, f64) {
+unsafe fn drift_block_avx2(d: &Drift, b: Block) -> (f64, f64) {
     use std::arch::x86_64::*;
+    let Block {
+        w,
+        caps,
+        pos: [x, y, z],
+        vel: [vx, vy, vz],
+        x_ref,
+    } = b;
     let n = caps.len();
     let set = _mm256_set1_pd;
     let m_dt = d.law.m_dt();
@@ -136,8 +137,6 @@ unsafe fn drift_block_avx2(
     let zero = _mm256_setzero_pd();
     let sign = set(-0.0);
     let (mut most_v, mut most_d) = (zero, zero);
-    let [x, y, z] = pos;
-    let [vx, vy, vz] = vel;
     let mut k = 0;
     while k + 4 <= n {
         // SAFETY: k + 4 ≤ n, the length of every slice.
@@ -200,7 +199,14 @@ unsafe fn drift_block_avx2(
         unsafe { _mm256_storeu_pd(a.as_mut_ptr(), v) };
         a.into_iter().fold(0.0f64, f64::max)
     };
-    let tail = drift_block_scalar(d, w, caps, [x, y, z], [vx, vy, vz], x_ref, k);
+    let rest = Block {
+        w,
+        caps,
+        pos: [x, y, z],
+        vel: [vx, vy, vz],
+        x_ref,
+    };
+    let tail = drift_block_scalar(d, rest, k);
     (lanes(most_v).max(tail.0), lanes(most_d).max(tail.1))
 }
 
@@ -252,10 +258,17 @@ mod tests {
             let (mut p2, mut v2) = (pos0.clone(), vel0.clone());
             let [a, b, c] = &mut p1;
             let [e, f, g] = &mut v1;
-            let fast = drift_block(&d, wr, &caps, [a, b, c], [e, f, g], xr);
+            let block = |pos, vel| Block {
+                w: wr,
+                caps: &caps,
+                pos,
+                vel,
+                x_ref: xr,
+            };
+            let fast = drift_block(&d, block([a, b, c], [e, f, g]));
             let [a, b, c] = &mut p2;
             let [e, f, g] = &mut v2;
-            let slow = drift_block_scalar(&d, wr, &caps, [a, b, c], [e, f, g], xr, 0);
+            let slow = drift_block_scalar(&d, block([a, b, c], [e, f, g]), 0);
             assert_eq!(fast.0.to_bits(), slow.0.to_bits(), "round {round}");
             assert_eq!(fast.1.to_bits(), slow.1.to_bits(), "round {round}");
             for q in 0..3 {
