@@ -206,6 +206,7 @@ impl NeighbourList {
             let sorted = &self.sorted;
             let (sxyz, sown) = (&self.sorted_xyz, &self.sorted_owner);
             let bin_of = &self.bin_of;
+            let avx2 = crate::simd::avx2();
             let overflow = parallel::fill_rows(&mut self.list, &mut self.counts, cap, |i, row| {
                 let b = bin_of[i] as usize;
                 let (bx, by) = (b % nx, b / nx);
@@ -213,7 +214,6 @@ impl NeighbourList {
                 let (xi, yi, zi) = (s.x[i], s.y[i], s.z[i]);
                 let last = cap - 1;
                 let mut count = 0usize;
-                let avx2 = crate::simd::avx2();
                 for yy in by.saturating_sub(1)..=(by + 1).min(ny - 1) {
                     // Bins xx − 1 ..= xx + 1 of a row are consecutive in the sorted order: one
                     // scan, in the same order as bin by bin.

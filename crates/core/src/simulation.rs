@@ -256,7 +256,8 @@ pub struct Simulation {
     pair_nf: Vec<[f64; 4]>,
     /// Per sphere: the number of its contacts listed in `contact_ref`.
     lower_count: Vec<u32>,
-    /// Per pair: cell–cell friction force on sphere i (−it on j).
+    /// Per pair: cell–cell friction force on sphere i (−it on j); +0 for a pair that does not
+    /// touch.
     pair_fr: Vec<[f64; 3]>,
     /// Contacts of the current step in which the sphere is the larger index, `contact_capacity`
     /// slots per sphere: pair indices, in the order of [`NeighbourList::lower_of`].
@@ -762,7 +763,7 @@ impl Simulation {
         // Each candidate pair of the half list once, from the smaller index i, as one flat loop
         // (`friction::contacts`): swapping i and j negates du, dv and the normal exactly, so the
         // force on j is exactly the negative (friction laws are odd). Pairs that do not touch
-        // get a force nobody reads.
+        // get +0, which the drift's gather adds over each own half row without changing it.
         let s = &self.state;
         let inputs = friction::contacts::Inputs {
             i: nl.pair_i(),
