@@ -138,9 +138,9 @@ pub fn for_rows<T: Send, R: Send, F: Fn(usize, &mut [T], &mut R) + Sync>(
     })
 }
 
-/// [`for_rows`] handing out runs of consecutive rows: `f(rows, their data, their per_row)`,
-/// the data of `rows` starting at `offsets[rows.start]`. The kernel loops over the run itself.
-pub fn for_row_runs<T: Send, R: Send, F>(offsets: &[u32], data: &mut [T], per_row: &mut [R], f: F)
+/// [`for_rows`]'s split: `f(rows, their data, their per_row)` for runs of consecutive rows,
+/// the data of `rows` starting at `offsets[rows.start]`.
+fn for_row_runs<T: Send, R: Send, F>(offsets: &[u32], data: &mut [T], per_row: &mut [R], f: F)
 where
     F: Fn(std::ops::Range<usize>, &mut [T], &mut [R]) + Sync,
 {

@@ -103,6 +103,15 @@ impl CellLoadParams {
     }
 }
 
+/// The first `len` entries of three slices, which keep the rest.
+fn split_front<'a>(a: &mut [&'a mut [f64]; 3], len: usize) -> [&'a mut [f64]; 3] {
+    a.each_mut().map(|s| {
+        let (front, rest) = std::mem::take(s).split_at_mut(len);
+        *s = rest;
+        front
+    })
+}
+
 /// Spheres per block of [`surface_terms`].
 const SURFACE_BLOCK: usize = 16;
 
@@ -840,7 +849,7 @@ impl Simulation {
                 let mut w = [[0.0f64; BLOCK]; 3];
                 let mut most = (0.0f64, 0.0f64);
                 let n = pos[0].len();
-                let ([mut xs, mut ys, mut zs], [mut vxs, mut vys, mut vzs]) = (pos, vel);
+                let (mut pos, mut vel) = (pos, vel);
                 let mut k0 = 0;
                 while k0 < n {
                     let len = BLOCK.min(n - k0);
@@ -852,13 +861,6 @@ impl Simulation {
                         };
                         (w[0][k], w[1][k], w[2][k]) = (wi.x, wi.y, wi.z);
                     }
-                    let (x, xr) = std::mem::take(&mut xs).split_at_mut(len);
-                    let (y, yr) = std::mem::take(&mut ys).split_at_mut(len);
-                    let (z, zr) = std::mem::take(&mut zs).split_at_mut(len);
-                    let (vx, vxr) = std::mem::take(&mut vxs).split_at_mut(len);
-                    let (vy, vyr) = std::mem::take(&mut vys).split_at_mut(len);
-                    let (vz, vzr) = std::mem::take(&mut vzs).split_at_mut(len);
-                    (xs, ys, zs, vxs, vys, vzs) = (xr, yr, zr, vxr, vyr, vzr);
                     let ws = [&w[0][..len], &w[1][..len], &w[2][..len]];
                     let i = first + k0;
                     // The positions at the last neighbour build (a sphere added since has
@@ -872,8 +874,8 @@ impl Simulation {
                     let block = friction::surface::Block {
                         w: ws,
                         caps: &caps[i..i + len],
-                        pos: [x, y, z],
-                        vel: [vx, vy, vz],
+                        pos: split_front(&mut pos, len),
+                        vel: split_front(&mut vel, len),
                         x_ref,
                     };
                     let b = friction::surface::drift_block(&drift, block);
