@@ -246,7 +246,7 @@ impl Default for DynamicsConfig {
         Self {
             dt: 2f64.powi(-17),
             max_omega_dt: 1.5,
-            neighbour_skin: 0.3,
+            neighbour_skin: 0.15,
         }
     }
 }
@@ -573,7 +573,7 @@ pub const DOCS: &[(&str, &str, &str)] = &[
     (
         "dynamics.neighbour_skin",
         "µm",
-        "Verlet skin of the neighbour list (numerics only)",
+        "Verlet skin of the neighbour list (speed only: any skin gives the same bits)",
     ),
     (
         "start.founders",

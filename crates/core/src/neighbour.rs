@@ -88,7 +88,7 @@ impl NeighbourList {
     }
 
     /// Spheres of other cells within 2a + skin of sphere `i` at the last build: those of smaller
-    /// index (ascending), then those of larger index (in grid order).
+    /// index (ascending), then those of larger index (ascending).
     #[inline]
     pub fn of(&self, i: usize) -> impl Iterator<Item = u32> + '_ {
         let lower = self.lower_of(i).iter().map(|&p| self.pair_i[p as usize]);
@@ -196,6 +196,13 @@ impl NeighbourList {
         self.sorted_owner.clear();
         self.sorted_owner
             .extend(self.sorted.iter().map(|&j| s.owner[j as usize]));
+        // Padding, so that the vector scan reads whole groups of four past a run's end (the
+        // lanes past it are masked off).
+        for v in &mut self.sorted_xyz {
+            v.extend([0.0; PAD]);
+        }
+        self.sorted_owner.extend([0; PAD]);
+        self.sorted.extend([0; PAD]);
         loop {
             self.counts.resize(n, 0);
             self.list.resize(n * self.capacity, 0);
@@ -207,7 +214,7 @@ impl NeighbourList {
             let (sxyz, sown) = (&self.sorted_xyz, &self.sorted_owner);
             let bin_of = &self.bin_of;
             let avx2 = crate::simd::avx2();
-            let overflow = parallel::fill_rows(&mut self.list, &mut self.counts, cap, |i, row| {
+            let fill = |i: usize, row: &mut [u32]| {
                 let b = bin_of[i] as usize;
                 let (bx, by) = (b % nx, b / nx);
                 let own = s.owner[i];
@@ -219,10 +226,16 @@ impl NeighbourList {
                     // scan, in the same order as bin by bin.
                     let lo = bin_start[bx.saturating_sub(1) + nx * yy] as usize;
                     let hi = bin_start[(bx + 1).min(nx - 1) + nx * yy + 1] as usize;
+                    let r = lo..hi + PAD;
                     let cand = Candidates {
-                        xyz: [&sxyz[0][lo..hi], &sxyz[1][lo..hi], &sxyz[2][lo..hi]],
-                        owner: &sown[lo..hi],
-                        index: &sorted[lo..hi],
+                        xyz: [
+                            &sxyz[0][r.clone()],
+                            &sxyz[1][r.clone()],
+                            &sxyz[2][r.clone()],
+                        ],
+                        owner: &sown[r.clone()],
+                        index: &sorted[r],
+                        len: hi - lo,
                     };
                     let probe = Probe {
                         p: [xi, yi, zi],
@@ -232,8 +245,18 @@ impl NeighbourList {
                     };
                     count = scan(avx2, &cand, &probe, row, count);
                 }
+                // Ascending j: the order of a sphere's contact sums is then that of the indices,
+                // whatever the skin, the grid or the positions at the build (decision 0011).
+                if count < cap {
+                    row[..count].sort_unstable();
+                }
                 // A full row (no scratch slot left) counts as overflow.
                 (count.min(last) as u32, count >= cap)
+            };
+            // The row's three scans inlined into one function compiled for AVX2 (called
+            // once per run, the vector scan spent a fifth of its time entering).
+            let overflow = parallel::fill_rows(&mut self.list, &mut self.counts, cap, |i, row| {
+                crate::simd::maybe_avx2(avx2, || fill(i, row))
             });
             if !overflow {
                 break;
@@ -294,11 +317,16 @@ impl NeighbourList {
     }
 }
 
-/// A contiguous range of candidates in the sorted order: positions, owning cells, indices.
+/// Entries past the end of the sorted arrays, and past every run of candidates in them.
+const PAD: usize = 3;
+
+/// A contiguous range of `len` candidates in the sorted order: positions, owning cells,
+/// indices; each slice runs on for at least [`PAD`] entries more, which are not candidates.
 struct Candidates<'a> {
     xyz: [&'a [f64]; 3],
     owner: &'a [u32],
     index: &'a [u32],
+    len: usize,
 }
 
 /// The sphere i whose row a scan fills: its position, its cell, and the squared range.
@@ -325,21 +353,15 @@ fn scan(avx2: bool, c: &Candidates, probe: &Probe, row: &mut [u32], count: usize
         }
     }
     let _ = avx2;
-    scan_scalar(c, probe, row, count, 0)
+    scan_scalar(c, probe, row, count)
 }
 
 #[inline(always)]
-fn scan_scalar(
-    c: &Candidates,
-    probe: &Probe,
-    row: &mut [u32],
-    mut count: usize,
-    from: usize,
-) -> usize {
+fn scan_scalar(c: &Candidates, probe: &Probe, row: &mut [u32], mut count: usize) -> usize {
     let Probe { p, own, i, range2 } = *probe;
     let last = row.len() - 1;
     let [x, y, z] = c.xyz;
-    for q in from..c.index.len() {
+    for q in 0..c.len {
         let (dx, dy, dz) = (p[0] - x[q], p[1] - y[q], p[2] - z[q]);
         let j = c.index[q];
         let keep = (dx * dx + dy * dy + dz * dz < range2) & (c.owner[q] != own) & (j as usize > i);
@@ -349,18 +371,51 @@ fn scan_scalar(
     count
 }
 
+/// For each mask of four kept lanes, the byte shuffle that moves those 32-bit lanes, in order,
+/// to the front.
+#[cfg(target_arch = "x86_64")]
+const COMPRESS: [[u8; 16]; 16] = {
+    let mut t = [[0x80u8; 16]; 16];
+    let mut m = 0;
+    while m < 16 {
+        let mut out = 0;
+        let mut l = 0;
+        while l < 4 {
+            if m >> l & 1 == 1 {
+                let mut b = 0;
+                while b < 4 {
+                    t[m][4 * out + b] = (4 * l + b) as u8;
+                    b += 1;
+                }
+                out += 1;
+            }
+            l += 1;
+        }
+        m += 1;
+    }
+    t
+};
+
 /// [`scan_scalar`], four candidates at a time.
 ///
 /// # Safety
 /// The CPU must have AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
+#[inline]
 unsafe fn scan_avx2(c: &Candidates, probe: &Probe, row: &mut [u32], mut count: usize) -> usize {
     use std::arch::x86_64::*;
     let Probe { p, own, i, range2 } = *probe;
-    let n = c.index.len();
+    let n = c.len;
     let [x, y, z] = c.xyz;
-    assert!(x.len() == n && y.len() == n && z.len() == n && c.owner.len() == n);
+    let padded = n + PAD;
+    assert!(
+        x.len() >= padded
+            && y.len() >= padded
+            && z.len() >= padded
+            && c.owner.len() >= padded
+            && c.index.len() >= padded
+    );
     let last = row.len() - 1;
     let (px, py, pz) = (
         _mm256_set1_pd(p[0]),
@@ -373,8 +428,8 @@ unsafe fn scan_avx2(c: &Candidates, probe: &Probe, row: &mut [u32], mut count: u
     let flip = _mm_set1_epi32(i32::MIN);
     let i_v = _mm_xor_si128(_mm_set1_epi32(i.min(u32::MAX as usize) as u32 as i32), flip);
     let mut q = 0;
-    while q + 4 <= n {
-        // SAFETY: q + 4 ≤ n, the length of every candidate slice.
+    while q < n {
+        // SAFETY: q < n, so q + 4 ≤ n + PAD, the length of every candidate slice.
         let (keep, js) = unsafe {
             let ld = |a: &[f64]| _mm256_loadu_pd(a.as_ptr().add(q));
             let dx = _mm256_sub_pd(px, ld(x));
@@ -390,18 +445,31 @@ unsafe fn scan_avx2(c: &Candidates, probe: &Probe, row: &mut [u32], mut count: u
             let other = _mm_xor_si128(_mm_cmpeq_epi32(o, own_v), _mm_set1_epi32(-1));
             let after = _mm_cmpgt_epi32(_mm_xor_si128(js, flip), i_v);
             let ok = _mm_movemask_ps(_mm_castsi128_ps(_mm_and_si128(other, after)));
-            ((near & ok) as usize, js)
+            // The last group's lanes past the run are not candidates.
+            let valid = 0xf >> (4 - (n - q).min(4));
+            ((near & ok & valid) as usize, js)
         };
-        let mut lanes = [0u32; 4];
-        // SAFETY: lanes holds four u32.
-        unsafe { _mm_storeu_si128(lanes.as_mut_ptr() as *mut __m128i, js) };
-        for (l, &j) in lanes.iter().enumerate() {
-            row[count.min(last)] = j;
-            count += (keep >> l) & 1;
+        if count + 4 <= row.len() {
+            // The kept lanes moved to the front and stored at once; the slots after them are
+            // scratch, as in the scalar scan.
+            // SAFETY: count + 4 ≤ row.len(); COMPRESS has 16 entries and keep < 16.
+            unsafe {
+                let packed = _mm_shuffle_epi8(js, _mm_loadu_si128(COMPRESS[keep].as_ptr() as _));
+                _mm_storeu_si128(row.as_mut_ptr().add(count) as *mut __m128i, packed);
+            }
+            count += keep.count_ones() as usize;
+        } else {
+            let mut lanes = [0u32; 4];
+            // SAFETY: lanes holds four u32.
+            unsafe { _mm_storeu_si128(lanes.as_mut_ptr() as *mut __m128i, js) };
+            for (l, &j) in lanes.iter().enumerate() {
+                row[count.min(last)] = j;
+                count += (keep >> l) & 1;
+            }
         }
         q += 4;
     }
-    scan_scalar(c, probe, row, count, q)
+    count
 }
 
 #[cfg(test)]
@@ -464,15 +532,23 @@ mod tests {
     fn vector_scan_is_the_scalar_scan() {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-        for len in [0usize, 1, 3, 4, 7, 64, 203] {
-            let xyz: [Vec<f64>; 3] =
+        for len in [0usize, 1, 2, 3, 4, 5, 6, 7, 64, 203] {
+            // The padding would pass every test (at the probe, another cell, j > i): the mask
+            // must drop it.
+            let mut xyz: [Vec<f64>; 3] =
                 std::array::from_fn(|_| (0..len).map(|_| rng.gen_range(-2.0..2.0)).collect());
-            let owner: Vec<u32> = (0..len).map(|_| rng.gen_range(0..4)).collect();
-            let index: Vec<u32> = (0..len).map(|_| rng.gen_range(0..300)).collect();
+            for (v, p) in xyz.iter_mut().zip([0.1, -0.2, 0.3]) {
+                v.extend([p; PAD]);
+            }
+            let mut owner: Vec<u32> = (0..len).map(|_| rng.gen_range(0..4)).collect();
+            owner.extend([0; PAD]);
+            let mut index: Vec<u32> = (0..len).map(|_| rng.gen_range(0..300)).collect();
+            index.extend([299; PAD]);
             let c = Candidates {
                 xyz: [&xyz[0], &xyz[1], &xyz[2]],
                 owner: &owner,
                 index: &index,
+                len,
             };
             for cap in [4usize, 256] {
                 let (mut a, mut b) = (vec![7u32; cap], vec![7u32; cap]);
@@ -483,9 +559,11 @@ mod tests {
                     range2: 1.7 * 1.7,
                 };
                 let na = scan(crate::simd::avx2(), &c, &probe, &mut a, 1);
-                let nb = scan_scalar(&c, &probe, &mut b, 1, 0);
+                let nb = scan_scalar(&c, &probe, &mut b, 1);
                 assert_eq!(na, nb, "len {len}, cap {cap}");
-                assert_eq!(a[..na.min(cap)], b[..nb.min(cap)], "len {len}, cap {cap}");
+                // The last slot is scratch (what it holds after an overflow is not kept).
+                let kept = na.min(cap - 1);
+                assert_eq!(a[..kept], b[..kept], "len {len}, cap {cap}");
                 if len == 203 && cap == 256 {
                     assert!(nb > 10 && nb < 150, "both kinds tested: {nb} kept");
                 }

@@ -54,3 +54,38 @@ fn same_seed_same_colony_for_one_and_two_threads() {
     let c = grow(2, 8);
     assert_ne!(a.0, c.0, "another seed gives another colony");
 }
+
+/// The Verlet skin is numerics only: every overlapping pair is in the list whatever its width,
+/// and each sphere sums its contacts in the order of the indices (not of the grid, which depends
+/// on the skin and on the positions at each build), so the colony is the same bits for any skin.
+#[test]
+fn the_skin_does_not_change_the_colony() {
+    let grow_with = |skin: f64| {
+        let mut c = Config {
+            seed: 11,
+            ..Default::default()
+        };
+        c.dynamics.neighbour_skin = skin;
+        c.run.max_minutes = 110.0;
+        c.run.stop_at_invasion = false;
+        let mut sim = Simulation::new(c).unwrap();
+        sim.run(&mut ());
+        let s = &sim.state;
+        let bits = |v: &[f64]| v.iter().map(|p| p.to_bits()).collect::<Vec<_>>();
+        (
+            [bits(&s.x), bits(&s.y), bits(&s.z)],
+            s.cells(),
+            sim.neighbours.builds,
+        )
+    };
+    let (wide, cells, wide_builds) = grow_with(0.6);
+    let (narrow, narrow_cells, narrow_builds) = grow_with(0.08);
+    assert!(cells >= 24, "grew to {cells} cells");
+    // Different lists, built at different steps.
+    assert!(
+        narrow_builds > wide_builds + 100,
+        "{narrow_builds} against {wide_builds} builds"
+    );
+    assert_eq!(cells, narrow_cells);
+    assert!(wide == narrow, "the skin changed the positions");
+}
