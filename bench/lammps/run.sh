@@ -12,9 +12,11 @@
 #   LMP=/path/to/lmp   LAMMPS binary to use (default: detect lmp, lmp_serial, lmp_stable, lmp_mpi)
 #   WORKDIR=dir        where the data file and logs go (default: a fresh temp dir, kept)
 #   NO_INSTALL=1       never call apt-get
-#   SKIN=0.15 EVERY=8  LAMMPS's Verlet skin and fixed rebuild period (ours: the same skin, 261
-#                      builds in 2,000 steps; SKIN=0.3 EVERY=18 is ours at skin 0.3, 115 builds).
-#                      Our side runs with dynamics.neighbour_skin=$SKIN.
+#   SKIN=0.2 EVERY=10  LAMMPS's Verlet skin and fixed rebuild period (ours, the default: 194
+#                      builds in 2,000 steps; SKIN=0.3 EVERY=18 is ours at skin 0.3, 115 builds,
+#                      and LAMMPS's fastest here). Our side runs with dynamics.neighbour_skin=$SKIN
+#                      (any skin gives ours the same bits, decision 0011).
+#   OURS_SKIN=$SKIN    our skin, when each side should run at its own best
 set -euo pipefail
 
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -24,8 +26,9 @@ VARIANTS="${VARIANTS:-inter all}"
 RANKS="${RANKS:-1 2}"
 OURS="${OURS:-1}"
 OURS_REPEATS="${OURS_REPEATS:-1}"
-SKIN="${SKIN:-0.15}"
-EVERY="${EVERY:-8}"
+SKIN="${SKIN:-0.2}"
+EVERY="${EVERY:-10}"
+OURS_SKIN="${OURS_SKIN:-$SKIN}"
 STEPS=2000          # W2
 SPHERES=24000       # W2 (checked against the data file below)
 
@@ -148,7 +151,7 @@ if [[ "$OURS" == 1 ]]; then
                 vals=()
                 for ((r = 1; r <= OURS_REPEATS; r++)); do
                     out="$WORKDIR/ours.t$th.$r.json"
-                    if (cd "$ROOT" && cargo run --release -q -p microcolony-cli -- bench --workload W2 --json --threads "$th" --set "dynamics.neighbour_skin=$SKIN") >"$out" 2>"$out.err"; then
+                    if (cd "$ROOT" && cargo run --release -q -p microcolony-cli -- bench --workload W2 --json --threads "$th" --set "dynamics.neighbour_skin=$OURS_SKIN") >"$out" 2>"$out.err"; then
                         v="$(python3 -c 'import json,sys; r=[x for x in json.load(open(sys.argv[1])) if x["workload"]=="W2"][0]; print("%.1f %d %d" % (r["ns_per_sphere_step"], r["spheres"], r["neighbour_builds"]))' "$out")" \
                             || { say "note: could not parse $out"; continue; }
                         read -r ns sph nb <<<"$v"
@@ -172,7 +175,7 @@ fi
 
 # --- table ---------------------------------------------------------------------------------------
 echo
-echo "W2: $SPHERES spheres (2,000 cells x 12), $STEPS steps, skin $SKIN (LAMMPS rebuilds every $EVERY steps); ns per sphere-step = wall / (spheres x steps)"
+echo "W2: $SPHERES spheres (2,000 cells x 12), $STEPS steps; LAMMPS skin $SKIN, rebuilt every $EVERY steps; ours skin $OURS_SKIN; ns per sphere-step = wall / (spheres x steps)"
 echo "LAMMPS $LMP_VERSION (Debian $PKG_VERSION), median of $REPEATS; ours median of $OURS_REPEATS; machine: $NCORES cores, $(uname -m), load average now: $(cut -d' ' -f1-3 /proc/loadavg 2>/dev/null || echo '?')"
 printf '%-9s %-7s %7s %6s %5s %9s %10s %9s %7s %7s\n' workload variant spheres steps cores "ours ns" "LAMMPS ns" "ours/LMP" "neighs" "LMP%cpu"
 for variant in $VARIANTS; do

@@ -246,7 +246,7 @@ impl Default for DynamicsConfig {
         Self {
             dt: 2f64.powi(-17),
             max_omega_dt: 1.5,
-            neighbour_skin: 0.15,
+            neighbour_skin: 0.2,
         }
     }
 }
