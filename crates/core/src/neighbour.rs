@@ -7,10 +7,12 @@
 //! overlapping pair is guaranteed to be in the list.
 //!
 //! Besides the full rows the build makes a half list: pair p = (i, j) with i < j lives in row i
-//! of `half_j` (CSR by `half_start`), and each sphere j has the list of the pairs in which it is
-//! the larger index (`lower_of(j)`, ordered by the smaller index). Pair terms are evaluated once,
-//! along the half rows; a sphere sums those of its own row there, then gathers those of its lower
-//! list, always in the same order, which keeps the sums thread-independent (decision 0005).
+//! of `half_j` (CSR by `half_start`, ascending j), and each sphere j has the list of the pairs
+//! in which it is the larger index (`lower_of(j)`, ordered by the smaller index). Pair terms
+//! are evaluated once, along the half rows; a sphere sums those of its own row there, then
+//! gathers those of its lower list, always in the same order, which keeps the sums
+//! thread-independent (decision 0005). The order is that of the indices, so the sums do not
+//! depend on the skin or the grid either (decision 0011).
 
 use crate::parallel;
 use crate::state::State;
@@ -253,8 +255,9 @@ impl NeighbourList {
                 // A full row (no scratch slot left) counts as overflow.
                 (count.min(last) as u32, count >= cap)
             };
-            // The row's three scans inlined into one function compiled for AVX2 (called
-            // once per run, the vector scan spent a fifth of its time entering).
+            // The row's three scans inlined into one function compiled for AVX2 (as a call
+            // per run, three per sphere, a fifth of the vector scan's samples fell on its
+            // entry).
             let overflow = parallel::fill_rows(&mut self.list, &mut self.counts, cap, |i, row| {
                 crate::simd::maybe_avx2(avx2, || fill(i, row))
             });
