@@ -194,12 +194,8 @@ pub struct SphereOut<'a> {
     pub ux: &'a mut [f64],
     pub uy: &'a mut [f64],
     pub uz: &'a mut [f64],
-    /// `slots` contact slots per sphere.
-    pub contacts: &'a mut [u32],
+    /// The sphere's number of contacts.
     pub counts: &'a mut [u32],
-    /// How many contacts are listed (those in which the sphere is the larger index).
-    pub lower_counts: &'a mut [u32],
-    pub slots: usize,
 }
 
 impl<'a> SphereOut<'a> {
@@ -212,10 +208,7 @@ impl<'a> SphereOut<'a> {
         let (ux, ux2) = self.ux.split_at_mut(k);
         let (uy, uy2) = self.uy.split_at_mut(k);
         let (uz, uz2) = self.uz.split_at_mut(k);
-        let (contacts, contacts2) = self.contacts.split_at_mut(k * self.slots);
         let (counts, counts2) = self.counts.split_at_mut(k);
-        let (lower_counts, lower_counts2) = self.lower_counts.split_at_mut(k);
-        let slots = self.slots;
         (
             SphereOut {
                 fx,
@@ -225,10 +218,7 @@ impl<'a> SphereOut<'a> {
                 ux,
                 uy,
                 uz,
-                contacts,
                 counts,
-                lower_counts,
-                slots,
             },
             SphereOut {
                 fx: fx2,
@@ -238,10 +228,7 @@ impl<'a> SphereOut<'a> {
                 ux: ux2,
                 uy: uy2,
                 uz: uz2,
-                contacts: contacts2,
                 counts: counts2,
-                lower_counts: lower_counts2,
-                slots,
             },
         )
     }
@@ -252,8 +239,6 @@ impl<'a> SphereOut<'a> {
 pub struct PassSummary {
     /// Largest gap to the glass.
     pub gap: f64,
-    /// Some sphere's contact row overflowed.
-    pub overflow: bool,
     /// Largest number of contacts of a sphere.
     pub most_contacts: u32,
 }
@@ -261,16 +246,14 @@ pub struct PassSummary {
 impl PassSummary {
     pub const EMPTY: Self = Self {
         gap: f64::NEG_INFINITY,
-        overflow: false,
         most_contacts: 0,
     };
 
-    /// Both runs together (maxima and an `or`: exact and associative).
+    /// Both runs together (maxima: exact and associative).
     #[inline]
     pub fn join(self, b: Self) -> Self {
         Self {
             gap: self.gap.max(b.gap),
-            overflow: self.overflow || b.overflow,
             most_contacts: self.most_contacts.max(b.most_contacts),
         }
     }

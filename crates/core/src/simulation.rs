@@ -263,18 +263,12 @@ pub struct Simulation {
     friction_cap: Vec<f64>,
     /// Per pair of the half list: [unit normal from j to i, Hertz force] (force 0: no contact).
     pair_nf: Vec<[f64; 4]>,
-    /// Per sphere: the number of its contacts listed in `contact_ref`.
-    lower_count: Vec<u32>,
     /// Per pair: cell–cell friction force on sphere i (−it on j); +0 for a pair that does not
     /// touch.
     pair_fr: Vec<[f64; 3]>,
-    /// Contacts of the current step in which the sphere is the larger index, `contact_capacity`
-    /// slots per sphere: pair indices, in the order of [`NeighbourList::lower_of`].
-    contact_ref: Vec<u32>,
     /// All contacts of each sphere this step (own half row and lower list): the friction
     /// pass shares the mass among them.
     contact_count: Vec<u32>,
-    contact_capacity: usize,
     /// The largest `contact_count` of the last force pass.
     most_contacts: u32,
     /// The cell–cell friction law prepared for each shared mass m/n, indexed by n (the two
@@ -379,10 +373,7 @@ impl Simulation {
             friction_cap: Vec::new(),
             pair_nf: Vec::new(),
             pair_fr: Vec::new(),
-            lower_count: Vec::new(),
-            contact_ref: Vec::new(),
             contact_count: Vec::new(),
-            contact_capacity: 8,
             most_contacts: 0,
             cell_laws: Vec::new(),
             ux: Vec::new(),
@@ -467,8 +458,6 @@ impl Simulation {
             v.resize(n, 0.0);
         }
         self.contact_count.resize(n, 0);
-        self.lower_count.resize(n, 0);
-        self.contact_ref.resize(n * self.contact_capacity, 0);
         if self.external_used {
             self.external.resize(n, [0.0; 3]);
         }
@@ -543,214 +532,190 @@ impl Simulation {
             );
         }
         lap(&mut self.profile, 1, &mut t);
-        loop {
-            let cap_slots = self.contact_capacity;
-            let mut fx = std::mem::take(&mut self.state.fx);
-            let mut fy = std::mem::take(&mut self.state.fy);
-            let mut fz = std::mem::take(&mut self.state.fz);
-            let mut cr = std::mem::take(&mut self.contact_ref);
-            let mut cnt = std::mem::take(&mut self.contact_count);
-            let mut low_cnt = std::mem::take(&mut self.lower_count);
-            let mut caps = std::mem::take(&mut self.friction_cap);
-            let mut ux = std::mem::take(&mut self.ux);
-            let mut uy = std::mem::take(&mut self.uy);
-            let mut uz = std::mem::take(&mut self.uz);
-            // The kernel computes each cell's loads (`load_params`) and writes them here; the
-            // context's `cells` is empty meanwhile and is not read.
-            let mut loads = std::mem::take(&mut self.cell_loads);
-            let load_params = self.cell_load_params();
-            let summary = {
-                let ctx = self.context();
-                let glass = self.glass;
-                let ext = self.external_used.then_some(&self.external[..]);
-                let pair_nf = &self.pair_nf;
-                let half_start = self.neighbours.half_start();
-                let (alpha, k, e_a) = (
-                    self.config.surface_friction.alpha,
-                    self.k,
-                    ctx.agarose_modulus,
-                );
-                let dtm = self.dt / self.mass;
-                let avx2 = simd::avx2();
-                // Cell by cell: each bond and each bending triplet is evaluated once, as the
-                // walk along the cell reaches it, and the per-cell constants are read once.
-                // Every sphere sums the same terms in the same order as
-                // Stretching + Bending + Agarose + contacts + glass seen sphere by sphere.
-                let kernel = |c: usize,
-                              cl_out: &mut CellLoad,
-                              out: &mut parallel::SphereOut,
-                              sb: &mut SurfaceBlock|
-                 -> parallel::PassSummary {
-                    let s = ctx.state;
-                    let i0 = s.first[c] as usize;
-                    let m = s.count[c] as usize;
-                    // The cell's loads (rest spacing, stiffnesses, area per sphere, edge load).
-                    let cl = load_params.of(s, ctx.geometry, c);
-                    *cl_out = cl;
-                    let (ks, s0, kappa) =
-                        (cl.bond_stiffness, cl.rest_spacing, cl.bending_stiffness);
-                    let aps = cl.area_per_sphere;
-                    let slots = out.slots;
-                    let last = slots - 1;
-                    let mut sum = parallel::PassSummary::EMPTY;
-                    // Bonds k − 1, k and the forces of the triplets centred at k − 1, k of the
-                    // walk (sphere k).
-                    let mut b_prev = [0.0; 4];
-                    let mut b_cur = [0.0; 4];
-                    let mut t_prev = [DVec3::ZERO; 3];
-                    let mut t_cur = [DVec3::ZERO; 3];
-                    // The cell's constants of the agarose terms.
-                    let g = ctx.geometry;
-                    let sp = SurfaceParams {
-                        disk: *g.disk_of(g.cell_disk[c]),
-                        edge: g.peripheral[c].then_some(cl.edge_load),
-                        aps,
-                        e_a: ctx.agarose_modulus,
-                        depth: ctx.depth,
-                        glass,
-                        kappa,
-                    };
-                    for kk in 0..m {
-                        let i = i0 + kk;
-                        let b = kk % SURFACE_BLOCK;
-                        if b == 0 {
-                            let spheres = SURFACE_BLOCK.min(m - kk);
-                            let r = i..i + (spheres + 2).min(m - kk);
-                            let pos = [&s.x[r.clone()], &s.y[r.clone()], &s.z[r]];
-                            surface_terms(pos, spheres, &sp, sb);
-                            // Bond kk (the walk carries it across blocks; the block has it too).
-                            b_cur = if kk + 1 < m { sb.bonds[0] } else { [0.0; 4] };
-                        }
-                        // Bond kk + 1 and the triplet centred at kk + 1 (interior if kk + 3 ≤ m).
-                        let (b_next, t_next) = if kk + 3 <= m {
-                            (sb.bonds[b + 1], sb.triplets[b])
-                        } else {
-                            ([0.0; 4], [DVec3::ZERO; 3])
-                        };
-                        // The terms of Stretching and Bending for this sphere, in their order.
-                        let mut fs = DVec3::ZERO;
-                        if kk > 0 {
-                            fs -= stretching::pull(b_prev, ks, s0);
-                        }
-                        if kk + 1 < m {
-                            fs += stretching::pull(b_cur, ks, s0);
-                        }
-                        let mut fb = DVec3::ZERO;
-                        if kk >= 2 {
-                            fb += t_prev[2];
-                        }
-                        if kk >= 1 && kk + 2 <= m {
-                            fb += t_cur[1];
-                        }
-                        if kk + 3 <= m {
-                            fb += t_next[0];
-                        }
-                        (b_prev, b_cur) = (b_cur, b_next);
-                        (t_prev, t_cur) = (t_cur, t_next);
-                        let load = sb.load[b];
-                        let mut f = fs + fb + DVec3::new(sb.ax[b], sb.ay[b], -load);
-                        // Contacts: the sum over the own half row, then the pairs in which i is
-                        // the larger index, with the opposite sign; a pair that does not touch
-                        // adds ±0, which leaves the sum's bits as they are (f is never −0).
-                        // Those of the lower list that touch are listed for the drift's gather
-                        // without branches (a non-contact's slot is overwritten by the next).
-                        let mut own = [0.0; 3];
-                        let mut n_own = 0usize;
-                        let row = &pair_nf[half_start[i] as usize..half_start[i + 1] as usize];
-                        for &[nx, ny, nz, fmag] in row {
-                            own[0] += fmag * nx;
-                            own[1] += fmag * ny;
-                            own[2] += fmag * nz;
-                            n_own += (fmag > 0.0) as usize;
-                        }
-                        f += DVec3::from_array(own);
-                        let rr = &mut out.contacts[kk * slots..(kk + 1) * slots];
-                        let mut n_low = 0usize;
-                        for &p in ctx.neighbours.lower_of(i) {
-                            let [nx, ny, nz, fmag] = pair_nf[p as usize];
-                            f -= DVec3::new(fmag * nx, fmag * ny, fmag * nz);
-                            rr[n_low.min(last)] = p;
-                            n_low += (fmag > 0.0) as usize;
-                        }
-                        let gap = sb.gap[b];
-                        f.z += sb.lift[b];
-                        if let Some(ext) = ext {
-                            f += DVec3::from_array(ext[i]);
-                        }
-                        // k·N for α = 1 (the area cancels), without the division.
-                        let cap = if alpha == 1.0 {
-                            k * load
-                        } else {
-                            agarose::friction_force(aps, k, load / aps, e_a, alpha)
-                        };
-                        out.fx[kk] = f.x;
-                        out.fy[kk] = f.y;
-                        out.fz[kk] = f.z;
-                        out.caps[kk] = cap;
-                        // The conservative kick, while F is at hand (the friction passes
-                        // start from it).
-                        let u = integrator::kick(s.velocity(i), f, dtm);
-                        out.ux[kk] = u.x;
-                        out.uy[kk] = u.y;
-                        out.uz[kk] = u.z;
-                        // All of i's contacts (they share its mass in the friction pass). A full
-                        // list counts as overflow: its last slot is the scratch above.
-                        let n_all = (n_own + n_low) as u32;
-                        out.counts[kk] = n_all;
-                        out.lower_counts[kk] = n_low.min(last) as u32;
-                        sum = sum.join(parallel::PassSummary {
-                            gap,
-                            overflow: n_low > last,
-                            most_contacts: n_all,
-                        });
+        let mut fx = std::mem::take(&mut self.state.fx);
+        let mut fy = std::mem::take(&mut self.state.fy);
+        let mut fz = std::mem::take(&mut self.state.fz);
+        let mut cnt = std::mem::take(&mut self.contact_count);
+        let mut caps = std::mem::take(&mut self.friction_cap);
+        let mut ux = std::mem::take(&mut self.ux);
+        let mut uy = std::mem::take(&mut self.uy);
+        let mut uz = std::mem::take(&mut self.uz);
+        // The kernel computes each cell's loads (`load_params`) and writes them here; the
+        // context's `cells` is empty meanwhile and is not read.
+        let mut loads = std::mem::take(&mut self.cell_loads);
+        let load_params = self.cell_load_params();
+        let summary = {
+            let ctx = self.context();
+            let glass = self.glass;
+            let ext = self.external_used.then_some(&self.external[..]);
+            let pair_nf = &self.pair_nf;
+            let half_start = self.neighbours.half_start();
+            let (alpha, k, e_a) = (
+                self.config.surface_friction.alpha,
+                self.k,
+                ctx.agarose_modulus,
+            );
+            let dtm = self.dt / self.mass;
+            let avx2 = simd::avx2();
+            // Cell by cell: each bond and each bending triplet is evaluated once, as the
+            // walk along the cell reaches it, and the per-cell constants are read once.
+            // Every sphere sums the same terms in the same order as
+            // Stretching + Bending + Agarose + contacts + glass seen sphere by sphere.
+            let kernel = |c: usize,
+                          cl_out: &mut CellLoad,
+                          out: &mut parallel::SphereOut,
+                          sb: &mut SurfaceBlock|
+             -> parallel::PassSummary {
+                let s = ctx.state;
+                let i0 = s.first[c] as usize;
+                let m = s.count[c] as usize;
+                // The cell's loads (rest spacing, stiffnesses, area per sphere, edge load).
+                let cl = load_params.of(s, ctx.geometry, c);
+                *cl_out = cl;
+                let (ks, s0, kappa) = (cl.bond_stiffness, cl.rest_spacing, cl.bending_stiffness);
+                let aps = cl.area_per_sphere;
+                let mut sum = parallel::PassSummary::EMPTY;
+                // Bonds k − 1, k and the forces of the triplets centred at k − 1, k of the
+                // walk (sphere k).
+                let mut b_prev = [0.0; 4];
+                let mut b_cur = [0.0; 4];
+                let mut t_prev = [DVec3::ZERO; 3];
+                let mut t_cur = [DVec3::ZERO; 3];
+                // The cell's constants of the agarose terms.
+                let g = ctx.geometry;
+                let sp = SurfaceParams {
+                    disk: *g.disk_of(g.cell_disk[c]),
+                    edge: g.peripheral[c].then_some(cl.edge_load),
+                    aps,
+                    e_a: ctx.agarose_modulus,
+                    depth: ctx.depth,
+                    glass,
+                    kappa,
+                };
+                for kk in 0..m {
+                    let i = i0 + kk;
+                    let b = kk % SURFACE_BLOCK;
+                    if b == 0 {
+                        let spheres = SURFACE_BLOCK.min(m - kk);
+                        let r = i..i + (spheres + 2).min(m - kk);
+                        let pos = [&s.x[r.clone()], &s.y[r.clone()], &s.z[r]];
+                        surface_terms(pos, spheres, &sp, sb);
+                        // Bond kk (the walk carries it across blocks; the block has it too).
+                        b_cur = if kk + 1 < m { sb.bonds[0] } else { [0.0; 4] };
                     }
-                    sum
-                };
-                let out = parallel::SphereOut {
-                    fx: &mut fx,
-                    fy: &mut fy,
-                    fz: &mut fz,
-                    caps: &mut caps,
-                    ux: &mut ux,
-                    uy: &mut uy,
-                    uz: &mut uz,
-                    contacts: &mut cr,
-                    counts: &mut cnt,
-                    lower_counts: &mut low_cnt,
-                    slots: cap_slots,
-                };
-                parallel::cell_pass(
-                    &ctx.state.first,
-                    &ctx.state.count,
-                    &mut loads,
-                    out,
-                    SurfaceBlock::default,
-                    |c: usize,
-                     cl: &mut CellLoad,
-                     out: &mut parallel::SphereOut,
-                     sb: &mut SurfaceBlock| {
-                        simd::maybe_avx2(avx2, || kernel(c, cl, out, sb))
-                    },
-                )
+                    // Bond kk + 1 and the triplet centred at kk + 1 (interior if kk + 3 ≤ m).
+                    let (b_next, t_next) = if kk + 3 <= m {
+                        (sb.bonds[b + 1], sb.triplets[b])
+                    } else {
+                        ([0.0; 4], [DVec3::ZERO; 3])
+                    };
+                    // The terms of Stretching and Bending for this sphere, in their order.
+                    let mut fs = DVec3::ZERO;
+                    if kk > 0 {
+                        fs -= stretching::pull(b_prev, ks, s0);
+                    }
+                    if kk + 1 < m {
+                        fs += stretching::pull(b_cur, ks, s0);
+                    }
+                    let mut fb = DVec3::ZERO;
+                    if kk >= 2 {
+                        fb += t_prev[2];
+                    }
+                    if kk >= 1 && kk + 2 <= m {
+                        fb += t_cur[1];
+                    }
+                    if kk + 3 <= m {
+                        fb += t_next[0];
+                    }
+                    (b_prev, b_cur) = (b_cur, b_next);
+                    (t_prev, t_cur) = (t_cur, t_next);
+                    let load = sb.load[b];
+                    let mut f = fs + fb + DVec3::new(sb.ax[b], sb.ay[b], -load);
+                    // Contacts: the sum over the own half row, then the pairs in which i is
+                    // the larger index, with the opposite sign; a pair that does not touch
+                    // adds ±0, which leaves the sum's bits as they are (f is never −0).
+                    let mut own = [0.0; 3];
+                    let mut n_own = 0usize;
+                    let row = &pair_nf[half_start[i] as usize..half_start[i + 1] as usize];
+                    for &[nx, ny, nz, fmag] in row {
+                        own[0] += fmag * nx;
+                        own[1] += fmag * ny;
+                        own[2] += fmag * nz;
+                        n_own += (fmag > 0.0) as usize;
+                    }
+                    f += DVec3::from_array(own);
+                    let mut n_low = 0usize;
+                    for &p in ctx.neighbours.lower_of(i) {
+                        let [nx, ny, nz, fmag] = pair_nf[p as usize];
+                        f -= DVec3::new(fmag * nx, fmag * ny, fmag * nz);
+                        n_low += (fmag > 0.0) as usize;
+                    }
+                    let gap = sb.gap[b];
+                    f.z += sb.lift[b];
+                    if let Some(ext) = ext {
+                        f += DVec3::from_array(ext[i]);
+                    }
+                    // k·N for α = 1 (the area cancels), without the division.
+                    let cap = if alpha == 1.0 {
+                        k * load
+                    } else {
+                        agarose::friction_force(aps, k, load / aps, e_a, alpha)
+                    };
+                    out.fx[kk] = f.x;
+                    out.fy[kk] = f.y;
+                    out.fz[kk] = f.z;
+                    out.caps[kk] = cap;
+                    // The conservative kick, while F is at hand (the friction passes
+                    // start from it).
+                    let u = integrator::kick(s.velocity(i), f, dtm);
+                    out.ux[kk] = u.x;
+                    out.uy[kk] = u.y;
+                    out.uz[kk] = u.z;
+                    // All of i's contacts (they share its mass in the friction pass).
+                    let n_all = (n_own + n_low) as u32;
+                    out.counts[kk] = n_all;
+                    sum = sum.join(parallel::PassSummary {
+                        gap,
+                        most_contacts: n_all,
+                    });
+                }
+                sum
             };
-            self.contact_ref = cr;
-            self.contact_count = cnt;
-            self.lower_count = low_cnt;
-            self.friction_cap = caps;
-            (self.ux, self.uy, self.uz) = (ux, uy, uz);
-            self.cell_loads = loads;
-            self.state.fx = fx;
-            self.state.fy = fy;
-            self.state.fz = fz;
-            lap(&mut self.profile, 2, &mut t);
-            if !summary.overflow {
-                self.gap_at_forces = summary.gap;
-                self.most_contacts = summary.most_contacts;
-                return summary.gap;
-            }
-            self.contact_capacity *= 2;
-            self.resize_buffers();
-        }
+            let out = parallel::SphereOut {
+                fx: &mut fx,
+                fy: &mut fy,
+                fz: &mut fz,
+                caps: &mut caps,
+                ux: &mut ux,
+                uy: &mut uy,
+                uz: &mut uz,
+                counts: &mut cnt,
+            };
+            parallel::cell_pass(
+                &ctx.state.first,
+                &ctx.state.count,
+                &mut loads,
+                out,
+                SurfaceBlock::default,
+                |c: usize,
+                 cl: &mut CellLoad,
+                 out: &mut parallel::SphereOut,
+                 sb: &mut SurfaceBlock| {
+                    simd::maybe_avx2(avx2, || kernel(c, cl, out, sb))
+                },
+            )
+        };
+        self.contact_count = cnt;
+        self.friction_cap = caps;
+        (self.ux, self.uy, self.uz) = (ux, uy, uz);
+        self.cell_loads = loads;
+        self.state.fx = fx;
+        self.state.fy = fy;
+        self.state.fz = fz;
+        lap(&mut self.profile, 2, &mut t);
+        self.gap_at_forces = summary.gap;
+        self.most_contacts = summary.most_contacts;
+        summary.gap
     }
 
     /// Cell–cell friction, once per contact: F_ij from the friction law on the relative
@@ -797,23 +762,23 @@ impl Simulation {
         lap(&mut self.profile, 3, &mut t);
     }
 
-    /// w = u + (dt/m)·Σ_j F_ij for each sphere, after `cell_friction`: its contacts as the
-    /// force pass listed them, those of its own half row (i the smaller index) first, added,
-    /// then those in which it is the larger index, subtracted. One loop, the sign a select:
-    /// x + (−y) is x − y to the bit.
+    /// w = u + (dt/m)·Σ_j F_ij for each sphere, after `cell_friction`: the pairs of its own
+    /// half row (i the smaller index) added, then those of its lower list (i the larger
+    /// index) subtracted, in the order of the indices. A pair that does not touch has +0,
+    /// which leaves the sum's bits as they are (x − (+0) = x for every x, −0 included), so the
+    /// lower list is read as the neighbour list holds it: no list of the touching pairs is
+    /// kept.
     fn friction_gather(&self) -> impl Fn(usize) -> DVec3 + Sync + '_ {
         let dtm = self.dt / self.mass;
-        let cc = self.contact_capacity;
-        let (cr, low) = (&self.contact_ref, &self.lower_count);
-        let (hs, pair_fr) = (self.neighbours.half_start(), &self.pair_fr);
+        let nl = &self.neighbours;
+        let (hs, pair_fr) = (nl.half_start(), &self.pair_fr);
         let (ux, uy, uz) = (&self.ux, &self.uy, &self.uz);
         move |i| {
             let mut f = DVec3::ZERO;
             for fr in &pair_fr[hs[i] as usize..hs[i + 1] as usize] {
                 f += DVec3::from_array(*fr);
             }
-            let row = i * cc;
-            for &p in &cr[row..row + low[i] as usize] {
+            for &p in nl.lower_of(i) {
                 f -= DVec3::from_array(pair_fr[p as usize]);
             }
             DVec3::new(ux[i] + dtm * f.x, uy[i] + dtm * f.y, uz[i] + dtm * f.z)
@@ -1051,11 +1016,12 @@ impl Simulation {
         let own = (hs[i] as usize..hs[i + 1] as usize)
             .filter(|&p| self.pair_nf[p][3] > 0.0)
             .map(move |p| (nl.half_j()[p], self.pair_nf[p]));
-        let row = i * self.contact_capacity;
-        let others = self.contact_ref[row..row + self.lower_count[i] as usize]
+        let others = nl
+            .lower_of(i)
             .iter()
-            .map(move |&p| {
-                let p = p as usize;
+            .map(|&p| p as usize)
+            .filter(|&p| self.pair_nf[p][3] > 0.0)
+            .map(move |p| {
                 let [nx, ny, nz, f] = self.pair_nf[p];
                 (nl.pair(p).0, [-nx, -ny, -nz, f])
             });
@@ -1169,10 +1135,9 @@ mod tests {
         );
     }
 
-    /// More contacts per sphere than the contact rows first hold: the pass grows them and
-    /// still matches the reference.
+    /// Crowded spheres (more than 16 contacts each on average) still match the reference.
     #[test]
-    fn force_pass_grows_its_contact_rows() {
+    fn force_pass_matches_reference_for_crowded_spheres() {
         let mut c = Config::default();
         c.run.stop_at_invasion = false;
         let mut sim = Simulation::new(c).unwrap();
@@ -1189,9 +1154,7 @@ mod tests {
         }
         s.next_id = 60;
         sim.set_state(s);
-        let first = sim.contact_capacity;
         let (_, entries) = check_forces_against_reference(&mut sim);
-        assert!(sim.contact_capacity > first, "rows grew");
         assert!(
             entries > 16 * sim.state.spheres(),
             "{entries} contact entries"
