@@ -126,20 +126,26 @@ struct SurfaceParams {
     glass: Glass,
     /// Bending stiffness κ of the cell.
     kappa: f64,
+    /// Bond stiffness k_s and rest spacing s₀ of the cell.
+    ks: f64,
+    s0: f64,
 }
 
 /// For a block of up to [`SURFACE_BLOCK`] consecutive spheres of one cell: agarose load and
-/// force, glass gap and lift per sphere; the bonds from the block's first sphere on (one more
-/// than the spheres, as far as the cell goes) and the forces of the bending triplets of
-/// consecutive bonds.
+/// force, glass gap and lift, and the sum of the stretching and bending forces, per sphere.
 struct SurfaceBlock {
     load: [f64; SURFACE_BLOCK],
     ax: [f64; SURFACE_BLOCK],
     ay: [f64; SURFACE_BLOCK],
     gap: [f64; SURFACE_BLOCK],
     lift: [f64; SURFACE_BLOCK],
-    bonds: [[f64; 4]; SURFACE_BLOCK + 1],
-    triplets: [[DVec3; 3]; SURFACE_BLOCK],
+    /// Stretching + bending force: x, y, z.
+    elastic: [[f64; SURFACE_BLOCK]; 3],
+    /// Scratch: the bonds from two spheres before the block to two after it, their pulls and
+    /// the forces of the bending triplets of consecutive bonds.
+    bonds: [[f64; 4]; SURFACE_BLOCK + 3],
+    pulls: [DVec3; SURFACE_BLOCK + 3],
+    triplets: [[DVec3; 3]; SURFACE_BLOCK + 2],
 }
 
 impl Default for SurfaceBlock {
@@ -150,61 +156,105 @@ impl Default for SurfaceBlock {
             ay: [0.0; SURFACE_BLOCK],
             gap: [0.0; SURFACE_BLOCK],
             lift: [0.0; SURFACE_BLOCK],
-            bonds: [[0.0; 4]; SURFACE_BLOCK + 1],
-            triplets: [[DVec3::ZERO; 3]; SURFACE_BLOCK],
+            elastic: [[0.0; SURFACE_BLOCK]; 3],
+            bonds: [[0.0; 4]; SURFACE_BLOCK + 3],
+            pulls: [DVec3::ZERO; SURFACE_BLOCK + 3],
+            triplets: [[DVec3::ZERO; 3]; SURFACE_BLOCK + 2],
         }
     }
 }
 
 /// The terms of a block of a cell's spheres that depend on positions alone: `spheres` spheres
-/// at the start of `pos` = [x, y, z], which run on to the cell's end or two spheres past the block
-/// (for its bonds and triplets). Long chains of dependent operations (the glass height's
+/// from `lead` on in `pos` = [x, y, z], which holds the cell's spheres from two before the
+/// block (`lead` = 2, or fewer at the cell's start) to two past it (or to the cell's end), for
+/// the bonds and triplets that reach the block. Each sphere's elastic force is summed in the
+/// order of the walk along the cell that it replaces (−pull of the bond before, +pull of the
+/// bond after, then the triplets centred at the sphere before, at it and after it); a term
+/// that does not exist adds +0, which leaves the sums' bits as they are (they start at +0 and
+/// are never −0). Long chains of dependent operations (the glass height's
 /// sines, square roots, divisions); in loops of their own the spheres are independent, and with
 /// AVX2 (detected at run time) the compiler evaluates four at once. The operations are IEEE's
 /// either way, in the same order, so the bits do not depend on which. Kept out of line although
 /// the force kernel that calls it is itself compiled for AVX2: inlined there, W2 ran 50 fewer
 /// instructions per sphere-step but its force pass took 46–51 ns instead of 42–44 (alternated).
-fn surface_terms(pos: [&[f64]; 3], spheres: usize, p: &SurfaceParams, out: &mut SurfaceBlock) {
+fn surface_terms(
+    pos: [&[f64]; 3],
+    lead: usize,
+    spheres: usize,
+    p: &SurfaceParams,
+    out: &mut SurfaceBlock,
+) {
     #[cfg(target_arch = "x86_64")]
     {
         if crate::simd::avx2() {
             // SAFETY: the CPU has AVX2 (`simd::avx2` detected it).
-            unsafe { surface_terms_avx2(pos, spheres, p, out) };
+            unsafe { surface_terms_avx2(pos, lead, spheres, p, out) };
             return;
         }
     }
-    surface_terms_loop(pos, spheres, p, out);
+    surface_terms_loop(pos, lead, spheres, p, out);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn surface_terms_avx2(pos: [&[f64]; 3], spheres: usize, p: &SurfaceParams, out: &mut SurfaceBlock) {
-    surface_terms_loop(pos, spheres, p, out);
+fn surface_terms_avx2(
+    pos: [&[f64]; 3],
+    lead: usize,
+    spheres: usize,
+    p: &SurfaceParams,
+    out: &mut SurfaceBlock,
+) {
+    surface_terms_loop(pos, lead, spheres, p, out);
 }
 
 #[inline(always)]
-fn surface_terms_loop(pos: [&[f64]; 3], spheres: usize, p: &SurfaceParams, out: &mut SurfaceBlock) {
+fn surface_terms_loop(
+    pos: [&[f64]; 3],
+    lead: usize,
+    spheres: usize,
+    p: &SurfaceParams,
+    out: &mut SurfaceBlock,
+) {
     let [x, y, z] = pos;
-    let len = x.len().min(y.len()).min(z.len()).min(SURFACE_BLOCK + 2);
+    let len = x.len().min(y.len()).min(z.len()).min(SURFACE_BLOCK + 4);
     let (x, y, z) = (&x[..len], &y[..len], &z[..len]);
-    let n = spheres.min(len).min(SURFACE_BLOCK);
+    let lead = lead.min(2).min(len);
+    let n = spheres.min(len - lead).min(SURFACE_BLOCK);
+    let (xs, ys, zs) = (&x[lead..], &y[lead..], &z[lead..]);
     for q in 0..n {
-        let load = agarose::load_at(x[q], y[q], &p.disk, p.aps, p.e_a, p.depth);
-        let a = agarose::force_at(x[q], y[q], load, &p.disk, p.edge);
-        let gap = p.glass.gap(x[q], y[q], z[q]);
+        let load = agarose::load_at(xs[q], ys[q], &p.disk, p.aps, p.e_a, p.depth);
+        let a = agarose::force_at(xs[q], ys[q], load, &p.disk, p.edge);
+        let gap = p.glass.gap(xs[q], ys[q], zs[q]);
         out.load[q] = load;
         out.ax[q] = a.x;
         out.ay[q] = a.y;
         out.gap[q] = gap;
         out.lift[q] = p.glass.force(gap);
     }
+    // Bond j joins spheres j and j + 1 of `pos`; triplet t joins bonds t and t + 1.
     let bonds = len.saturating_sub(1);
-    for q in 0..bonds {
-        out.bonds[q] = stretching::bond_of(x[q + 1] - x[q], y[q + 1] - y[q], z[q + 1] - z[q]);
+    for j in 0..bonds {
+        out.bonds[j] = stretching::bond_of(x[j + 1] - x[j], y[j + 1] - y[j], z[j + 1] - z[j]);
+        out.pulls[j] = stretching::pull(out.bonds[j], p.ks, p.s0);
     }
-    for q in 0..bonds.saturating_sub(1).min(SURFACE_BLOCK) {
-        out.triplets[q] =
-            bending::triplet_forces_from_bonds(out.bonds[q], out.bonds[q + 1], p.kappa);
+    for t in 0..bonds.saturating_sub(1) {
+        out.triplets[t] =
+            bending::triplet_forces_from_bonds(out.bonds[t], out.bonds[t + 1], p.kappa);
+    }
+    let pick = |on: bool, v: DVec3| if on { v } else { DVec3::ZERO };
+    for q in 0..n {
+        // Sphere j of `pos`, and which of its terms exist.
+        let j = q + lead;
+        let before = pick(j >= 1, out.pulls[j.saturating_sub(1)]);
+        let after = pick(j + 1 < len, out.pulls[j]);
+        let fs = DVec3::ZERO - before + after;
+        let t_before = pick(j >= 2, out.triplets[j.saturating_sub(2)][2]);
+        let t_at = pick(j >= 1 && j + 1 < len, out.triplets[j.saturating_sub(1)][1]);
+        let t_after = pick(j + 2 < len, out.triplets[j][0]);
+        let f = fs + (DVec3::ZERO + t_before + t_at + t_after);
+        out.elastic[0][q] = f.x;
+        out.elastic[1][q] = f.y;
+        out.elastic[2][q] = f.z;
     }
 }
 
@@ -575,13 +625,7 @@ impl Simulation {
                 let (ks, s0, kappa) = (cl.bond_stiffness, cl.rest_spacing, cl.bending_stiffness);
                 let aps = cl.area_per_sphere;
                 let mut sum = parallel::PassSummary::EMPTY;
-                // Bonds k − 1, k and the forces of the triplets centred at k − 1, k of the
-                // walk (sphere k).
-                let mut b_prev = [0.0; 4];
-                let mut b_cur = [0.0; 4];
-                let mut t_prev = [DVec3::ZERO; 3];
-                let mut t_cur = [DVec3::ZERO; 3];
-                // The cell's constants of the agarose terms.
+                // The cell's constants of the agarose and elastic terms.
                 let g = ctx.geometry;
                 let sp = SurfaceParams {
                     disk: *g.disk_of(g.cell_disk[c]),
@@ -591,46 +635,22 @@ impl Simulation {
                     depth: ctx.depth,
                     glass,
                     kappa,
+                    ks,
+                    s0,
                 };
                 for kk in 0..m {
                     let i = i0 + kk;
                     let b = kk % SURFACE_BLOCK;
                     if b == 0 {
                         let spheres = SURFACE_BLOCK.min(m - kk);
-                        let r = i..i + (spheres + 2).min(m - kk);
+                        let lead = kk.min(2);
+                        let r = i - lead..i + (spheres + 2).min(m - kk);
                         let pos = [&s.x[r.clone()], &s.y[r.clone()], &s.z[r]];
-                        surface_terms(pos, spheres, &sp, sb);
-                        // Bond kk (the walk carries it across blocks; the block has it too).
-                        b_cur = if kk + 1 < m { sb.bonds[0] } else { [0.0; 4] };
+                        surface_terms(pos, lead, spheres, &sp, sb);
                     }
-                    // Bond kk + 1 and the triplet centred at kk + 1 (interior if kk + 3 ≤ m).
-                    let (b_next, t_next) = if kk + 3 <= m {
-                        (sb.bonds[b + 1], sb.triplets[b])
-                    } else {
-                        ([0.0; 4], [DVec3::ZERO; 3])
-                    };
-                    // The terms of Stretching and Bending for this sphere, in their order.
-                    let mut fs = DVec3::ZERO;
-                    if kk > 0 {
-                        fs -= stretching::pull(b_prev, ks, s0);
-                    }
-                    if kk + 1 < m {
-                        fs += stretching::pull(b_cur, ks, s0);
-                    }
-                    let mut fb = DVec3::ZERO;
-                    if kk >= 2 {
-                        fb += t_prev[2];
-                    }
-                    if kk >= 1 && kk + 2 <= m {
-                        fb += t_cur[1];
-                    }
-                    if kk + 3 <= m {
-                        fb += t_next[0];
-                    }
-                    (b_prev, b_cur) = (b_cur, b_next);
-                    (t_prev, t_cur) = (t_cur, t_next);
                     let load = sb.load[b];
-                    let mut f = fs + fb + DVec3::new(sb.ax[b], sb.ay[b], -load);
+                    let elastic = DVec3::new(sb.elastic[0][b], sb.elastic[1][b], sb.elastic[2][b]);
+                    let mut f = elastic + DVec3::new(sb.ax[b], sb.ay[b], -load);
                     // Contacts: the sum over the own half row, then the pairs in which i is
                     // the larger index, with the opposite sign; a pair that does not touch
                     // adds ±0, which leaves the sum's bits as they are (f is never −0).
