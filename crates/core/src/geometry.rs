@@ -132,7 +132,9 @@ impl Geometry {
                     for iy in lo_y..hi_y {
                         let yc = y0 + (iy as f64 + 0.5) * px - s.y[i];
                         // xc grows with ix, so the covered pixels of a row are one run: found
-                        // from both ends with the pixel test itself, then filled.
+                        // from both ends with the pixel test itself, then filled. (Estimating
+                        // the ends from √(a² − yc²) and settling them with the test was slower:
+                        // geometry 4.9 → 7.1 ns per sphere-step on W2.)
                         let inside = |ix: usize| {
                             let xc = x0 + (ix as f64 + 0.5) * px - s.x[i];
                             xc * xc + yc * yc <= a2
@@ -295,6 +297,11 @@ impl Geometry {
         for iy in lo_y..=hi_y {
             let yc = self.y0 + (iy as f64 + 0.5) * px - y;
             let mask = &self.boundary[iy * self.nx + lo_x..=iy * self.nx + hi_x];
+            // Most rows of most discs hold no boundary pixel: one test for the row, without
+            // a branch per pixel.
+            if mask.iter().fold(0, |acc, &m| acc | m) == 0 {
+                continue;
+            }
             for (ix, &m) in (lo_x..=hi_x).zip(mask) {
                 if m != 0 {
                     let xc = self.x0 + (ix as f64 + 0.5) * px - x;
@@ -406,6 +413,58 @@ mod tests {
         p.min_radius = 0.0;
         g.refresh(&s, &p);
         assert!((g.disks[0].radius - 5.7).abs() < 1e-9);
+    }
+
+    /// Every pixel of the raster against every disc (the definition, with the pixel test's own
+    /// arithmetic): the covered pixels and the peripheral cells are exactly those, for discs
+    /// scattered with gaps and holes, on a coarse and a fine grid.
+    #[test]
+    fn raster_and_periphery_match_every_pixel_tested() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut s = State::default();
+        for k in 0..160 {
+            let (x, y) = (rng.gen_range(-6.0..6.0), rng.gen_range(-6.0..6.0));
+            let q = [DVec3::new(x, y, 0.7), DVec3::new(x + 0.35, y + 0.1, 0.7)];
+            s.push_cell(&q, &[DVec3::ZERO; 2], 2.0, 0.0, k, u64::MAX, 0, 0.0);
+        }
+        for pixel in [0.2, 0.05, 0.13] {
+            let p = GeometryParams { pixel, ..params() };
+            let mut g = Geometry::default();
+            g.refresh(&s, &p);
+            let (nx, ny, x0, y0, px) = g.raster_frame();
+            let a2 = 0.7 * 0.7;
+            let covers = |i: usize, ix: usize, iy: usize| {
+                let xc = x0 + (ix as f64 + 0.5) * px - s.x[i];
+                let yc = y0 + (iy as f64 + 0.5) * px - s.y[i];
+                xc * xc + yc * yc <= a2
+            };
+            let mut covered = 0;
+            for iy in 0..ny {
+                for ix in 0..nx {
+                    let want = (0..s.spheres()).any(|i| covers(i, ix, iy));
+                    assert_eq!(
+                        g.raster[ix + nx * iy] == COVERED,
+                        want,
+                        "pixel ({ix}, {iy})"
+                    );
+                    covered += want as usize;
+                }
+            }
+            assert!(covered > 1000, "{covered} pixels covered");
+            let mut edge = 0;
+            for c in 0..s.cells() {
+                let want = s.range(c).any(|i| {
+                    (0..ny).any(|iy| {
+                        (0..nx)
+                            .any(|ix| covers(i, ix, iy) && boundary_at(&g.raster, nx, ny, ix, iy))
+                    })
+                });
+                assert_eq!(g.peripheral[c], want, "cell {c}");
+                edge += want as usize;
+            }
+            assert!(edge > 10 && edge < s.cells(), "{edge} peripheral cells");
+        }
     }
 
     #[test]
