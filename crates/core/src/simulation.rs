@@ -3,7 +3,8 @@
 //! 1. neighbour list refresh when stale,
 //! 2. Hertz once per pair of the half list,
 //! 3. the force pass cell by cell: the cell's loads (rest spacing, stiffnesses, a_cell, agarose
-//!    edge load), each bond and bending triplet once along the cell, agarose, glass, the
+//!    edge load), per block of 16 spheres their bonds, bending triplets, agarose and glass
+//!    terms (a block reaches two spheres back, whose bonds it evaluates again), the
 //!    sphere's contacts (its own half row, then the pairs in which it is the larger index), the
 //!    friction caps, and the kick u = v + (dt/m)·F,
 //! 4. cell–cell friction (once per contact), 5. in one pass per sphere: the gather of its
