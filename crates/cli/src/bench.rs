@@ -76,6 +76,9 @@ struct Row {
     threads: usize,
     wall_s: f64,
     ns_per_sphere_step: f64,
+    /// The same without the neighbour search: how often the list is rebuilt depends on how
+    /// fast a colony moves, so colonies of different sizes compare on the rest of the step.
+    ns_per_sphere_step_without_neighbour_search: f64,
     sphere_steps_per_s: f64,
     neighbour_builds: u64,
     /// Share of the wall time spent building the neighbour list.
@@ -214,6 +217,8 @@ fn row(name: &str, sim: &Simulation, since: Mark, wall: f64, threads: usize) -> 
         threads,
         wall_s: wall,
         ns_per_sphere_step: wall * 1e9 / ss,
+        ns_per_sphere_step_without_neighbour_search: (wall * 1e9 - prof[PHASE_NEIGHBOURS] as f64)
+            / ss,
         sphere_steps_per_s: ss / wall,
         neighbour_builds: sim.neighbours.builds - since.builds,
         peak_rss_mib: peak_rss_mib(),
@@ -322,6 +327,26 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                 w.join(" / "),
                 r.first_build_ns_per_sphere.unwrap_or(f64::NAN)
             );
+        }
+        let w3: Vec<&Row> = rows
+            .iter()
+            .filter(|r| r.workload.starts_with("W3-"))
+            .collect();
+        if let Some((first, rest)) = w3.split_first() {
+            for r in rest {
+                println!(
+                    "{} against {}: {:.2}x ({:.1} / {:.1} ns); without the neighbour search {:.2}x ({:.1} / {:.1} ns)",
+                    r.workload,
+                    first.workload,
+                    r.ns_per_sphere_step / first.ns_per_sphere_step,
+                    r.ns_per_sphere_step,
+                    first.ns_per_sphere_step,
+                    r.ns_per_sphere_step_without_neighbour_search
+                        / first.ns_per_sphere_step_without_neighbour_search,
+                    r.ns_per_sphere_step_without_neighbour_search,
+                    first.ns_per_sphere_step_without_neighbour_search,
+                );
+            }
         }
         if args.profile {
             for r in &rows {

@@ -220,6 +220,19 @@ fn bench_json_lists_workloads_and_w3_windows() {
             assert!(r.get(k).is_some(), "{} lacks {k}", r["workload"]);
         }
         assert_eq!(r["threads"], 1);
+        // The step without the neighbour search costs no more than the whole step, and more
+        // than nothing.
+        let (all, rest) = (
+            r["ns_per_sphere_step"].as_f64().unwrap(),
+            r["ns_per_sphere_step_without_neighbour_search"]
+                .as_f64()
+                .unwrap(),
+        );
+        assert!(
+            rest > 0.0 && rest <= all,
+            "{}: {rest} of {all}",
+            r["workload"]
+        );
     }
     assert_eq!(rows[1]["steps"], 4);
     for r in &rows[2..] {
