@@ -209,57 +209,21 @@ impl NeighbourList {
             self.counts.resize(n, 0);
             self.list.resize(n * self.capacity, 0);
             let cap = self.capacity;
-            let range2 = range * range;
-            let (nx, ny) = (self.nx, self.ny);
-            let bin_start = &self.bin_start;
-            let sorted = &self.sorted;
-            let (sxyz, sown) = (&self.sorted_xyz, &self.sorted_owner);
-            let bin_of = &self.bin_of;
-            let avx2 = crate::simd::avx2();
-            let fill = |i: usize, row: &mut [u32]| {
-                let b = bin_of[i] as usize;
-                let (bx, by) = (b % nx, b / nx);
-                let own = s.owner[i];
-                let (xi, yi, zi) = (s.x[i], s.y[i], s.z[i]);
-                let last = cap - 1;
-                let mut count = 0usize;
-                for yy in by.saturating_sub(1)..=(by + 1).min(ny - 1) {
-                    // Bins xx − 1 ..= xx + 1 of a row are consecutive in the sorted order: one
-                    // scan, in the same order as bin by bin.
-                    let lo = bin_start[bx.saturating_sub(1) + nx * yy] as usize;
-                    let hi = bin_start[(bx + 1).min(nx - 1) + nx * yy + 1] as usize;
-                    let r = lo..hi + PAD;
-                    let cand = Candidates {
-                        xyz: [
-                            &sxyz[0][r.clone()],
-                            &sxyz[1][r.clone()],
-                            &sxyz[2][r.clone()],
-                        ],
-                        owner: &sown[r.clone()],
-                        index: &sorted[r],
-                        len: hi - lo,
-                    };
-                    let probe = Probe {
-                        p: [xi, yi, zi],
-                        own,
-                        i,
-                        range2,
-                    };
-                    count = scan(avx2, &cand, &probe, row, count);
-                }
-                // Ascending j: the order of a sphere's contact sums is then that of the indices,
-                // whatever the skin, the grid or the positions at the build (decision 0011).
-                if count < cap {
-                    row[..count].sort_unstable();
-                }
-                // A full row (no scratch slot left) counts as overflow.
-                (count.min(last) as u32, count >= cap)
+            let grid = RowScan {
+                s,
+                cap,
+                range2: range * range,
+                nx: self.nx,
+                ny: self.ny,
+                bin_start: &self.bin_start,
+                sorted: &self.sorted,
+                sorted_xyz: &self.sorted_xyz,
+                sorted_owner: &self.sorted_owner,
+                bin_of: &self.bin_of,
             };
-            // The row's three scans inlined into one function compiled for AVX2 (as a call
-            // per run, three per sphere, a fifth of the vector scan's samples fell on its
-            // entry).
+            let avx2 = crate::simd::avx2();
             let overflow = parallel::fill_rows(&mut self.list, &mut self.counts, cap, |i, row| {
-                crate::simd::maybe_avx2(avx2, || fill(i, row))
+                grid.row_on(avx2, i, row)
             });
             if !overflow {
                 break;
@@ -317,6 +281,101 @@ impl NeighbourList {
             self.lower_p[*slot as usize] = p as u32;
             *slot += 1;
         }
+    }
+}
+
+/// The scan of one sphere's row from the grid ([`NeighbourList::build`]): what it reads, and
+/// the row's three scans always inlined into one entry that is compiled for AVX2 where the CPU
+/// has it (as a call per run, three per sphere, a fifth of the vector scan's samples fell on
+/// its entry; and as a closure the body was compiled for AVX2 only when the optimiser chose
+/// to inline it).
+struct RowScan<'a> {
+    s: &'a State,
+    /// Slots per row (the last is scratch).
+    cap: usize,
+    range2: f64,
+    nx: usize,
+    ny: usize,
+    bin_start: &'a [u32],
+    sorted: &'a [u32],
+    sorted_xyz: &'a [Vec<f64>; 3],
+    sorted_owner: &'a [u32],
+    bin_of: &'a [u32],
+}
+
+impl RowScan<'_> {
+    /// [`Self::row`], compiled for AVX2 when `avx2` (from `simd::avx2`) is true.
+    #[inline]
+    fn row_on(&self, avx2: bool, i: usize, row: &mut [u32]) -> (u32, bool) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if avx2 {
+                // SAFETY: `avx2` comes from `simd::avx2()`, which detected the feature.
+                return unsafe { self.row_avx2(i, row) };
+            }
+        }
+        self.row(false, i, row)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn row_avx2(&self, i: usize, row: &mut [u32]) -> (u32, bool) {
+        self.row(true, i, row)
+    }
+
+    /// Row i: its neighbours j > i of other cells within range, ascending, in `row`; returns
+    /// (their number, whether the row overflowed).
+    #[inline(always)]
+    fn row(&self, avx2: bool, i: usize, row: &mut [u32]) -> (u32, bool) {
+        let RowScan {
+            s,
+            cap,
+            range2,
+            nx,
+            ny,
+            bin_start,
+            sorted,
+            sorted_xyz: sxyz,
+            sorted_owner: sown,
+            bin_of,
+        } = *self;
+        let b = bin_of[i] as usize;
+        let (bx, by) = (b % nx, b / nx);
+        let own = s.owner[i];
+        let (xi, yi, zi) = (s.x[i], s.y[i], s.z[i]);
+        let last = cap - 1;
+        let mut count = 0usize;
+        for yy in by.saturating_sub(1)..=(by + 1).min(ny - 1) {
+            // Bins xx − 1 ..= xx + 1 of a row are consecutive in the sorted order: one scan, in
+            // the same order as bin by bin.
+            let lo = bin_start[bx.saturating_sub(1) + nx * yy] as usize;
+            let hi = bin_start[(bx + 1).min(nx - 1) + nx * yy + 1] as usize;
+            let r = lo..hi + PAD;
+            let cand = Candidates {
+                xyz: [
+                    &sxyz[0][r.clone()],
+                    &sxyz[1][r.clone()],
+                    &sxyz[2][r.clone()],
+                ],
+                owner: &sown[r.clone()],
+                index: &sorted[r],
+                len: hi - lo,
+            };
+            let probe = Probe {
+                p: [xi, yi, zi],
+                own,
+                i,
+                range2,
+            };
+            count = scan(avx2, &cand, &probe, row, count);
+        }
+        // Ascending j: the order of a sphere's contact sums is then that of the indices,
+        // whatever the skin, the grid or the positions at the build (decision 0011).
+        if count < cap {
+            row[..count].sort_unstable();
+        }
+        // A full row (no scratch slot left) counts as overflow.
+        (count.min(last) as u32, count >= cap)
     }
 }
 

@@ -1,7 +1,9 @@
 //! Vector code chosen at run time (decision 0010). Where the CPU has AVX2, the hot loops run
 //! in functions compiled for it: the explicit kernels (`hertz::pairs`, the surface terms,
-//! `friction::contacts::pairs`, `friction::surface::drift_block`) and,
-//! through [`maybe_avx2`], the passes of the step. The operations are IEEE's either way, in
+//! `friction::contacts::pairs`, `friction::surface::drift_block`) and the per-cell,
+//! per-run and per-row kernels of the force pass, the drift and the neighbour scan (each a
+//! struct whose body is `#[inline(always)]` into an entry with `#[target_feature]`, so that
+//! it is compiled for AVX2 whatever the optimiser decides elsewhere). The operations are IEEE's either way, in
 //! the same order and without fused multiply-adds, so the results are the same bits;
 //! `tests/vector_paths.rs` grows a colony both ways and compares every bit.
 
@@ -26,23 +28,4 @@ pub fn avx2() -> bool {
 /// on it).
 pub fn set_scalar_only(on: bool) {
     SCALAR_ONLY.store(on, Ordering::Relaxed);
-}
-
-/// Runs `f`, compiled for AVX2 when `avx2` (from [`avx2`]) is true: `f` is inlined into a
-/// function with the feature enabled, whose wider encodings save instructions.
-#[inline(always)]
-pub fn maybe_avx2<R>(avx2: bool, f: impl FnOnce() -> R) -> R {
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx2")]
-        unsafe fn with_avx2<R>(f: impl FnOnce() -> R) -> R {
-            f()
-        }
-        if avx2 {
-            // SAFETY: `avx2` comes from `avx2()`, which detected the feature.
-            return unsafe { with_avx2(f) };
-        }
-    }
-    let _ = avx2;
-    f()
 }

@@ -259,6 +259,282 @@ fn surface_terms_loop(
     }
 }
 
+/// The drift pass's kernel for a run of consecutive spheres
+/// ([`Simulation::surface_friction_and_drift`]): what it reads, and its body, always inlined
+/// into the entry that is compiled for AVX2 where the CPU has it (see [`ForceKernel`]).
+struct DriftKernel<'a> {
+    drift: friction::surface::Drift,
+    after_cell_friction: bool,
+    half_start: &'a [u32],
+    nl: &'a NeighbourList,
+    pair_fr: &'a [[f64; 3]],
+    /// The kicked velocities u = v + (dt/m)·F of the force pass.
+    u: [&'a [f64]; 3],
+    caps: &'a [f64],
+    /// The positions at the last neighbour build.
+    refs: [&'a [f64]; 3],
+}
+
+impl DriftKernel<'_> {
+    /// [`Self::run`], compiled for AVX2 when `avx2` (from [`simd::avx2`]) is true.
+    #[inline]
+    fn run_on(
+        &self,
+        avx2: bool,
+        first: usize,
+        pos: [&mut [f64]; 3],
+        vel: [&mut [f64]; 3],
+    ) -> (f64, f64) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if avx2 {
+                // SAFETY: `avx2` comes from `simd::avx2()`, which detected the feature.
+                return unsafe { self.run_avx2(first, pos, vel) };
+            }
+        }
+        let _ = avx2;
+        self.run(first, pos, vel)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn run_avx2(&self, first: usize, pos: [&mut [f64]; 3], vel: [&mut [f64]; 3]) -> (f64, f64) {
+        self.run(first, pos, vel)
+    }
+
+    /// w = u + (dt/m)·Σ_j F_ij of sphere i, after `cell_friction`: the pairs of its own half
+    /// row (i the smaller index) added, then those of its lower list (i the larger index)
+    /// subtracted, in the order of the indices. A pair that does not touch has +0, which
+    /// leaves the sum's bits as they are (x − (+0) = x for every x, −0 included), so the lower
+    /// list is read as the neighbour list holds it: no list of the touching pairs is kept.
+    /// Before cell–cell friction (μ = 0), u itself.
+    #[inline(always)]
+    fn w(&self, i: usize) -> DVec3 {
+        let [ux, uy, uz] = self.u;
+        if !self.after_cell_friction {
+            return DVec3::new(ux[i], uy[i], uz[i]);
+        }
+        let (hs, pair_fr) = (self.half_start, self.pair_fr);
+        let mut f = DVec3::ZERO;
+        for fr in &pair_fr[hs[i] as usize..hs[i + 1] as usize] {
+            f += DVec3::from_array(*fr);
+        }
+        for &p in self.nl.lower_of(i) {
+            f -= DVec3::from_array(pair_fr[p as usize]);
+        }
+        let dtm = self.drift.dtm;
+        DVec3::new(ux[i] + dtm * f.x, uy[i] + dtm * f.y, uz[i] + dtm * f.z)
+    }
+
+    /// Spheres `first..first + pos[0].len()` (the slices hold exactly them), in blocks: first
+    /// every sphere's w (kicked velocity and cell–cell friction), then the surface law and
+    /// the drift of the block (`friction::surface`, four spheres per instruction for the
+    /// default law). Returns (largest speed², largest displacement² since the last build).
+    #[inline(always)]
+    fn run(&self, first: usize, pos: [&mut [f64]; 3], vel: [&mut [f64]; 3]) -> (f64, f64) {
+        const BLOCK: usize = 64;
+        let mut w = [[0.0f64; BLOCK]; 3];
+        let mut most = (0.0f64, 0.0f64);
+        let n = pos[0].len();
+        let (mut pos, mut vel) = (pos, vel);
+        let (caps, refs) = (self.caps, self.refs);
+        let mut k0 = 0;
+        while k0 < n {
+            let len = BLOCK.min(n - k0);
+            for (k, i) in (first + k0..first + k0 + len).enumerate() {
+                let wi = self.w(i);
+                (w[0][k], w[1][k], w[2][k]) = (wi.x, wi.y, wi.z);
+            }
+            let ws = [&w[0][..len], &w[1][..len], &w[2][..len]];
+            let i = first + k0;
+            // The positions at the last neighbour build (a sphere added since has none: its
+            // displacement counts as infinite and forces a rebuild).
+            let covered = refs[0].len() >= i + len;
+            let x_ref = if covered {
+                refs.map(|a| &a[i..i + len])
+            } else {
+                ws
+            };
+            let block = friction::surface::Block {
+                w: ws,
+                caps: &caps[i..i + len],
+                pos: split_front(&mut pos, len),
+                vel: split_front(&mut vel, len),
+                x_ref,
+            };
+            let b = friction::surface::drift_block(&self.drift, block);
+            most.0 = most.0.max(b.0);
+            most.1 = most.1.max(if covered { b.1 } else { f64::INFINITY });
+            k0 += len;
+        }
+        most
+    }
+}
+
+/// The force pass's kernel for one cell and its spheres ([`Simulation::compute_forces`]): what
+/// it reads, and its body, always inlined into the entry that is compiled for AVX2 where the
+/// CPU has it. (As a closure handed to a function compiled for AVX2, the kernel was compiled
+/// for AVX2 only when the optimiser chose to inline it, which an unrelated change elsewhere in
+/// the crate could undo: measured, +4 ns per sphere-step on W2 with the kernel in SSE2.)
+struct ForceKernel<'a> {
+    ctx: ForceContext<'a>,
+    load_params: CellLoadParams,
+    glass: Glass,
+    ext: Option<&'a [[f64; 3]]>,
+    pair_nf: &'a [[f64; 4]],
+    half_start: &'a [u32],
+    /// α of the surface friction law, its k, and dt/m.
+    alpha: f64,
+    k: f64,
+    dtm: f64,
+}
+
+impl ForceKernel<'_> {
+    /// [`Self::cell`], compiled for AVX2 when `avx2` (from [`simd::avx2`]) is true.
+    #[inline]
+    fn cell_on(
+        &self,
+        avx2: bool,
+        c: usize,
+        cl_out: &mut CellLoad,
+        out: &mut parallel::SphereOut,
+        sb: &mut SurfaceBlock,
+    ) -> parallel::PassSummary {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if avx2 {
+                // SAFETY: `avx2` comes from `simd::avx2()`, which detected the feature.
+                return unsafe { self.cell_avx2(c, cl_out, out, sb) };
+            }
+        }
+        let _ = avx2;
+        self.cell(c, cl_out, out, sb)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn cell_avx2(
+        &self,
+        c: usize,
+        cl_out: &mut CellLoad,
+        out: &mut parallel::SphereOut,
+        sb: &mut SurfaceBlock,
+    ) -> parallel::PassSummary {
+        self.cell(c, cl_out, out, sb)
+    }
+
+    /// Cell c: its loads into `cl_out`, and the forces, caps, kicked velocities and contact
+    /// counts of its spheres into `out`. Cell by cell: each bond and each bending triplet is
+    /// evaluated once, as the walk along the cell reaches it, and the per-cell constants are
+    /// read once. Every sphere sums the same terms in the same order as
+    /// Stretching + Bending + Agarose + contacts + glass seen sphere by sphere.
+    #[inline(always)]
+    fn cell(
+        &self,
+        c: usize,
+        cl_out: &mut CellLoad,
+        out: &mut parallel::SphereOut,
+        sb: &mut SurfaceBlock,
+    ) -> parallel::PassSummary {
+        let ForceKernel {
+            ref ctx,
+            ref load_params,
+            glass,
+            ext,
+            pair_nf,
+            half_start,
+            alpha,
+            k,
+            dtm,
+        } = *self;
+        let e_a = ctx.agarose_modulus;
+        let s = ctx.state;
+        let i0 = s.first[c] as usize;
+        let m = s.count[c] as usize;
+        // The cell's loads (rest spacing, stiffnesses, area per sphere, edge load).
+        let cl = load_params.of(s, ctx.geometry, c);
+        *cl_out = cl;
+        let (ks, s0, kappa) = (cl.bond_stiffness, cl.rest_spacing, cl.bending_stiffness);
+        let aps = cl.area_per_sphere;
+        let mut sum = parallel::PassSummary::EMPTY;
+        // The cell's constants of the agarose and elastic terms.
+        let g = ctx.geometry;
+        let sp = SurfaceParams {
+            disk: *g.disk_of(g.cell_disk[c]),
+            edge: g.peripheral[c].then_some(cl.edge_load),
+            aps,
+            e_a: ctx.agarose_modulus,
+            depth: ctx.depth,
+            glass,
+            kappa,
+            ks,
+            s0,
+        };
+        for kk in 0..m {
+            let i = i0 + kk;
+            let b = kk % SURFACE_BLOCK;
+            if b == 0 {
+                let spheres = SURFACE_BLOCK.min(m - kk);
+                let lead = kk.min(2);
+                let r = i - lead..i + (spheres + 2).min(m - kk);
+                let pos = [&s.x[r.clone()], &s.y[r.clone()], &s.z[r]];
+                surface_terms(pos, lead, spheres, &sp, sb);
+            }
+            let load = sb.load[b];
+            let elastic = DVec3::new(sb.elastic[0][b], sb.elastic[1][b], sb.elastic[2][b]);
+            let mut f = elastic + DVec3::new(sb.ax[b], sb.ay[b], -load);
+            // Contacts: the sum over the own half row, then the pairs in which i is
+            // the larger index, with the opposite sign; a pair that does not touch
+            // adds ±0, which leaves the sum's bits as they are (f is never −0).
+            let mut own = [0.0; 3];
+            let mut n_own = 0usize;
+            let row = &pair_nf[half_start[i] as usize..half_start[i + 1] as usize];
+            for &[nx, ny, nz, fmag] in row {
+                own[0] += fmag * nx;
+                own[1] += fmag * ny;
+                own[2] += fmag * nz;
+                n_own += (fmag > 0.0) as usize;
+            }
+            f += DVec3::from_array(own);
+            let mut n_low = 0usize;
+            for &p in ctx.neighbours.lower_of(i) {
+                let [nx, ny, nz, fmag] = pair_nf[p as usize];
+                f -= DVec3::new(fmag * nx, fmag * ny, fmag * nz);
+                n_low += (fmag > 0.0) as usize;
+            }
+            let gap = sb.gap[b];
+            f.z += sb.lift[b];
+            if let Some(ext) = ext {
+                f += DVec3::from_array(ext[i]);
+            }
+            // k·N for α = 1 (the area cancels), without the division.
+            let cap = if alpha == 1.0 {
+                k * load
+            } else {
+                agarose::friction_force(aps, k, load / aps, e_a, alpha)
+            };
+            out.fx[kk] = f.x;
+            out.fy[kk] = f.y;
+            out.fz[kk] = f.z;
+            out.caps[kk] = cap;
+            // The conservative kick, while F is at hand (the friction passes
+            // start from it).
+            let u = integrator::kick(s.velocity(i), f, dtm);
+            out.ux[kk] = u.x;
+            out.uy[kk] = u.y;
+            out.uz[kk] = u.z;
+            // All of i's contacts (they share its mass in the friction pass).
+            let n_all = (n_own + n_low) as u32;
+            out.counts[kk] = n_all;
+            sum = sum.join(parallel::PassSummary {
+                gap,
+                most_contacts: n_all,
+            });
+        }
+        sum
+    }
+}
+
 /// Read-only view of the system that force terms see.
 pub struct ForceContext<'a> {
     pub state: &'a State,
@@ -596,112 +872,19 @@ impl Simulation {
         let mut loads = std::mem::take(&mut self.cell_loads);
         let load_params = self.cell_load_params();
         let summary = {
-            let ctx = self.context();
-            let glass = self.glass;
-            let ext = self.external_used.then_some(&self.external[..]);
-            let pair_nf = &self.pair_nf;
-            let half_start = self.neighbours.half_start();
-            let (alpha, k, e_a) = (
-                self.config.surface_friction.alpha,
-                self.k,
-                ctx.agarose_modulus,
-            );
-            let dtm = self.dt / self.mass;
-            let avx2 = simd::avx2();
-            // Cell by cell: each bond and each bending triplet is evaluated once, as the
-            // walk along the cell reaches it, and the per-cell constants are read once.
-            // Every sphere sums the same terms in the same order as
-            // Stretching + Bending + Agarose + contacts + glass seen sphere by sphere.
-            let kernel = |c: usize,
-                          cl_out: &mut CellLoad,
-                          out: &mut parallel::SphereOut,
-                          sb: &mut SurfaceBlock|
-             -> parallel::PassSummary {
-                let s = ctx.state;
-                let i0 = s.first[c] as usize;
-                let m = s.count[c] as usize;
-                // The cell's loads (rest spacing, stiffnesses, area per sphere, edge load).
-                let cl = load_params.of(s, ctx.geometry, c);
-                *cl_out = cl;
-                let (ks, s0, kappa) = (cl.bond_stiffness, cl.rest_spacing, cl.bending_stiffness);
-                let aps = cl.area_per_sphere;
-                let mut sum = parallel::PassSummary::EMPTY;
-                // The cell's constants of the agarose and elastic terms.
-                let g = ctx.geometry;
-                let sp = SurfaceParams {
-                    disk: *g.disk_of(g.cell_disk[c]),
-                    edge: g.peripheral[c].then_some(cl.edge_load),
-                    aps,
-                    e_a: ctx.agarose_modulus,
-                    depth: ctx.depth,
-                    glass,
-                    kappa,
-                    ks,
-                    s0,
-                };
-                for kk in 0..m {
-                    let i = i0 + kk;
-                    let b = kk % SURFACE_BLOCK;
-                    if b == 0 {
-                        let spheres = SURFACE_BLOCK.min(m - kk);
-                        let lead = kk.min(2);
-                        let r = i - lead..i + (spheres + 2).min(m - kk);
-                        let pos = [&s.x[r.clone()], &s.y[r.clone()], &s.z[r]];
-                        surface_terms(pos, lead, spheres, &sp, sb);
-                    }
-                    let load = sb.load[b];
-                    let elastic = DVec3::new(sb.elastic[0][b], sb.elastic[1][b], sb.elastic[2][b]);
-                    let mut f = elastic + DVec3::new(sb.ax[b], sb.ay[b], -load);
-                    // Contacts: the sum over the own half row, then the pairs in which i is
-                    // the larger index, with the opposite sign; a pair that does not touch
-                    // adds ±0, which leaves the sum's bits as they are (f is never −0).
-                    let mut own = [0.0; 3];
-                    let mut n_own = 0usize;
-                    let row = &pair_nf[half_start[i] as usize..half_start[i + 1] as usize];
-                    for &[nx, ny, nz, fmag] in row {
-                        own[0] += fmag * nx;
-                        own[1] += fmag * ny;
-                        own[2] += fmag * nz;
-                        n_own += (fmag > 0.0) as usize;
-                    }
-                    f += DVec3::from_array(own);
-                    let mut n_low = 0usize;
-                    for &p in ctx.neighbours.lower_of(i) {
-                        let [nx, ny, nz, fmag] = pair_nf[p as usize];
-                        f -= DVec3::new(fmag * nx, fmag * ny, fmag * nz);
-                        n_low += (fmag > 0.0) as usize;
-                    }
-                    let gap = sb.gap[b];
-                    f.z += sb.lift[b];
-                    if let Some(ext) = ext {
-                        f += DVec3::from_array(ext[i]);
-                    }
-                    // k·N for α = 1 (the area cancels), without the division.
-                    let cap = if alpha == 1.0 {
-                        k * load
-                    } else {
-                        agarose::friction_force(aps, k, load / aps, e_a, alpha)
-                    };
-                    out.fx[kk] = f.x;
-                    out.fy[kk] = f.y;
-                    out.fz[kk] = f.z;
-                    out.caps[kk] = cap;
-                    // The conservative kick, while F is at hand (the friction passes
-                    // start from it).
-                    let u = integrator::kick(s.velocity(i), f, dtm);
-                    out.ux[kk] = u.x;
-                    out.uy[kk] = u.y;
-                    out.uz[kk] = u.z;
-                    // All of i's contacts (they share its mass in the friction pass).
-                    let n_all = (n_own + n_low) as u32;
-                    out.counts[kk] = n_all;
-                    sum = sum.join(parallel::PassSummary {
-                        gap,
-                        most_contacts: n_all,
-                    });
-                }
-                sum
+            let kernel = ForceKernel {
+                ctx: self.context(),
+                load_params,
+                glass: self.glass,
+                ext: self.external_used.then_some(&self.external[..]),
+                pair_nf: &self.pair_nf,
+                half_start: self.neighbours.half_start(),
+                alpha: self.config.surface_friction.alpha,
+                k: self.k,
+                dtm: self.dt / self.mass,
             };
+            let ctx = &kernel.ctx;
+            let avx2 = simd::avx2();
             let out = parallel::SphereOut {
                 fx: &mut fx,
                 fy: &mut fy,
@@ -721,9 +904,7 @@ impl Simulation {
                 |c: usize,
                  cl: &mut CellLoad,
                  out: &mut parallel::SphereOut,
-                 sb: &mut SurfaceBlock| {
-                    simd::maybe_avx2(avx2, || kernel(c, cl, out, sb))
-                },
+                 sb: &mut SurfaceBlock| kernel.cell_on(avx2, c, cl, out, sb),
             )
         };
         self.contact_count = cnt;
@@ -742,7 +923,7 @@ impl Simulation {
     /// Cell–cell friction, once per contact: F_ij from the friction law on the relative
     /// tangential kicked velocity (u = v + (dt/m)·F, from the force pass), the mass shared among
     /// the spheres' contacts (a Jacobi step that cannot reverse any relative velocity). The drift
-    /// pass gathers w = u + (dt/m)·Σ_j F_ij ([`Simulation::friction_gather`]).
+    /// pass gathers w = u + (dt/m)·Σ_j F_ij ([`DriftKernel::w`]).
     fn cell_friction(&mut self) {
         let cf = &self.config.cell_friction;
         let (dt, m) = (self.dt, self.mass);
@@ -783,26 +964,28 @@ impl Simulation {
         lap(&mut self.profile, 3, &mut t);
     }
 
-    /// w = u + (dt/m)·Σ_j F_ij for each sphere, after `cell_friction`: the pairs of its own
-    /// half row (i the smaller index) added, then those of its lower list (i the larger
-    /// index) subtracted, in the order of the indices. A pair that does not touch has +0,
-    /// which leaves the sum's bits as they are (x − (+0) = x for every x, −0 included), so the
-    /// lower list is read as the neighbour list holds it: no list of the touching pairs is
-    /// kept.
-    fn friction_gather(&self) -> impl Fn(usize) -> DVec3 + Sync + '_ {
-        let dtm = self.dt / self.mass;
+    /// The drift pass's kernel ([`DriftKernel`]); `after_cell_friction`: whether the
+    /// cell–cell friction of this step is to be gathered (`cell_friction` ran).
+    fn drift_kernel(&self, after_cell_friction: bool) -> DriftKernel<'_> {
+        let sf = &self.config.surface_friction;
+        let (dt, m) = (self.dt, self.mass);
         let nl = &self.neighbours;
-        let (hs, pair_fr) = (nl.half_start(), &self.pair_fr);
-        let (ux, uy, uz) = (&self.ux, &self.uy, &self.uz);
-        move |i| {
-            let mut f = DVec3::ZERO;
-            for fr in &pair_fr[hs[i] as usize..hs[i + 1] as usize] {
-                f += DVec3::from_array(*fr);
-            }
-            for &p in nl.lower_of(i) {
-                f -= DVec3::from_array(pair_fr[p as usize]);
-            }
-            DVec3::new(ux[i] + dtm * f.x, uy[i] + dtm * f.y, uz[i] + dtm * f.z)
+        DriftKernel {
+            drift: friction::surface::Drift {
+                law: friction::Prepared::new(sf.scheme, sf.drag, sf.stokes_reference_speed, m, dt),
+                full: sf.direction == FrictionDirection::Full,
+                dtm: dt / m,
+                dt,
+                // Implicit vertical drag: v_z ← v_z / (1 + dt·γ_n/m).
+                normal_damp: 1.0 / (1.0 + dt * self.config.agarose.normal_drag / m),
+            },
+            after_cell_friction,
+            half_start: nl.half_start(),
+            nl,
+            pair_fr: &self.pair_fr,
+            u: [&self.ux, &self.uy, &self.uz],
+            caps: &self.friction_cap,
+            refs: nl.reference_positions(),
         }
     }
 
@@ -810,72 +993,15 @@ impl Simulation {
     /// the drift, in one pass. Returns (largest speed², largest displacement² since the last
     /// neighbour build).
     fn surface_friction_and_drift(&mut self, after_cell_friction: bool) -> (f64, f64) {
-        let sf = &self.config.surface_friction;
-        let (dt, m) = (self.dt, self.mass);
-        let drift = friction::surface::Drift {
-            law: friction::Prepared::new(sf.scheme, sf.drag, sf.stokes_reference_speed, m, dt),
-            full: sf.direction == FrictionDirection::Full,
-            dtm: dt / m,
-            dt,
-            // Implicit vertical drag: v_z ← v_z / (1 + dt·γ_n/m).
-            normal_damp: 1.0 / (1.0 + dt * self.config.agarose.normal_drag / m),
-        };
         // The positions and velocities are written while the rest of the simulation is read.
         let mut s = std::mem::take(&mut self.state);
         let r = {
-            let caps = &self.friction_cap;
-            let refs = self.neighbours.reference_positions();
-            let gather = self.friction_gather();
-            let (ux, uy, uz) = (&self.ux, &self.uy, &self.uz);
-            // One run of consecutive spheres `first..`, in blocks: first every sphere's w
-            // (kicked velocity and cell–cell friction), then the surface law and the drift of
-            // the block (`friction::surface`, four spheres per instruction for the default law).
-            let kernel = |first: usize, pos: [&mut [f64]; 3], vel: [&mut [f64]; 3]| {
-                const BLOCK: usize = 64;
-                let mut w = [[0.0f64; BLOCK]; 3];
-                let mut most = (0.0f64, 0.0f64);
-                let n = pos[0].len();
-                let (mut pos, mut vel) = (pos, vel);
-                let mut k0 = 0;
-                while k0 < n {
-                    let len = BLOCK.min(n - k0);
-                    for (k, i) in (first + k0..first + k0 + len).enumerate() {
-                        let wi = if after_cell_friction {
-                            gather(i)
-                        } else {
-                            DVec3::new(ux[i], uy[i], uz[i])
-                        };
-                        (w[0][k], w[1][k], w[2][k]) = (wi.x, wi.y, wi.z);
-                    }
-                    let ws = [&w[0][..len], &w[1][..len], &w[2][..len]];
-                    let i = first + k0;
-                    // The positions at the last neighbour build (a sphere added since has
-                    // none: its displacement counts as infinite and forces a rebuild).
-                    let covered = refs[0].len() >= i + len;
-                    let x_ref = if covered {
-                        refs.map(|a| &a[i..i + len])
-                    } else {
-                        ws
-                    };
-                    let block = friction::surface::Block {
-                        w: ws,
-                        caps: &caps[i..i + len],
-                        pos: split_front(&mut pos, len),
-                        vel: split_front(&mut vel, len),
-                        x_ref,
-                    };
-                    let b = friction::surface::drift_block(&drift, block);
-                    most.0 = most.0.max(b.0);
-                    most.1 = most.1.max(if covered { b.1 } else { f64::INFINITY });
-                    k0 += len;
-                }
-                most
-            };
+            let kernel = self.drift_kernel(after_cell_friction);
             let avx2 = simd::avx2();
             parallel::drift_pass(
                 [&mut s.x, &mut s.y, &mut s.z],
                 [&mut s.vx, &mut s.vy, &mut s.vz],
-                |first, pos, vel| simd::maybe_avx2(avx2, || kernel(first, pos, vel)),
+                |first, pos, vel| kernel.run_on(avx2, first, pos, vel),
             )
         };
         self.state = s;
@@ -1241,7 +1367,7 @@ mod tests {
         let mut sim = jittered(300);
         sim.compute_forces();
         sim.cell_friction();
-        let gather = sim.friction_gather();
+        let kernel = sim.drift_kernel(true);
         let contacts = brute_contacts(&sim);
         let s = &sim.state;
         let (dt, m) = (sim.dt, sim.mass);
@@ -1267,7 +1393,7 @@ mod tests {
                 scale += fc.length();
             }
             let w_ref = ui + (dt / m) * f;
-            let w = gather(i);
+            let w = kernel.w(i);
             let tol = 1e-12 * (ui.length() + (dt / m) * scale);
             assert!(
                 (w - w_ref).length() <= tol,
