@@ -38,8 +38,9 @@ pub struct BenchArgs {
     #[arg(long, value_delimiter = ',', default_values_t = [1_000usize, 10_000, 100_000])]
     pub w3_cells: Vec<usize>,
     /// Timed windows per W3 colony, after one untimed step (the first neighbour build and the
-    /// growth of the rows); the median window is reported.
-    #[arg(long, default_value_t = 3)]
+    /// growth of the rows); the median window is reported. Five, because a window of the 1k
+    /// colony lasts 20–30 ms and this host's noise comes in bursts longer than that.
+    #[arg(long, default_value_t = 5)]
     pub w3_repeats: u64,
     /// Also print where the time goes, per phase of the step (ns per sphere-step).
     #[arg(long)]
