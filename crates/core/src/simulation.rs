@@ -375,7 +375,7 @@ impl DriftKernel<'_> {
 /// it reads, and its body, always inlined into the entry that is compiled for AVX2 where the
 /// CPU has it. (As a closure handed to a function compiled for AVX2, the kernel was compiled
 /// for AVX2 only when the optimiser chose to inline it, which an unrelated change elsewhere in
-/// the crate could undo: measured, +4 ns per sphere-step on W2 with the kernel in SSE2.)
+/// the crate could undo: measured, about +5 ns per sphere-step on W2 with the kernel in SSE2.)
 struct ForceKernel<'a> {
     ctx: ForceContext<'a>,
     load_params: CellLoadParams,
