@@ -304,24 +304,7 @@ struct RowScan<'a> {
 }
 
 impl RowScan<'_> {
-    /// [`Self::row`], compiled for AVX2 when `avx2` (from `simd::avx2`) is true.
-    #[inline]
-    fn row_on(&self, avx2: bool, i: usize, row: &mut [u32]) -> (u32, bool) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if avx2 {
-                // SAFETY: `avx2` comes from `simd::avx2()`, which detected the feature.
-                return unsafe { self.row_avx2(i, row) };
-            }
-        }
-        self.row(false, i, row)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn row_avx2(&self, i: usize, row: &mut [u32]) -> (u32, bool) {
-        self.row(true, i, row)
-    }
+    crate::simd::avx2_entry!(flag row_on, row_avx2, row(i: usize, row: &mut [u32]) -> (u32, bool));
 
     /// Row i: its neighbours j > i of other cells within range, ascending, in `row`; returns
     /// (their number, whether the row overflowed).

@@ -265,7 +265,6 @@ fn surface_terms_loop(
 struct DriftKernel<'a> {
     drift: friction::surface::Drift,
     after_cell_friction: bool,
-    half_start: &'a [u32],
     nl: &'a NeighbourList,
     pair_fr: &'a [[f64; 3]],
     /// The kicked velocities u = v + (dt/m)·F of the force pass.
@@ -276,31 +275,11 @@ struct DriftKernel<'a> {
 }
 
 impl DriftKernel<'_> {
-    /// [`Self::run`], compiled for AVX2 when `avx2` (from [`simd::avx2`]) is true.
-    #[inline]
-    fn run_on(
-        &self,
-        avx2: bool,
-        first: usize,
-        pos: [&mut [f64]; 3],
-        vel: [&mut [f64]; 3],
-    ) -> (f64, f64) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if avx2 {
-                // SAFETY: `avx2` comes from `simd::avx2()`, which detected the feature.
-                return unsafe { self.run_avx2(first, pos, vel) };
-            }
-        }
-        let _ = avx2;
-        self.run(first, pos, vel)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn run_avx2(&self, first: usize, pos: [&mut [f64]; 3], vel: [&mut [f64]; 3]) -> (f64, f64) {
-        self.run(first, pos, vel)
-    }
+    crate::simd::avx2_entry!(
+        run_on,
+        run_avx2,
+        run(first: usize, pos: [&mut [f64]; 3], vel: [&mut [f64]; 3]) -> (f64, f64)
+    );
 
     /// w = u + (dt/m)·Σ_j F_ij of sphere i, after `cell_friction`: the pairs of its own half
     /// row (i the smaller index) added, then those of its lower list (i the larger index)
@@ -314,7 +293,7 @@ impl DriftKernel<'_> {
         if !self.after_cell_friction {
             return DVec3::new(ux[i], uy[i], uz[i]);
         }
-        let (hs, pair_fr) = (self.half_start, self.pair_fr);
+        let (hs, pair_fr) = (self.nl.half_start(), self.pair_fr);
         let mut f = DVec3::ZERO;
         for fr in &pair_fr[hs[i] as usize..hs[i + 1] as usize] {
             f += DVec3::from_array(*fr);
@@ -382,7 +361,6 @@ struct ForceKernel<'a> {
     glass: Glass,
     ext: Option<&'a [[f64; 3]]>,
     pair_nf: &'a [[f64; 4]],
-    half_start: &'a [u32],
     /// α of the surface friction law, its k, and dt/m.
     alpha: f64,
     k: f64,
@@ -390,38 +368,16 @@ struct ForceKernel<'a> {
 }
 
 impl ForceKernel<'_> {
-    /// [`Self::cell`], compiled for AVX2 when `avx2` (from [`simd::avx2`]) is true.
-    #[inline]
-    fn cell_on(
-        &self,
-        avx2: bool,
-        c: usize,
-        cl_out: &mut CellLoad,
-        out: &mut parallel::SphereOut,
-        sb: &mut SurfaceBlock,
-    ) -> parallel::PassSummary {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if avx2 {
-                // SAFETY: `avx2` comes from `simd::avx2()`, which detected the feature.
-                return unsafe { self.cell_avx2(c, cl_out, out, sb) };
-            }
-        }
-        let _ = avx2;
-        self.cell(c, cl_out, out, sb)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn cell_avx2(
-        &self,
-        c: usize,
-        cl_out: &mut CellLoad,
-        out: &mut parallel::SphereOut,
-        sb: &mut SurfaceBlock,
-    ) -> parallel::PassSummary {
-        self.cell(c, cl_out, out, sb)
-    }
+    crate::simd::avx2_entry!(
+        cell_on,
+        cell_avx2,
+        cell(
+            c: usize,
+            cl_out: &mut CellLoad,
+            out: &mut parallel::SphereOut,
+            sb: &mut SurfaceBlock
+        ) -> parallel::PassSummary
+    );
 
     /// Cell c: its loads into `cl_out`, and the forces, caps, kicked velocities and contact
     /// counts of its spheres into `out`. Cell by cell: each bond and each bending triplet is
@@ -442,12 +398,12 @@ impl ForceKernel<'_> {
             glass,
             ext,
             pair_nf,
-            half_start,
             alpha,
             k,
             dtm,
         } = *self;
         let e_a = ctx.agarose_modulus;
+        let half_start = ctx.neighbours.half_start();
         let s = ctx.state;
         let i0 = s.first[c] as usize;
         let m = s.count[c] as usize;
@@ -878,7 +834,6 @@ impl Simulation {
                 glass: self.glass,
                 ext: self.external_used.then_some(&self.external[..]),
                 pair_nf: &self.pair_nf,
-                half_start: self.neighbours.half_start(),
                 alpha: self.config.surface_friction.alpha,
                 k: self.k,
                 dtm: self.dt / self.mass,
@@ -980,7 +935,6 @@ impl Simulation {
                 normal_damp: 1.0 / (1.0 + dt * self.config.agarose.normal_drag / m),
             },
             after_cell_friction,
-            half_start: nl.half_start(),
             nl,
             pair_fr: &self.pair_fr,
             u: [&self.ux, &self.uy, &self.uz],
