@@ -34,11 +34,12 @@ pub struct NeighbourList {
     bin_start: Vec<u32>,
     sorted: Vec<u32>,
     bin_of: Vec<u32>,
-    fill: Vec<u32>,
     /// Positions and owners in bin order, so the search scans memory sequentially.
     /// Positions in the sorted order, one array per coordinate.
     sorted_xyz: [Vec<f64>; 3],
     sorted_owner: Vec<u32>,
+    /// The counting sorts' scratch.
+    fill: Vec<u32>,
     nx: usize,
     ny: usize,
     x_min: f64,
@@ -70,9 +71,9 @@ impl NeighbourList {
             bin_start: Vec::new(),
             sorted: Vec::new(),
             bin_of: Vec::new(),
-            fill: Vec::new(),
             sorted_xyz: [Vec::new(), Vec::new(), Vec::new()],
             sorted_owner: Vec::new(),
+            fill: Vec::new(),
             half_start: Vec::new(),
             half_j: Vec::new(),
             pair_i: Vec::new(),
@@ -152,59 +153,58 @@ impl NeighbourList {
     pub fn build(&mut self, s: &State) {
         let n = s.spheres();
         let range = self.contact + self.skin;
-        let (mut x_min, mut x_max, mut y_min, mut y_max) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for i in 0..n {
-            x_min = x_min.min(s.x[i]);
-            x_max = x_max.max(s.x[i]);
-            y_min = y_min.min(s.y[i]);
-            y_max = y_max.max(s.y[i]);
-        }
+        let [mut x_min, mut x_max, mut y_min, mut y_max] = parallel::bounds_xy(&s.x, &s.y);
         if n == 0 {
             (x_min, x_max, y_min, y_max) = (0.0, 0.0, 0.0, 0.0);
         }
         self.x_min = x_min;
         self.y_min = y_min;
-        self.nx = ((x_max - x_min) / range).floor() as usize + 1;
-        self.ny = ((y_max - y_min) / range).floor() as usize + 1;
-        let bins = self.nx * self.ny;
-        self.bin_start.clear();
-        self.bin_start.resize(bins + 1, 0);
+        // Bins a little wider than the range (by far more than the rounding of the bin
+        // coordinates), so that two spheres within range are never two bins apart; found by a
+        // product, not a division per coordinate.
+        let inv = 1.0 / (range * (1.0 + BIN_MARGIN));
+        self.nx = ((x_max - x_min) * inv).floor() as usize + 1;
+        self.ny = ((y_max - y_min) * inv).floor() as usize + 1;
+        let (nx, ny) = (self.nx, self.ny);
+        let bins = nx * ny;
         self.bin_of.resize(n, 0);
-        for i in 0..n {
-            let bx = (((s.x[i] - x_min) / range) as usize).min(self.nx - 1);
-            let by = (((s.y[i] - y_min) / range) as usize).min(self.ny - 1);
-            let b = bx + self.nx * by;
-            self.bin_of[i] = b as u32;
-            self.bin_start[b + 1] += 1;
+        parallel::map(&mut self.bin_of, |i| {
+            let bx = (((s.x[i] - x_min) * inv) as usize).min(nx - 1);
+            let by = (((s.y[i] - y_min) * inv) as usize).min(ny - 1);
+            (bx + nx * by) as u32
+        });
+        // Stable: the spheres of a bin stay in index order (determinism).
+        self.sorted.resize(n + PAD, 0);
+        counting_sort(
+            &self.bin_of,
+            bins,
+            &mut self.bin_start,
+            &mut self.sorted,
+            &mut self.fill,
+        );
+        // Positions and owners in bin order, then padding, so that the vector scan reads whole
+        // groups of four past a run's end (the lanes past it are masked off).
+        for v in self.sorted_xyz.iter_mut() {
+            v.resize(n + PAD, 0.0);
         }
-        for b in 0..bins {
-            self.bin_start[b + 1] += self.bin_start[b];
-        }
-        self.sorted.resize(n, 0);
+        self.sorted_owner.resize(n + PAD, 0);
         {
-            // Stable counting sort: spheres of a bin stay in index order (determinism).
-            self.fill.clear();
-            self.fill.extend_from_slice(&self.bin_start[..bins]);
-            for i in 0..n {
-                let b = self.bin_of[i] as usize;
-                self.sorted[self.fill[b] as usize] = i as u32;
-                self.fill[b] += 1;
-            }
+            let sorted = &self.sorted;
+            let [sx, sy, sz] = &mut self.sorted_xyz;
+            parallel::map4(
+                [&mut sx[..n], &mut sy[..n], &mut sz[..n]],
+                &mut self.sorted_owner[..n],
+                |k| {
+                    let i = sorted[k] as usize;
+                    ([s.x[i], s.y[i], s.z[i]], s.owner[i])
+                },
+            );
         }
-        for (out, coord) in self.sorted_xyz.iter_mut().zip([&s.x, &s.y, &s.z]) {
-            out.clear();
-            out.extend(self.sorted.iter().map(|&j| coord[j as usize]));
-        }
-        self.sorted_owner.clear();
-        self.sorted_owner
-            .extend(self.sorted.iter().map(|&j| s.owner[j as usize]));
-        // Padding, so that the vector scan reads whole groups of four past a run's end (the
-        // lanes past it are masked off).
         for v in &mut self.sorted_xyz {
-            v.extend([0.0; PAD]);
+            v[n..].fill(0.0);
         }
-        self.sorted_owner.extend([0; PAD]);
-        self.sorted.extend([0; PAD]);
+        self.sorted_owner[n..].fill(0);
+        self.sorted[n..].fill(0);
         loop {
             self.counts.resize(n, 0);
             self.list.resize(n * self.capacity, 0);
@@ -245,7 +245,6 @@ impl NeighbourList {
     fn build_half(&mut self, n: usize) {
         let cap = self.capacity;
         let (list, counts) = (&self.list, &self.counts);
-        let mut none = vec![(); n];
         self.half_start.clear();
         self.half_start.push(0);
         let mut total = 0u32;
@@ -257,30 +256,58 @@ impl NeighbourList {
         assert!(pairs < u32::MAX as usize, "too many pairs");
         self.half_j.resize(pairs, 0);
         self.pair_i.resize(pairs, 0);
-        let hs = &self.half_start;
-        parallel::for_rows(hs, &mut self.half_j, &mut none, |i, out, _| {
-            out.copy_from_slice(&list[i * cap..i * cap + out.len()])
-        });
-        parallel::for_rows(hs, &mut self.pair_i, &mut none, |i, out, _| {
-            out.fill(i as u32)
-        });
-        // Lower lists: a counting sort of the pairs by their larger index j.
-        self.lower_start.clear();
-        self.lower_start.resize(n + 1, 0);
-        for &j in &self.half_j {
-            self.lower_start[j as usize + 1] += 1;
-        }
-        for j in 0..n {
-            self.lower_start[j + 1] += self.lower_start[j];
-        }
-        self.fill.clear();
-        self.fill.extend_from_slice(&self.lower_start[..n]);
+        // One loop per row writing both arrays (rows hold about three pairs: a copy call per
+        // row cost more than the copy).
+        parallel::for_rows(
+            &self.half_start,
+            &mut self.half_j,
+            &mut self.pair_i,
+            |i, js, is| {
+                for ((j, o), &v) in js.iter_mut().zip(is.iter_mut()).zip(&list[i * cap..]) {
+                    *j = v;
+                    *o = i as u32;
+                }
+            },
+        );
+        // Lower lists: a stable counting sort of the pairs by their larger index j (so each
+        // list is ordered by pair, that is by i).
         self.lower_p.resize(pairs, 0);
-        for (p, &j) in self.half_j.iter().enumerate() {
-            let slot = &mut self.fill[j as usize];
-            self.lower_p[*slot as usize] = p as u32;
-            *slot += 1;
-        }
+        counting_sort(
+            &self.half_j,
+            n,
+            &mut self.lower_start,
+            &mut self.lower_p,
+            &mut self.fill,
+        );
+    }
+}
+
+/// Stable counting sort of the items 0..keys.len() by key (each < `buckets`): `start` gets
+/// the buckets' offsets (length `buckets + 1`) and `order[start[b]..start[b + 1]]` the items
+/// of bucket b, ascending. Serial: cut into parts for two threads, it ran slower (session 11),
+/// the second thread's wake-up costing more than half of this loop.
+fn counting_sort(
+    keys: &[u32],
+    buckets: usize,
+    start: &mut Vec<u32>,
+    order: &mut [u32],
+    fill: &mut Vec<u32>,
+) {
+    assert!(keys.len() < u32::MAX as usize, "too many items");
+    start.clear();
+    start.resize(buckets + 1, 0);
+    for &k in keys {
+        start[k as usize + 1] += 1;
+    }
+    for b in 0..buckets {
+        start[b + 1] += start[b];
+    }
+    fill.clear();
+    fill.extend_from_slice(&start[..buckets]);
+    for (i, &k) in keys.iter().enumerate() {
+        let slot = &mut fill[k as usize];
+        order[*slot as usize] = i as u32;
+        *slot += 1;
     }
 }
 
@@ -364,6 +391,12 @@ impl RowScan<'_> {
 
 /// Entries past the end of the sorted arrays, and past every run of candidates in them.
 const PAD: usize = 3;
+
+/// How much wider than the range a bin is, relatively: a bin coordinate's rounding (about
+/// 1e-16 times the coordinate, far fewer than 1e6 bins a side) can then never put two spheres
+/// within range two bins apart. Defensive: a test hunting such pairs at bin edges with bins of
+/// exactly the range found none (session 11), but nothing guaranteed it.
+const BIN_MARGIN: f64 = 1e-9;
 
 /// A contiguous range of `len` candidates in the sorted order: positions, owning cells,
 /// indices; each slice runs on for at least [`PAD`] entries more, which are not candidates.

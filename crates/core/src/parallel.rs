@@ -53,6 +53,34 @@ pub fn map_weighted<T: Send, F: Fn(usize) -> T + Sync>(out: &mut [T], weight: us
     }
 }
 
+/// `(a[·][k], b[k]) = f(k)`: three f64 arrays and one u32 array filled in one pass (one
+/// parallel dispatch, not four).
+pub fn map4<F: Fn(usize) -> ([f64; 3], u32) + Sync>(a: [&mut [f64]; 3], b: &mut [u32], f: F) {
+    let [a0, a1, a2] = a;
+    let n = b.len();
+    assert!(
+        a0.len() == n && a1.len() == n && a2.len() == n,
+        "equal lengths"
+    );
+    let run = |first: usize, a0: &mut [f64], a1: &mut [f64], a2: &mut [f64], b: &mut [u32]| {
+        for (k, (((o0, o1), o2), ob)) in a0.iter_mut().zip(a1).zip(a2).zip(b).enumerate() {
+            let ([v0, v1, v2], w) = f(first + k);
+            (*o0, *o1, *o2, *ob) = (v0, v1, v2, w);
+        }
+    };
+    if serial(n) {
+        run(0, a0, a1, a2, b);
+    } else {
+        let c = chunk() * 4;
+        a0.par_chunks_mut(c)
+            .zip(a1.par_chunks_mut(c))
+            .zip(a2.par_chunks_mut(c))
+            .zip(b.par_chunks_mut(c))
+            .enumerate()
+            .for_each(|(q, (((a0, a1), a2), b))| run(q * c, a0, a1, a2, b));
+    }
+}
+
 /// Fills row i (`cap` slots of `rows`) and `counts[i]` from `f(i, row)` → (count, overflowed);
 /// returns whether any row overflowed.
 pub fn fill_rows<F: Fn(usize, &mut [u32]) -> (u32, bool) + Sync>(
@@ -120,50 +148,40 @@ where
     }
 }
 
-/// Variable-length rows: `f(i, row i, &mut per_row[i])` for every i, where row i is
-/// `data[offsets[i] - offsets[0]..offsets[i + 1] - offsets[0]]`. Each row is written from the
-/// inputs alone (thread-independent); the split is a recursive `join`, so nothing is allocated.
-pub fn for_rows<T: Send, R: Send, F: Fn(usize, &mut [T], &mut R) + Sync>(
+/// Variable-length rows over two arrays that share them: `f(i, row i of a, row i of b)` for
+/// every i, where row i is `[offsets[i] - offsets[0]..offsets[i + 1] - offsets[0]]` of each.
+/// Each row is written from the inputs alone (thread-independent); runs of consecutive rows
+/// are split by a recursive `join`, so nothing is allocated.
+pub fn for_rows<T: Send, U: Send, F: Fn(usize, &mut [T], &mut [U]) + Sync>(
     offsets: &[u32],
-    data: &mut [T],
-    per_row: &mut [R],
+    a: &mut [T],
+    b: &mut [U],
     f: F,
 ) {
-    for_row_runs(offsets, data, per_row, |rows, data, per_row| {
-        let base = offsets[rows.start] as usize;
-        for (i, r) in rows.zip(per_row.iter_mut()) {
-            let (a, b) = (offsets[i] as usize - base, offsets[i + 1] as usize - base);
-            f(i, &mut data[a..b], r);
-        }
-    })
-}
-
-/// [`for_rows`]'s split: `f(rows, their data, their per_row)` for runs of consecutive rows,
-/// the data of `rows` starting at `offsets[rows.start]`.
-fn for_row_runs<T: Send, R: Send, F>(offsets: &[u32], data: &mut [T], per_row: &mut [R], f: F)
-where
-    F: Fn(std::ops::Range<usize>, &mut [T], &mut [R]) + Sync,
-{
-    fn rec<T: Send, R: Send, F>(
-        lo: usize,
-        hi: usize,
+    fn rec<T: Send, U: Send, F>(
+        rows: std::ops::Range<usize>,
         offsets: &[u32],
-        data: &mut [T],
-        per_row: &mut [R],
+        a: &mut [T],
+        b: &mut [U],
         grain: usize,
         f: &F,
     ) where
-        F: Fn(std::ops::Range<usize>, &mut [T], &mut [R]) + Sync,
+        F: Fn(usize, &mut [T], &mut [U]) + Sync,
     {
+        let (lo, hi) = (rows.start, rows.end);
         if hi - lo <= grain {
-            f(lo..hi, data, per_row);
+            let base = offsets[lo] as usize;
+            for i in rows {
+                let r = offsets[i] as usize - base..offsets[i + 1] as usize - base;
+                f(i, &mut a[r.clone()], &mut b[r]);
+            }
         } else {
             let mid = lo + (hi - lo) / 2;
-            let (left, right) = data.split_at_mut((offsets[mid] - offsets[lo]) as usize);
-            let (rl, rr) = per_row.split_at_mut(mid - lo);
+            let k = (offsets[mid] - offsets[lo]) as usize;
+            let ((a1, a2), (b1, b2)) = (a.split_at_mut(k), b.split_at_mut(k));
             rayon::join(
-                || rec(lo, mid, offsets, left, rl, grain, f),
-                || rec(mid, hi, offsets, right, rr, grain, f),
+                || rec(lo..mid, offsets, a1, b1, grain, f),
+                || rec(mid..hi, offsets, a2, b2, grain, f),
             );
         }
     }
@@ -171,17 +189,48 @@ where
     if n == 0 {
         return;
     }
-    let grain = if serial(n) { n.max(1) } else { chunk() };
-    let data_len = (offsets[n] - offsets[0]) as usize;
-    rec(
-        0,
-        n,
-        offsets,
-        &mut data[..data_len],
-        &mut per_row[..n],
-        grain,
-        &f,
-    );
+    let grain = if serial(offsets[n] as usize - offsets[0] as usize) {
+        n
+    } else {
+        chunk()
+    };
+    let len = (offsets[n] - offsets[0]) as usize;
+    rec(0..n, offsets, &mut a[..len], &mut b[..len], grain, &f);
+}
+
+/// (min x, max x, min y, max y) over the points (exact: min and max are associative, so the
+/// result is thread-independent); (+∞, −∞, +∞, −∞) for none.
+pub fn bounds_xy(x: &[f64], y: &[f64]) -> [f64; 4] {
+    let n = x.len().min(y.len());
+    let (x, y) = (&x[..n], &y[..n]);
+    let run = |x: &[f64], y: &[f64]| {
+        let mut b = [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for (&xi, &yi) in x.iter().zip(y) {
+            b = [b[0].min(xi), b[1].max(xi), b[2].min(yi), b[3].max(yi)];
+        }
+        b
+    };
+    let join = |a: [f64; 4], b: [f64; 4]| {
+        [
+            a[0].min(b[0]),
+            a[1].max(b[1]),
+            a[2].min(b[2]),
+            a[3].max(b[3]),
+        ]
+    };
+    if serial(n) {
+        run(x, y)
+    } else {
+        x.par_chunks(chunk() * 4)
+            .zip(y.par_chunks(chunk() * 4))
+            .map(|(x, y)| run(x, y))
+            .reduce(|| run(&[], &[]), join)
+    }
 }
 
 /// The per-sphere outputs of the force pass for a run of consecutive spheres.
