@@ -46,11 +46,18 @@ pub struct Geometry {
     raster: Vec<u8>,
     /// Per pixel: 1 where the footprint borders the outside.
     boundary: Vec<u8>,
+    /// Per tile of TILE × TILE pixels: 1 where it holds a boundary pixel (most discs lie in
+    /// tiles without one, which the periphery test then skips).
+    tiles: Vec<u8>,
+    tiles_x: usize,
     /// Per sphere: the pixel box of its disc (x from, x to, y from, y to; inclusive).
     boxes: Vec<[u32; 4]>,
     /// Per cell: (disk, peripheral, reach from the disk centre), filled in parallel.
     cell_scratch: Vec<(u8, bool, f64)>,
     queue: Vec<u32>,
+    /// The pixel centres' x of the raster's columns and y of its rows.
+    pixel_x: Vec<f64>,
+    pixel_y: Vec<f64>,
     nx: usize,
     ny: usize,
     x0: f64,
@@ -58,9 +65,14 @@ pub struct Geometry {
     pixel: f64,
 }
 
+/// Side of the boundary mask's tiles, in pixels (a tile row is one u64).
+const TILE: usize = 8;
+
 const EMPTY: u8 = 0;
 const COVERED: u8 = 1;
 const OUTSIDE: u8 = 2;
+// The stamp ORs the pixel test into EMPTY pixels.
+const _: () = assert!(EMPTY == 0 && COVERED == 1);
 
 impl Geometry {
     #[inline]
@@ -118,72 +130,35 @@ impl Geometry {
         // Bands of rows for the parallel raster passes (a few per thread, for balance).
         let rows = ny.div_ceil(4 * rayon::current_num_threads()).max(1);
         let (x0, y0) = (self.x0, self.y0);
-        let a2 = a * a;
+        // The centres, as the pixel test computes them.
+        self.pixel_x.clear();
+        self.pixel_x
+            .extend((0..nx).map(|ix| x0 + (ix as f64 + 0.5) * px));
+        self.pixel_y.clear();
+        self.pixel_y
+            .extend((0..ny).map(|iy| y0 + (iy as f64 + 0.5) * px));
+        let stamp = Stamp {
+            boxes: &boxes,
+            x: &s.x,
+            y: &s.y,
+            pixel_x: &self.pixel_x,
+            pixel_y: &self.pixel_y,
+            a2: a * a,
+            nx,
+            rows,
+        };
+        let avx2 = crate::simd::avx2();
         parallel::fold_bands(
             &mut self.raster,
             rows * nx,
             n,
             (),
-            |k, band| {
-                let (r0, r1) = (k * rows, k * rows + band.len() / nx);
-                for (i, &[lo_x, hi_x, lo_y, hi_y]) in boxes.iter().enumerate() {
-                    let (lo_y, hi_y) = ((lo_y as usize).max(r0), (hi_y as usize + 1).min(r1));
-                    let (lo, hi) = (lo_x as usize, hi_x as usize);
-                    for iy in lo_y..hi_y {
-                        let yc = y0 + (iy as f64 + 0.5) * px - s.y[i];
-                        // xc grows with ix, so the covered pixels of a row are one run: found
-                        // from both ends with the pixel test itself, then filled. (Estimating
-                        // the ends from √(a² − yc²) and settling them with the test was slower:
-                        // geometry 4.9 → 7.1 ns per sphere-step on W2.)
-                        let inside = |ix: usize| {
-                            let xc = x0 + (ix as f64 + 0.5) * px - s.x[i];
-                            xc * xc + yc * yc <= a2
-                        };
-                        let mut l = lo;
-                        while l <= hi && !inside(l) {
-                            l += 1;
-                        }
-                        let mut r = hi;
-                        while r > l && !inside(r) {
-                            r -= 1;
-                        }
-                        if l <= r {
-                            band[(iy - r0) * nx + l..=(iy - r0) * nx + r].fill(COVERED);
-                        }
-                    }
-                }
-            },
+            |k, band| stamp.band_on(avx2, k, band),
             |_, _| (),
         );
         self.boxes = boxes;
         // Flood the background from the border; what stays EMPTY is an enclosed hole.
-        self.queue.clear();
-        for ix in 0..nx {
-            for iy in [0, ny - 1] {
-                self.seed_outside(ix, iy);
-            }
-        }
-        for iy in 0..ny {
-            for ix in [0, nx - 1] {
-                self.seed_outside(ix, iy);
-            }
-        }
-        while let Some(k) = self.queue.pop() {
-            let k = k as usize;
-            let (ix, iy) = (k % nx, k / nx);
-            if ix > 0 {
-                self.seed_outside(ix - 1, iy);
-            }
-            if ix + 1 < nx {
-                self.seed_outside(ix + 1, iy);
-            }
-            if iy > 0 {
-                self.seed_outside(ix, iy - 1);
-            }
-            if iy + 1 < ny {
-                self.seed_outside(ix, iy + 1);
-            }
-        }
+        self.flood_outside();
         // Footprint area, split between the disks.
         // One or two disks; fixed-size arrays so that a refresh allocates nothing.
         let (centre_buf, n_disks) = match p.founder_centres {
@@ -194,7 +169,7 @@ impl Geometry {
         // Pixels of the footprint nearest each disk centre, counted in bands of rows (integer
         // sums: thread-independent), and the mask of the footprint's boundary pixels (those
         // with an outside pixel beside them), which the periphery test reads.
-        self.boundary.clear();
+        // (Every pixel of the mask is written below.)
         self.boundary.resize(nx * ny, 0);
         let raster = &self.raster;
         let pix = parallel::fold_bands(
@@ -208,17 +183,38 @@ impl Geometry {
                     let iy = k * rows + j;
                     let y = y0 + (iy as f64 + 0.5) * px;
                     let row = &raster[iy * nx..(iy + 1) * nx];
-                    for (ix, (&v, m)) in row.iter().zip(mask.iter_mut()).enumerate() {
-                        if v != OUTSIDE {
-                            pix[nearest(centres, x0 + (ix as f64 + 0.5) * px, y)] += 1;
-                            *m = boundary_at(raster, nx, ny, ix, iy) as u8;
+                    if centres.len() == 1 {
+                        pix[0] += row.iter().filter(|&&v| v != OUTSIDE).count();
+                    } else {
+                        for (ix, &v) in row.iter().enumerate() {
+                            if v != OUTSIDE {
+                                pix[nearest(centres, x0 + (ix as f64 + 0.5) * px, y)] += 1;
+                            }
                         }
                     }
+                    boundary_row(raster, nx, ny, iy, mask);
                 }
                 pix
             },
             |p, q| [p[0] + q[0], p[1] + q[1]],
         );
+        // The tiles of the boundary mask.
+        self.tiles_x = nx.div_ceil(TILE);
+        let (tiles_x, boundary) = (self.tiles_x, &self.boundary);
+        self.tiles.resize(tiles_x * ny.div_ceil(TILE), 0);
+        parallel::map(&mut self.tiles, |t| {
+            let (tx, ty) = (t % tiles_x * TILE, t / tiles_x * TILE);
+            let (wx, wy) = (TILE.min(nx - tx), TILE.min(ny - ty));
+            (ty..ty + wy).fold(0, |acc, iy| {
+                let row = &boundary[iy * nx + tx..iy * nx + tx + wx];
+                // A whole tile row as one word.
+                let bits = match <[u8; TILE]>::try_from(row) {
+                    Ok(w) => u64::from_ne_bytes(w),
+                    Err(_) => row.iter().fold(0, |acc, &m| acc | m as u64),
+                };
+                acc | (bits != 0) as u8
+            })
+        });
         let total: usize = pix.iter().sum();
         self.area = total as f64 * px * px;
         self.area_radius = (self.area / std::f64::consts::PI).sqrt();
@@ -230,6 +226,8 @@ impl Geometry {
         // and how far its spheres reach from the disk's centre.
         let mut per_cell = std::mem::take(&mut self.cell_scratch);
         per_cell.resize(cells, (0, false, 0.0));
+        // The reach is read only for the extent radius.
+        let extent_radius = p.radius_definition == Some(RadiusDefinition::Extent);
         {
             let this = &*self;
             parallel::map_weighted(&mut per_cell, n / cells.max(1), |c| {
@@ -238,9 +236,13 @@ impl Geometry {
                 let mut edge = false;
                 let mut reach = 0.0f64;
                 for i in s.range(c) {
-                    let (dx, dy) = (s.x[i] - centres[k].0, s.y[i] - centres[k].1);
-                    reach = reach.max((dx * dx + dy * dy).sqrt() + a);
-                    if !edge && this.covers_boundary(s.x[i], s.y[i], a) {
+                    if extent_radius {
+                        let (dx, dy) = (s.x[i] - centres[k].0, s.y[i] - centres[k].1);
+                        reach = reach.max((dx * dx + dy * dy).sqrt() + a);
+                    } else if edge {
+                        break;
+                    }
+                    if !edge && this.covers_boundary(this.boxes[i], s.x[i], s.y[i], a) {
                         edge = true;
                     }
                 }
@@ -272,28 +274,82 @@ impl Geometry {
         }
     }
 
+    /// The pixels of a disc's box, clipped to the raster: from the pixel holding its lowest x
+    /// (y) to one past the pixel holding its highest. A covered pixel's centre lies within
+    /// the disc, so it is inside the box with half a pixel to spare against the rounding.
     fn disc_box(&self, x: f64, y: f64, a: f64) -> (usize, usize, usize, usize) {
-        let px = self.pixel;
-        let lo_x = ((x - a - self.x0) / px).floor().max(0.0) as usize;
-        let hi_x = (((x + a - self.x0) / px).ceil() as usize).min(self.nx - 1);
-        let lo_y = ((y - a - self.y0) / px).floor().max(0.0) as usize;
-        let hi_y = (((y + a - self.y0) / px).ceil() as usize).min(self.ny - 1);
-        (lo_x, hi_x, lo_y, hi_y)
+        let inv = 1.0 / self.pixel;
+        // Truncation is floor for the non-negative values kept by `max`, and `1 +` it is past
+        // the ceiling: no libm call (floor and ceil are calls on baseline x86-64).
+        let lo = |v: f64| v.max(0.0) as usize;
+        let hi = |v: f64| v.max(0.0) as usize + 1;
+        (
+            lo((x - a - self.x0) * inv),
+            hi((x + a - self.x0) * inv).min(self.nx - 1),
+            lo((y - a - self.y0) * inv),
+            hi((y + a - self.y0) * inv).min(self.ny - 1),
+        )
     }
 
-    fn seed_outside(&mut self, ix: usize, iy: usize) {
-        let k = ix + self.nx * iy;
-        if self.raster[k] == EMPTY {
-            self.raster[k] = OUTSIDE;
-            self.queue.push(k as u32);
+    /// Marks OUTSIDE every EMPTY pixel joined to the raster's border through EMPTY pixels
+    /// (4-neighbourhood), run by run: a popped seed is widened to its whole EMPTY run of the
+    /// row, and the rows above and below get one seed per EMPTY run beside it. (Pixel by pixel,
+    /// with four neighbours pushed each, it took twice as long.)
+    fn flood_outside(&mut self) {
+        let (nx, ny) = (self.nx, self.ny);
+        let raster = &mut self.raster;
+        let queue = &mut self.queue;
+        queue.clear();
+        for iy in 0..ny {
+            queue.push((iy * nx) as u32);
+            queue.push((iy * nx + nx - 1) as u32);
+        }
+        for ix in 0..nx {
+            queue.push(ix as u32);
+            queue.push(((ny - 1) * nx + ix) as u32);
+        }
+        while let Some(k) = queue.pop() {
+            let k = k as usize;
+            if raster[k] != EMPTY {
+                continue;
+            }
+            let (row0, iy) = (k - k % nx, k / nx);
+            let (mut l, mut r) = (k, k);
+            while l > row0 && raster[l - 1] == EMPTY {
+                l -= 1;
+            }
+            while r + 1 < row0 + nx && raster[r + 1] == EMPTY {
+                r += 1;
+            }
+            raster[l..=r].fill(OUTSIDE);
+            for other in [iy.checked_sub(1), (iy + 1 < ny).then_some(iy + 1)]
+                .into_iter()
+                .flatten()
+            {
+                let d = other * nx;
+                let mut run = false;
+                for j in l - row0..=r - row0 {
+                    let empty = raster[d + j] == EMPTY;
+                    if empty && !run {
+                        queue.push((d + j) as u32);
+                    }
+                    run = empty;
+                }
+            }
         }
     }
 
-    /// Whether the disc of radius `a` at (x, y) covers a boundary pixel (valid after the
-    /// boundary mask of `refresh`).
-    fn covers_boundary(&self, x: f64, y: f64, a: f64) -> bool {
+    /// Whether the disc of radius `a` at (x, y), with its pixel box, covers a boundary pixel
+    /// (valid after the boundary mask and its tiles of `refresh`).
+    fn covers_boundary(&self, disc_box: [u32; 4], x: f64, y: f64, a: f64) -> bool {
         let px = self.pixel;
-        let (lo_x, hi_x, lo_y, hi_y) = self.disc_box(x, y, a);
+        let [lo_x, hi_x, lo_y, hi_y] = disc_box.map(|v| v as usize);
+        let tiles = |lo: usize, hi: usize| lo / TILE..=hi / TILE;
+        let near = tiles(lo_y, hi_y)
+            .any(|ty| tiles(lo_x, hi_x).any(|tx| self.tiles[ty * self.tiles_x + tx] != 0));
+        if !near {
+            return false;
+        }
         for iy in lo_y..=hi_y {
             let yc = self.y0 + (iy as f64 + 0.5) * px - y;
             let mask = &self.boundary[iy * self.nx + lo_x..=iy * self.nx + hi_x];
@@ -312,6 +368,82 @@ impl Geometry {
             }
         }
         false
+    }
+}
+
+/// The stamping of the discs into one band of raster rows ([`Geometry::refresh`]): what it
+/// reads, and its body, always inlined into an entry compiled for AVX2 where the CPU has it
+/// (the pixel tests of a row then run four at a time; the same IEEE operations either way).
+struct Stamp<'a> {
+    /// Per sphere: its pixel box (x from, x to, y from, y to; inclusive).
+    boxes: &'a [[u32; 4]],
+    x: &'a [f64],
+    y: &'a [f64],
+    pixel_x: &'a [f64],
+    pixel_y: &'a [f64],
+    a2: f64,
+    nx: usize,
+    /// Rows per band.
+    rows: usize,
+}
+
+impl Stamp<'_> {
+    crate::simd::avx2_entry!(band_on, band_avx2, band(k: usize, band: &mut [u8]) -> ());
+
+    /// Band k (rows `k·rows..`, which `band` holds): every disc's pixels in it marked COVERED.
+    #[inline(always)]
+    fn band(&self, k: usize, band: &mut [u8]) {
+        let nx = self.nx;
+        let (r0, r1) = (k * self.rows, k * self.rows + band.len() / nx);
+        for (i, &[lo_x, hi_x, lo_y, hi_y]) in self.boxes.iter().enumerate() {
+            let (lo_y, hi_y) = ((lo_y as usize).max(r0), (hi_y as usize + 1).min(r1));
+            let (lo, hi) = (lo_x as usize, hi_x as usize);
+            let (xs, ys) = (self.x[i], self.y[i]);
+            for iy in lo_y..hi_y {
+                let yc = self.pixel_y[iy] - ys;
+                let yc2 = yc * yc;
+                let row = &mut band[(iy - r0) * nx + lo..=(iy - r0) * nx + hi];
+                // Every pixel of the box's row tested, without a branch: where a run of
+                // covered pixels starts and ends is not predictable, and finding its ends by
+                // the test from both sides cost a mispredicted branch each (session 11).
+                // EMPTY is 0 and COVERED 1, so a pixel ends COVERED if any disc covers it,
+                // whichever band or order stamps it.
+                for (p, &cx) in row.iter_mut().zip(&self.pixel_x[lo..=hi]) {
+                    let xc = cx - xs;
+                    *p |= (xc * xc + yc2 <= self.a2) as u8;
+                }
+            }
+        }
+    }
+}
+
+/// Row iy of the boundary mask: [`boundary_at`] for every pixel, branch-free (byte compares
+/// that the compiler vectorises) in the row's interior. A missing row above or below is
+/// stood in for by the row itself, whose pixels are not OUTSIDE wherever it matters.
+fn boundary_row(raster: &[u8], nx: usize, ny: usize, iy: usize, mask: &mut [u8]) {
+    let row = &raster[iy * nx..(iy + 1) * nx];
+    let up = if iy > 0 {
+        &raster[(iy - 1) * nx..iy * nx]
+    } else {
+        row
+    };
+    let down = if iy + 1 < ny {
+        &raster[(iy + 1) * nx..(iy + 2) * nx]
+    } else {
+        row
+    };
+    let mask = &mut mask[..nx];
+    if nx > 2 {
+        for ix in 1..nx - 1 {
+            let near = (row[ix - 1] == OUTSIDE)
+                | (row[ix + 1] == OUTSIDE)
+                | (up[ix] == OUTSIDE)
+                | (down[ix] == OUTSIDE);
+            mask[ix] = ((row[ix] != OUTSIDE) & near) as u8;
+        }
+    }
+    for ix in [0, nx - 1] {
+        mask[ix] = boundary_at(raster, nx, ny, ix, iy) as u8;
     }
 }
 
@@ -465,6 +597,65 @@ mod tests {
             }
             assert!(edge > 10 && edge < s.cells(), "{edge} peripheral cells");
         }
+    }
+
+    /// The flood marks OUTSIDE exactly the uncovered pixels that a breadth-first search from
+    /// the border reaches, and leaves the enclosed holes EMPTY.
+    #[test]
+    fn flood_reaches_exactly_the_uncovered_pixels_joined_to_the_border() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+        let mut holes = 0;
+        for (cells, pixel) in [(300, 0.2), (200, 0.13), (500, 0.1)] {
+            let mut s = State::default();
+            for k in 0..cells {
+                let (x, y) = (rng.gen_range(-7.0..7.0), rng.gen_range(-7.0..7.0));
+                let q = [DVec3::new(x, y, 0.7), DVec3::new(x + 0.5, y - 0.2, 0.7)];
+                s.push_cell(&q, &[DVec3::ZERO; 2], 2.0, 0.0, k, u64::MAX, 0, 0.0);
+            }
+            let mut g = Geometry::default();
+            g.refresh(&s, &GeometryParams { pixel, ..params() });
+            let (nx, ny, ..) = g.raster_frame();
+            let mut want: Vec<u8> = g
+                .raster
+                .iter()
+                .map(|&v| if v == COVERED { COVERED } else { EMPTY })
+                .collect();
+            let mut queue = std::collections::VecDeque::new();
+            for iy in 0..ny {
+                for ix in 0..nx {
+                    if (ix == 0 || iy == 0 || ix == nx - 1 || iy == ny - 1)
+                        && want[ix + nx * iy] == EMPTY
+                    {
+                        want[ix + nx * iy] = OUTSIDE;
+                        queue.push_back((ix, iy));
+                    }
+                }
+            }
+            while let Some((ix, iy)) = queue.pop_front() {
+                let next = [
+                    (ix.wrapping_sub(1), iy),
+                    (ix + 1, iy),
+                    (ix, iy.wrapping_sub(1)),
+                    (ix, iy + 1),
+                ];
+                for (jx, jy) in next {
+                    if jx < nx && jy < ny && want[jx + nx * jy] == EMPTY {
+                        want[jx + nx * jy] = OUTSIDE;
+                        queue.push_back((jx, jy));
+                    }
+                }
+            }
+            assert!(g.raster == want, "pixel {pixel}");
+            for iy in 0..ny {
+                for ix in 0..nx {
+                    let b = boundary_at(&g.raster, nx, ny, ix, iy);
+                    assert_eq!(g.boundary[ix + nx * iy] == 1, b, "boundary ({ix}, {iy})");
+                }
+            }
+            holes += want.iter().filter(|&&v| v == EMPTY).count();
+        }
+        assert!(holes > 20, "{holes} hole pixels");
     }
 
     #[test]
