@@ -1,11 +1,12 @@
 //! Vector code chosen at run time (decision 0010). Where the CPU has AVX2, the hot loops run
 //! in functions compiled for it: the explicit kernels (`hertz::pairs`, the surface terms,
 //! `friction::contacts::pairs`, `friction::surface::drift_block`) and the per-cell,
-//! per-run and per-row kernels of the force pass, the drift and the neighbour scan (each a
-//! struct whose body is `#[inline(always)]` into an entry with `#[target_feature]`, made by
-//! [`avx2_entry`], so that it is compiled for AVX2 whatever the optimiser decides
-//! elsewhere). The operations are IEEE's either way, in the same order and without fused multiply-adds, so the results are the same bits;
-//! `tests/vector_paths.rs` grows a colony both ways and compares every bit.
+//! per-run and per-row kernels of the force pass, the drift, the neighbour scan and the
+//! geometry's disc stamping (each a struct whose body is `#[inline(always)]` into an entry
+//! with `#[target_feature]`, made by [`avx2_entry`], so that it is compiled for AVX2 whatever
+//! the optimiser decides elsewhere). The operations are IEEE's either way, in the same order
+//! and without fused multiply-adds, so the results are the same bits; `tests/vector_paths.rs`
+//! grows a colony both ways and compares every bit.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
