@@ -171,7 +171,7 @@ impl Geometry {
         // with an outside pixel beside them), which the periphery test reads.
         // (Every pixel of the mask is written below.)
         self.boundary.resize(nx * ny, 0);
-        let raster = &self.raster;
+        let (raster, pixel_x, pixel_y) = (&self.raster, &self.pixel_x, &self.pixel_y);
         let pix = parallel::fold_bands(
             &mut self.boundary,
             rows * nx,
@@ -181,14 +181,13 @@ impl Geometry {
                 let mut pix = [0usize; 2];
                 for (j, mask) in band.chunks_mut(nx).enumerate() {
                     let iy = k * rows + j;
-                    let y = y0 + (iy as f64 + 0.5) * px;
                     let row = &raster[iy * nx..(iy + 1) * nx];
                     if centres.len() == 1 {
                         pix[0] += row.iter().filter(|&&v| v != OUTSIDE).count();
                     } else {
                         for (ix, &v) in row.iter().enumerate() {
                             if v != OUTSIDE {
-                                pix[nearest(centres, x0 + (ix as f64 + 0.5) * px, y)] += 1;
+                                pix[nearest(centres, pixel_x[ix], pixel_y[iy])] += 1;
                             }
                         }
                     }
@@ -342,7 +341,6 @@ impl Geometry {
     /// Whether the disc of radius `a` at (x, y), with its pixel box, covers a boundary pixel
     /// (valid after the boundary mask and its tiles of `refresh`).
     fn covers_boundary(&self, disc_box: [u32; 4], x: f64, y: f64, a: f64) -> bool {
-        let px = self.pixel;
         let [lo_x, hi_x, lo_y, hi_y] = disc_box.map(|v| v as usize);
         let tiles = |lo: usize, hi: usize| lo / TILE..=hi / TILE;
         let near = tiles(lo_y, hi_y)
@@ -351,7 +349,7 @@ impl Geometry {
             return false;
         }
         for iy in lo_y..=hi_y {
-            let yc = self.y0 + (iy as f64 + 0.5) * px - y;
+            let yc = self.pixel_y[iy] - y;
             let mask = &self.boundary[iy * self.nx + lo_x..=iy * self.nx + hi_x];
             // Most rows of most discs hold no boundary pixel: one test for the row, without
             // a branch per pixel.
@@ -360,7 +358,7 @@ impl Geometry {
             }
             for (ix, &m) in (lo_x..=hi_x).zip(mask) {
                 if m != 0 {
-                    let xc = self.x0 + (ix as f64 + 0.5) * px - x;
+                    let xc = self.pixel_x[ix] - x;
                     if xc * xc + yc * yc <= a * a {
                         return true;
                     }
