@@ -54,6 +54,9 @@ fn main() {
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
+        if e.downcast_ref::<run::NumericalFailure>().is_some() {
+            std::process::exit(run::NumericalFailure::EXIT);
+        }
         std::process::exit(2);
     }
 }

@@ -5,7 +5,7 @@
 use anyhow::{Context, Result};
 use microcolony::config::Config;
 use microcolony::measure::{Invasion, Sample, SphereRow};
-use microcolony::{Outcome, Simulation, StopReason};
+use microcolony::{Failure, Outcome, Simulation, StopReason};
 use serde::Serialize;
 use std::path::Path;
 
@@ -18,6 +18,11 @@ pub struct Summary {
     pub density_per_um2: f64,
     pub invaded: bool,
     pub stop_reason: StopReason,
+    /// Why the run stopped as a numerical failure (then nothing here is a result).
+    pub failure: Option<Failure>,
+    pub failure_message: Option<String>,
+    /// The friction solve over the run (decision 0012).
+    pub friction_solve: FrictionSummary,
     pub seed: u64,
     /// The low-speed friction law and the other M13 choices that produced this result.
     pub variant: String,
@@ -37,6 +42,43 @@ pub struct Summary {
     pub threads: usize,
     pub version: String,
     pub config: Config,
+}
+
+/// The friction solves of a run, from the samples' per-interval statistics.
+#[derive(Serialize, Debug, Clone, Default)]
+pub struct FrictionSummary {
+    /// dynamics.friction_tolerance (µm/h).
+    pub tolerance: f64,
+    /// Mean and largest Gauss–Seidel sweeps per step (after the first sweep, only the spheres
+    /// still moving by more than the tolerance are swept).
+    pub mean_sweeps: f64,
+    pub most_sweeps: u32,
+    /// The largest final residual of a step (µm/h), and the steps that ended above the
+    /// tolerance at dynamics.friction_max_sweeps.
+    pub largest_residual: f64,
+    pub unconverged_steps: u64,
+}
+
+impl FrictionSummary {
+    pub fn of(samples: &[Sample], tolerance: f64, steps: u64) -> Self {
+        let mut f = FrictionSummary {
+            tolerance,
+            ..Default::default()
+        };
+        let mut weighted = 0.0;
+        let mut prev_t = 0.0;
+        for s in samples {
+            f.most_sweeps = f.most_sweeps.max(s.friction_sweeps_max);
+            f.largest_residual = f.largest_residual.max(s.friction_residual_max);
+            f.unconverged_steps += s.friction_unconverged_steps;
+            weighted += s.friction_sweeps_mean * (s.time_min - prev_t);
+            prev_t = s.time_min;
+        }
+        if prev_t > 0.0 && steps > 0 {
+            f.mean_sweeps = weighted / prev_t;
+        }
+        f
+    }
 }
 
 impl Summary {
@@ -72,6 +114,13 @@ impl Summary {
             density_per_um2: cells as f64 / area,
             invaded: inv.is_some(),
             stop_reason: outcome.stop,
+            failure: outcome.failure.clone(),
+            failure_message: outcome.failure.as_ref().map(|f| f.message()),
+            friction_solve: FrictionSummary::of(
+                samples,
+                sim.config.dynamics.friction_tolerance,
+                outcome.steps,
+            ),
             seed: sim.config.seed,
             variant: sim.config.variant(),
             agarose_modulus_kpa: sim.agarose_modulus(),
@@ -103,6 +152,9 @@ impl Summary {
             self.seed,
             self.variant
         ));
+        if let Some(m) = &self.failure_message {
+            s.push_str(&format!("  NUMERICAL FAILURE: {m}\n"));
+        }
         match &self.invasion {
             Some(i) => s.push_str(&format!(
                 "  invasion        yes, at t_inv = {:.1} min\n  cells           {}\n  area            {:.1} µm²\n  d_inv           {:.3}\n  density         {:.4} cells/µm²\n",
@@ -122,6 +174,11 @@ impl Summary {
                 f.invasion_time, f.doubling_time
             ));
         }
+        let f = &self.friction_solve;
+        s.push_str(&format!(
+            "  friction solve  {:.1} sweeps per step on average, {} at most; largest residual {:.3} µm/h (tolerance {}); {} steps unconverged\n",
+            f.mean_sweeps, f.most_sweeps, f.largest_residual, f.tolerance, f.unconverged_steps
+        ));
         s.push_str(&format!(
             "  wall time       {:.2} s on {} thread(s)\n  speed           {:.3e} sphere-steps/s ({} steps)",
             self.wall_time_s, self.threads, self.sphere_steps_per_s, self.steps

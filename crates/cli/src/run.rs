@@ -269,13 +269,19 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .unwrap_or_else(|| measure::snapshot(&sim));
     let summary = output::Summary::new(&sim, &outcome, &obs.samples, wall, threads);
     let frames = std::mem::take(&mut obs.frames);
+    // Positions that are not finite cannot be drawn.
+    let drawable = snapshot
+        .iter()
+        .all(|r| r.x.is_finite() && r.y.is_finite() && r.z.is_finite());
     output::write_all(&args.out, &summary, &obs.samples, &snapshot, |dir| {
-        figure::colony_png(
-            &dir.join("colony.png"),
-            &snapshot,
-            &sim,
-            outcome.invasion.as_ref(),
-        )?;
+        if drawable {
+            figure::colony_png(
+                &dir.join("colony.png"),
+                &snapshot,
+                &sim,
+                outcome.invasion.as_ref(),
+            )?;
+        }
         if !frames.is_empty() {
             let bf = dir.join("brightfield");
             std::fs::create_dir_all(&bf)?;
@@ -297,11 +303,32 @@ pub fn run(args: &RunArgs) -> Result<()> {
     })?;
     println!("{}", summary.readable());
     println!(
-        "wrote {}/summary.json, timeseries.csv, cells.csv, colony.png",
-        args.out.display()
+        "wrote {}/summary.json, timeseries.csv, cells.csv{}",
+        args.out.display(),
+        if drawable { ", colony.png" } else { "" }
     );
+    if let Some(f) = &outcome.failure {
+        return Err(NumericalFailure(f.message()).into());
+    }
     Ok(())
 }
+
+/// A run that stopped as a numerical failure: `main` exits with [`NumericalFailure::EXIT`].
+#[derive(Debug)]
+pub struct NumericalFailure(pub String);
+
+impl NumericalFailure {
+    /// The exit status of a numerical failure (2 is a usage or input error).
+    pub const EXIT: i32 = 3;
+}
+
+impl std::fmt::Display for NumericalFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+impl std::error::Error for NumericalFailure {}
 
 fn centre_of_founders(sim: &Simulation) -> (f64, f64) {
     let f = &sim.founder_positions;

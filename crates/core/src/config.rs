@@ -9,14 +9,17 @@ use std::fmt;
 
 /// How a friction force behaves at low speed (MODEL.md M13).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum FrictionScheme {
     /// Amontons/Coulomb with true stick: magnitude F while sliding, holds when the other forces are below F.
     Coulomb,
     /// F opposite to the start-of-step velocity, no stick (depends on m and dt: comparison only).
     Explicit,
-    /// Viscous drag γ·v capped at the Coulomb force (a physical low-speed law).
+    /// Viscous drag γ·v capped at the Coulomb force (a load-independent low-speed law).
     Regularized,
+    /// Amontons k·N at every speed above the creep speed v_c, viscous k·N·|v|/v_c below it
+    /// (a load-proportional low-speed law).
+    RegularizedAmontons,
     /// Stokes drag: k replaced by κ·|v| with κ = k / v_ref (paper Appendix E).
     Stokes,
 }
@@ -59,6 +62,28 @@ pub enum GlassContactModulus {
     Glass,
 }
 
+/// The direction of the glass contact force.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GlassForce {
+    /// Along +z only (the paper's "equivalent forces"): not conservative on the corrugated
+    /// glass.
+    Vertical,
+    /// Along ∇g = (−∂h/∂x, −∂h/∂y, 1), the gradient of the gap: the force of a potential, close
+    /// to the surface normal (the corrugation's slope is 2πA/λ ≈ 0.06).
+    Normal,
+}
+
+/// The distribution of a cell's growth-rate noise ξ (MODEL.md M3; decision 0014).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NoiseDistribution {
+    /// ξ ~ U[−w, w] (w = `cell.growth_noise`, the half-width).
+    Uniform,
+    /// ξ ~ N(0, w²) truncated at ±3w (w = `cell.growth_noise`, the standard deviation).
+    Gaussian,
+}
+
 /// Where new sphere centres go at insertion and division (MODEL.md M3; decision 0003).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -95,6 +120,7 @@ pub struct CellConfig {
     pub birth_length: f64,
     pub doubling_time_min: f64,
     pub growth_noise: f64,
+    pub growth_noise_distribution: NoiseDistribution,
     pub spheres_at_birth: usize,
     pub sphere_mass: f64,
     pub youngs_modulus_kpa: f64,
@@ -110,6 +136,7 @@ impl Default for CellConfig {
             birth_length: 3.47,
             doubling_time_min: 20.0,
             growth_noise: 0.1,
+            growth_noise_distribution: NoiseDistribution::Gaussian,
             spheres_at_birth: 8,
             sphere_mass: 1e-6,
             youngs_modulus_kpa: 375.0,
@@ -127,6 +154,7 @@ pub struct GlassConfig {
     pub wavelength: f64,
     pub youngs_modulus_kpa: f64,
     pub contact_modulus: GlassContactModulus,
+    pub force: GlassForce,
 }
 
 impl Default for GlassConfig {
@@ -135,7 +163,8 @@ impl Default for GlassConfig {
             amplitude: 0.01,
             wavelength: 1.0,
             youngs_modulus_kpa: 10_000.0,
-            contact_modulus: GlassContactModulus::Combined,
+            contact_modulus: GlassContactModulus::Glass,
+            force: GlassForce::Vertical,
         }
     }
 }
@@ -147,7 +176,6 @@ pub struct AgaroseConfig {
     pub modulus_slope_kpa: f64,
     pub modulus_offset_kpa: f64,
     pub radial_multiplier: f64,
-    pub normal_drag: f64,
 }
 
 impl Default for AgaroseConfig {
@@ -157,7 +185,6 @@ impl Default for AgaroseConfig {
             modulus_slope_kpa: 216.0,
             modulus_offset_kpa: -176.0,
             radial_multiplier: 1.0,
-            normal_drag: 0.0,
         }
     }
 }
@@ -174,6 +201,7 @@ pub struct SurfaceFrictionConfig {
     pub breakpoint_concentration: f64,
     pub stokes_reference_speed: f64,
     pub drag: f64,
+    pub creep_speed: f64,
 }
 
 impl Default for SurfaceFrictionConfig {
@@ -189,6 +217,7 @@ impl Default for SurfaceFrictionConfig {
             breakpoint_concentration: 2.5,
             stokes_reference_speed: 10.0,
             drag: CALIBRATED_SURFACE_DRAG,
+            creep_speed: 1.0,
         }
     }
 }
@@ -200,6 +229,7 @@ pub struct CellFrictionConfig {
     pub mu: f64,
     pub stokes_reference_speed: f64,
     pub drag: f64,
+    pub creep_speed: f64,
 }
 
 impl Default for CellFrictionConfig {
@@ -209,6 +239,7 @@ impl Default for CellFrictionConfig {
             mu: 0.3,
             stokes_reference_speed: 10.0,
             drag: 0.13,
+            creep_speed: 0.01,
         }
     }
 }
@@ -239,14 +270,24 @@ pub struct DynamicsConfig {
     pub dt: f64,
     pub max_omega_dt: f64,
     pub neighbour_skin: f64,
+    pub friction_tolerance: f64,
+    pub friction_max_sweeps: u32,
+    pub friction_relaxation: f64,
+    pub vertical_drag: f64,
+    pub guard_compression: f64,
 }
 
 impl Default for DynamicsConfig {
     fn default() -> Self {
         Self {
-            dt: 2f64.powi(-17),
+            dt: 2f64.powi(-18),
             max_omega_dt: 1.5,
             neighbour_skin: 0.2,
+            friction_tolerance: 0.1,
+            friction_max_sweeps: 200,
+            friction_relaxation: 1.0,
+            vertical_drag: 0.1,
+            guard_compression: 0.4,
         }
     }
 }
@@ -277,6 +318,8 @@ pub struct RunConfig {
     pub stop_at_invasion: bool,
     pub invasion_gap: f64,
     pub sample_interval_min: f64,
+    pub failure_speed: f64,
+    pub failure_strain: f64,
 }
 
 impl Default for RunConfig {
@@ -287,6 +330,8 @@ impl Default for RunConfig {
             stop_at_invasion: true,
             invasion_gap: 0.7,
             sample_interval_min: 1.0,
+            failure_speed: 5.0e4,
+            failure_strain: 0.9,
         }
     }
 }
@@ -406,7 +451,12 @@ pub const DOCS: &[(&str, &str, &str)] = &[
     (
         "cell.growth_noise",
         "-",
-        "half-width of the uniform growth-rate noise ξ (rate ∝ 1+ξ)",
+        "width of the growth-rate noise ξ (rate ∝ 1+ξ): half-width (uniform) or SD (gaussian)",
+    ),
+    (
+        "cell.growth_noise_distribution",
+        "uniform|gaussian",
+        "distribution of ξ, drawn once per cell at birth (gaussian truncated at ±3 SD)",
     ),
     (
         "cell.spheres_at_birth",
@@ -456,7 +506,12 @@ pub const DOCS: &[(&str, &str, &str)] = &[
     (
         "glass.contact_modulus",
         "combined|glass",
-        "glass contact modulus: combined E*_g (M5) or E_glass alone (M13)",
+        "glass contact modulus: E_glass alone (M5, the paper's reading) or the combined E*_g (the earlier misreading)",
+    ),
+    (
+        "glass.force",
+        "vertical|normal",
+        "direction of the glass contact force: +z only, or along the gradient of the gap (conservative)",
     ),
     ("agarose.concentration", "%wt", "agarose concentration C_a"),
     (
@@ -475,14 +530,9 @@ pub const DOCS: &[(&str, &str, &str)] = &[
         "λ_rad, multiplier of the radial edge compression (10: radial-dominant)",
     ),
     (
-        "agarose.normal_drag",
-        "nN·h/µm",
-        "viscous drag γ_n·v_z per sphere against vertical motion (0: none, the paper's model)",
-    ),
-    (
         "surface_friction.scheme",
-        "coulomb|explicit|regularized|stokes",
-        "low-speed law of the agarose/glass friction (M13); calibrated preset: regularized, literal: coulomb",
+        "coulomb|explicit|regularized|regularized_amontons|stokes",
+        "low-speed law of the agarose/glass friction (M13)",
     ),
     (
         "surface_friction.direction",
@@ -525,8 +575,13 @@ pub const DOCS: &[(&str, &str, &str)] = &[
         "γ per sphere of the regularized scheme (drag capped at the Coulomb force); calibrated at 1.5 %",
     ),
     (
+        "surface_friction.creep_speed",
+        "µm/h",
+        "v_c of the regularized_amontons scheme: k·N·|v|/v_c below it, k·N above",
+    ),
+    (
         "cell_friction.scheme",
-        "coulomb|explicit|regularized|stokes",
+        "coulomb|explicit|regularized|regularized_amontons|stokes",
         "low-speed law of the cell–cell friction",
     ),
     (
@@ -543,6 +598,11 @@ pub const DOCS: &[(&str, &str, &str)] = &[
         "cell_friction.drag",
         "nN·h/µm",
         "γ per contact of the regularized scheme for cell–cell friction",
+    ),
+    (
+        "cell_friction.creep_speed",
+        "µm/h",
+        "v_c of the regularized_amontons scheme for cell–cell friction",
     ),
     (
         "colony.radius",
@@ -564,7 +624,7 @@ pub const DOCS: &[(&str, &str, &str)] = &[
         "steps",
         "steps between refreshes of the colony geometry (footprint, centre, R, periphery)",
     ),
-    ("dynamics.dt", "h", "time step (2^-17 h by default)"),
+    ("dynamics.dt", "h", "time step (2^-18 h by default; the paper used 2^-18 to 2^-16 h)"),
     (
         "dynamics.max_omega_dt",
         "-",
@@ -574,6 +634,31 @@ pub const DOCS: &[(&str, &str, &str)] = &[
         "dynamics.neighbour_skin",
         "µm",
         "Verlet skin of the neighbour list (speed only: any skin gives the same bits)",
+    ),
+    (
+        "dynamics.friction_tolerance",
+        "µm/h",
+        "the friction solve stops when no update of a sweep changes a velocity by more than this",
+    ),
+    (
+        "dynamics.friction_max_sweeps",
+        "-",
+        "Gauss–Seidel sweeps of the friction solve at most per step (more: counted as unconverged)",
+    ),
+    (
+        "dynamics.friction_relaxation",
+        "-",
+        "over-relaxation ω of the friction solve's contact updates (1: Gauss–Seidel)",
+    ),
+    (
+        "dynamics.vertical_drag",
+        "nN·h/µm",
+        "regulariser: viscous drag γ_n·v_z per sphere that makes vertical motion quasi-static (not in the paper; results must not depend on it)",
+    ),
+    (
+        "dynamics.guard_compression",
+        "-",
+        "axial compression of a cell the time-step guard allows for (its bending mode is faster by 1/(1 − ε))",
     ),
     (
         "start.founders",
@@ -610,6 +695,16 @@ pub const DOCS: &[(&str, &str, &str)] = &[
         "run.sample_interval_min",
         "min",
         "simulated minutes between rows of timeseries.csv",
+    ),
+    (
+        "run.failure_speed",
+        "µm/h",
+        "a sphere faster than this stops the run as a numerical failure (never an invasion)",
+    ),
+    (
+        "run.failure_strain",
+        "-",
+        "a bond strained beyond ±this stops the run as a numerical failure",
     ),
 ];
 
@@ -705,24 +800,36 @@ impl Config {
 
     /// One line naming every choice of MODEL.md M13 and the numerics that produced a result.
     pub fn variant(&self) -> String {
+        let sf = &self.surface_friction;
+        let cf = &self.cell_friction;
+        let law_detail = |scheme: FrictionScheme, drag: f64, creep: f64| match scheme {
+            FrictionScheme::Regularized => format!(" (drag {drag})"),
+            FrictionScheme::RegularizedAmontons => format!(" (creep speed {creep})"),
+            _ => String::new(),
+        };
         format!(
-            "surface_friction.scheme={}{}, direction={}, law={}, k0={}, alpha={}; cell_friction.scheme={}; colony.radius={}, min_radius={}; glass.contact_modulus={}; cell.resampling={}, division={}; agarose.normal_drag={}; dt=2^{:.1} h, m={}",
-            name(&self.surface_friction.scheme),
-            match self.surface_friction.scheme {
-                FrictionScheme::Regularized => format!(" (drag {})", self.surface_friction.drag),
-                _ => String::new(),
-            },
-            name(&self.surface_friction.direction),
-            name(&self.surface_friction.law),
-            self.surface_friction.k0,
-            self.surface_friction.alpha,
-            name(&self.cell_friction.scheme),
+            "surface_friction.scheme={}{}, direction={}, law={}, k0={}, alpha={}; cell_friction.scheme={}{}, mu={}; colony.radius={}, min_radius={}; glass.contact_modulus={}, E_glass={}, force={}; cell.E_b={}, resampling={}, division={}, growth_noise={} {}; dynamics.vertical_drag={}, friction_tolerance={}; dt=2^{:.1} h, m={}",
+            name(&sf.scheme),
+            law_detail(sf.scheme, sf.drag, sf.creep_speed),
+            name(&sf.direction),
+            name(&sf.law),
+            sf.k0,
+            sf.alpha,
+            name(&cf.scheme),
+            law_detail(cf.scheme, cf.drag, cf.creep_speed),
+            cf.mu,
             name(&self.colony.radius),
             self.colony.min_radius,
             name(&self.glass.contact_modulus),
+            self.glass.youngs_modulus_kpa,
+            name(&self.glass.force),
+            self.cell.youngs_modulus_kpa,
             name(&self.cell.resampling),
             name(&self.cell.division),
-            self.agarose.normal_drag,
+            self.cell.growth_noise,
+            name(&self.cell.growth_noise_distribution),
+            self.dynamics.vertical_drag,
+            self.dynamics.friction_tolerance,
             self.dynamics.dt.log2(),
             self.cell.sphere_mass,
         )
@@ -788,6 +895,45 @@ impl Config {
         (16.0 * ei / (b * b * b * self.cell.sphere_mass)).sqrt()
     }
 
+    /// The largest vertical agarose load one sphere can carry (nN), for the time-step guard:
+    /// the load at the disk's clamped edge, r = R − d/2, of the smallest colony (one cell at
+    /// birth, or R₀), with the largest area per sphere of a cell cycle stretched by
+    /// `run.failure_strain`.
+    pub fn largest_sphere_load(&self) -> f64 {
+        let c = &self.cell;
+        let d = c.diameter;
+        let capsule = |l: f64| (l - d) * d + std::f64::consts::PI * 0.25 * d * d;
+        let nb = c.spheres_at_birth;
+        let aps = (0..nb)
+            .map(|j| {
+                // Just before sphere nb + j + 1 is inserted, or before division.
+                let l = c.birth_length * (1.0 + (j + 1) as f64 / nb as f64);
+                capsule(l * (1.0 + self.run.failure_strain)) / (nb + j) as f64
+            })
+            .fold(0.0, f64::max);
+        let r = (capsule(c.birth_length) / std::f64::consts::PI)
+            .sqrt()
+            .max(self.colony.min_radius);
+        let edge = (r - 0.5 * d).max(0.0);
+        aps * self.agarose_modulus() * d / (std::f64::consts::PI * (r * r - edge * edge).sqrt())
+    }
+
+    /// The glass contact's mode ω = √(k_g/m) at twice [`Config::largest_sphere_load`] (the
+    /// load of a sphere that also bears a neighbour's push), k_g = dF/dδ of the Hertz law (1/h).
+    pub fn omega_glass(&self) -> f64 {
+        let g = crate::forces::glass::Glass::from_config(self);
+        (g.stiffness_at(2.0 * self.largest_sphere_load()) / self.cell.sphere_mass).sqrt()
+    }
+
+    /// The cell–cell Hertz contact's mode ω = √(2k/m) at an overlap of a/2 (1/h).
+    pub fn omega_contact(&self) -> f64 {
+        let a = self.sphere_radius();
+        let e = crate::forces::hertz::contact_modulus(self.cell.youngs_modulus_kpa, self.cell.poisson_ratio);
+        // F = (4/3)·E*·√(a/2)·δ^(3/2): dF/dδ = 2·E*·√(a/2)·√δ.
+        let k = 2.0 * e * (0.5 * a).sqrt() * (0.5 * a).sqrt();
+        (2.0 * k / self.cell.sphere_mass).sqrt()
+    }
+
     /// Checks every value against what the model allows.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let c = &self.cell;
@@ -799,11 +945,19 @@ impl Config {
             &format!("it must exceed cell.diameter = {} µm", c.diameter),
         )?;
         positive("cell.doubling_time_min", c.doubling_time_min)?;
+        let noise_limit = match c.growth_noise_distribution {
+            NoiseDistribution::Uniform => 1.0,
+            // Truncated at ±3 SD: 1 + ξ stays positive.
+            NoiseDistribution::Gaussian => 1.0 / 3.0,
+        };
         check(
             "cell.growth_noise",
             c.growth_noise,
-            (0.0..1.0).contains(&c.growth_noise),
-            "it must lie in [0, 1)",
+            c.growth_noise >= 0.0 && c.growth_noise < noise_limit,
+            &format!(
+                "it must lie in [0, {noise_limit:.4}) for the {} distribution, so that every growth rate stays positive",
+                name(&c.growth_noise_distribution)
+            ),
         )?;
         check(
             "cell.spheres_at_birth",
@@ -835,7 +989,7 @@ impl Config {
             ),
         )?;
         non_negative("agarose.radial_multiplier", self.agarose.radial_multiplier)?;
-        non_negative("agarose.normal_drag", self.agarose.normal_drag)?;
+        non_negative("dynamics.vertical_drag", self.dynamics.vertical_drag)?;
         let sf = &self.surface_friction;
         non_negative("surface_friction.k0", sf.k0)?;
         check(
@@ -869,6 +1023,15 @@ impl Config {
             self.cell_friction.stokes_reference_speed,
         )?;
         non_negative("cell_friction.drag", self.cell_friction.drag)?;
+        positive("surface_friction.creep_speed", sf.creep_speed)?;
+        positive("cell_friction.creep_speed", self.cell_friction.creep_speed)?;
+        positive("dynamics.friction_tolerance", self.dynamics.friction_tolerance)?;
+        check(
+            "dynamics.friction_max_sweeps",
+            self.dynamics.friction_max_sweeps as f64,
+            self.dynamics.friction_max_sweeps >= 1,
+            "it must be at least 1",
+        )?;
         non_negative("colony.min_radius", self.colony.min_radius)?;
         check(
             "colony.pixel_size",
@@ -896,19 +1059,64 @@ impl Config {
             ),
         )?;
         // Symplectic Euler diverges for ω·dt ≥ 2: the bending zig-zag mode must stay below that
-        // hard limit too (see docs/decisions/0002-time-step-guard.md).
-        let wb = self.omega_bending();
+        // hard limit too, in a cell compressed by `guard_compression` (its bonds shorter by
+        // that share, its zig-zag faster by 1/(1 − ε)): decisions 0002 and 0013.
+        check(
+            "dynamics.guard_compression",
+            self.dynamics.guard_compression,
+            (0.0..0.9).contains(&self.dynamics.guard_compression),
+            "it must lie in [0, 0.9)",
+        )?;
+        let eps = self.dynamics.guard_compression;
+        let wb = self.omega_bending() / (1.0 - eps);
         check(
             "dynamics.dt",
             self.dynamics.dt,
             wb * self.dynamics.dt < 1.9,
             &format!(
-                "the fastest bending mode has ω = {:.4e} /h, so ω·dt = {:.3} is at the symplectic-Euler stability limit 2; dt must be below {:.4e} h",
+                "the fastest bending (zig-zag) mode of a cell compressed by {eps} (dynamics.guard_compression; daughters of compressed mothers start so) has ω = {:.4e} /h with m = {} nN·h²/µm, so ω·dt = {:.3} is at the symplectic-Euler stability limit 2; dt must be below {:.4e} h (or raise cell.sphere_mass by (ω·dt/1.9)² = {:.2})",
                 wb,
+                c.sphere_mass,
                 wb * self.dynamics.dt,
-                1.9 / wb
+                1.9 / wb,
+                (wb * self.dynamics.dt / 1.9).powi(2)
             ),
         )?;
+        check(
+            "dynamics.friction_relaxation",
+            self.dynamics.friction_relaxation,
+            self.dynamics.friction_relaxation > 0.0 && self.dynamics.friction_relaxation < 2.0,
+            "it must lie in (0, 2)",
+        )?;
+        // The contacts' stiffest modes under the guard of the axial mode (decision 0013).
+        for (what, w) in [
+            (
+                format!(
+                    "the glass contact (glass.contact_modulus = {}, E_glass = {} kPa) under the largest agarose load a sphere can carry ({:.0} nN, twice it for the guard)",
+                    name(&self.glass.contact_modulus),
+                    self.glass.youngs_modulus_kpa,
+                    self.largest_sphere_load()
+                ),
+                self.omega_glass(),
+            ),
+            (
+                "a cell–cell Hertz contact at an overlap of a/2".to_string(),
+                self.omega_contact(),
+            ),
+        ] {
+            check(
+                "dynamics.dt",
+                self.dynamics.dt,
+                w * self.dynamics.dt <= self.dynamics.max_omega_dt,
+                &format!(
+                    "{what} has ω = {w:.4e} /h with m = {} nN·h²/µm, so ω·dt = {:.3} exceeds dynamics.max_omega_dt = {}; dt must be at most {:.4e} h (or raise cell.sphere_mass)",
+                    c.sphere_mass,
+                    w * self.dynamics.dt,
+                    self.dynamics.max_omega_dt,
+                    self.dynamics.max_omega_dt / w
+                ),
+            )?;
+        }
         positive("dynamics.neighbour_skin", self.dynamics.neighbour_skin)?;
         if self.start.founders == Founders::Two {
             check(
@@ -931,6 +1139,13 @@ impl Config {
         positive("run.max_minutes", self.run.max_minutes)?;
         positive("run.invasion_gap", self.run.invasion_gap)?;
         positive("run.sample_interval_min", self.run.sample_interval_min)?;
+        positive("run.failure_speed", self.run.failure_speed)?;
+        check(
+            "run.failure_strain",
+            self.run.failure_strain,
+            self.run.failure_strain > 0.0 && self.run.failure_strain < 1.0,
+            "it must lie in (0, 1): a bond compressed by 1 has length 0",
+        )?;
         Ok(())
     }
 

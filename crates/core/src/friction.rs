@@ -1,33 +1,44 @@
 //! Low-speed laws of dry friction (MODEL.md M5, M6, M13), shared by the surface (agarose and
-//! glass) and the cell–cell contacts. Each law is applied as a velocity update after the
-//! conservative kick of the symplectic Euler step:
-//! v_new = v* + dt·F/m_eff, with F the friction force returned here. m_eff is the mass that the
-//! velocity v* belongs to (the sphere's mass for the surface, a share of the pair's reduced mass
-//! for a contact), which lets every law be implicit: none of them can reverse v* within a step.
+//! glass) and the cell–cell contacts. Each law is written as the implicit velocity update of
+//! one constraint on its own: given the velocity v* that a sphere (or a contact's relative
+//! tangential motion) would have without this friction, the force F such that
+//! v_new = v* + dt·F/m_eff obeys the law at v_new. m_eff is the mass that v* belongs to (the
+//! sphere's for the surface, the pair's reduced mass m/2 for a contact). None of the laws can
+//! reverse v* within a step. The step solves all of them together by Gauss–Seidel sweeps over
+//! these single-constraint updates ([`solve`], decision 0012).
 
 use crate::config::FrictionScheme;
 use glam::DVec3;
 
-pub mod contacts;
-pub mod surface;
+pub mod solve;
+
+/// The parameters of one friction law, fixed for a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LawParams {
+    pub scheme: FrictionScheme,
+    /// Viscous drag γ of the `regularized` law (nN·h/µm).
+    pub drag: f64,
+    /// Reference speed of the Stokes law, κ = k / v_ref (µm/h).
+    pub stokes_speed: f64,
+    /// Creep speed v_c of the `regularized_amontons` law (µm/h).
+    pub creep_speed: f64,
+}
 
 /// Parameters of one friction law at one contact.
 #[derive(Clone, Copy, Debug)]
 pub struct Law {
-    pub scheme: FrictionScheme,
+    pub params: LawParams,
     /// Coulomb force magnitude F = k·N (nN).
     pub cap: f64,
-    /// Viscous drag of the regularized law (nN·h/µm).
-    pub drag: f64,
-    /// Reference speed of the Stokes law, κ = k / v_ref (µm/h).
-    pub stokes_speed: f64,
 }
 
-/// Friction force (nN) for predicted velocity `v_star` and start-of-step velocity `v_old`.
+/// Friction force (nN) for predicted velocity `v_star` and start-of-step velocity `v_old`: the
+/// reference form of every law, which [`Prepared::force`] must equal to rounding.
 #[inline]
 pub fn force(law: &Law, v_star: DVec3, v_old: DVec3, m_eff: f64, dt: f64) -> DVec3 {
     let s = v_star.length();
-    match law.scheme {
+    let p = &law.params;
+    match p.scheme {
         FrictionScheme::Coulomb => coulomb(law.cap, v_star, s, m_eff, dt),
         FrictionScheme::Explicit => {
             let so = v_old.length();
@@ -37,25 +48,33 @@ pub fn force(law: &Law, v_star: DVec3, v_old: DVec3, m_eff: f64, dt: f64) -> DVe
                 DVec3::ZERO
             }
         }
-        FrictionScheme::Regularized => {
-            if s == 0.0 {
-                return DVec3::ZERO;
-            }
-            let v_visc = s / (1.0 + dt * law.drag / m_eff);
-            if law.drag * v_visc <= law.cap {
-                -(m_eff / dt) * (s - v_visc) / s * v_star
-            } else {
-                coulomb(law.cap, v_star, s, m_eff, dt)
-            }
+        FrictionScheme::Regularized => capped_viscous(law.cap, p.drag, v_star, s, m_eff, dt),
+        FrictionScheme::RegularizedAmontons => {
+            // Viscous k·N·|v|/v_c below the creep speed, k·N above: γ = cap/v_c.
+            capped_viscous(law.cap, law.cap / p.creep_speed, v_star, s, m_eff, dt)
         }
         FrictionScheme::Stokes => {
             if s == 0.0 {
                 return DVec3::ZERO;
             }
-            let gamma = law.cap / law.stokes_speed;
+            let gamma = law.cap / p.stokes_speed;
             let v_new = s / (1.0 + dt * gamma / m_eff);
             -(m_eff / dt) * (s - v_new) / s * v_star
         }
+    }
+}
+
+/// Viscous drag γ·v solved implicitly while γ·v_new ≤ cap, Coulomb `cap` above.
+#[inline]
+fn capped_viscous(cap: f64, gamma: f64, v_star: DVec3, s: f64, m_eff: f64, dt: f64) -> DVec3 {
+    if s == 0.0 {
+        return DVec3::ZERO;
+    }
+    let v_visc = s / (1.0 + dt * gamma / m_eff);
+    if gamma * v_visc <= cap {
+        -(m_eff / dt) * (s - v_visc) / s * v_star
+    } else {
+        coulomb(cap, v_star, s, m_eff, dt)
     }
 }
 
@@ -75,9 +94,8 @@ fn coulomb(cap: f64, v_star: DVec3, s: f64, m_eff: f64, dt: f64) -> DVec3 {
 }
 
 /// A friction law with its mass and time step folded in, for the time-step loops: the same laws
-/// as [`force`] (the reference the tests compare it with), with every constant division
-/// done once and the square root of the speed taken only where the law slides. Divisions and
-/// square roots were a large share of a step's time.
+/// as [`force`] (the reference the tests compare it with), with the constant divisions done
+/// once and the square root of the speed taken only where the law slides.
 #[derive(Clone, Copy, Debug)]
 pub struct Prepared {
     scheme: FrictionScheme,
@@ -87,21 +105,23 @@ pub struct Prepared {
     visc_share: f64,
     /// Regularized: γ/(1 + x), the drag force per unit of v* (compared with the cap).
     visc_drag: f64,
-    /// Stokes: dt/m_eff and 1/v_ref (γ = cap/v_ref).
+    /// dt/m_eff, and 1/v_ref (Stokes) and 1/v_c (regularized Amontons).
     dt_m: f64,
     inv_vref: f64,
+    inv_creep: f64,
 }
 
 impl Prepared {
-    pub fn new(scheme: FrictionScheme, drag: f64, stokes_speed: f64, m_eff: f64, dt: f64) -> Self {
-        let x = dt * drag / m_eff;
+    pub fn new(p: &LawParams, m_eff: f64, dt: f64) -> Self {
+        let x = dt * p.drag / m_eff;
         Self {
-            scheme,
+            scheme: p.scheme,
             m_dt: m_eff / dt,
             visc_share: x / (1.0 + x),
-            visc_drag: drag / (1.0 + x),
+            visc_drag: p.drag / (1.0 + x),
             dt_m: dt / m_eff,
-            inv_vref: 1.0 / stokes_speed,
+            inv_vref: 1.0 / p.stokes_speed,
+            inv_creep: 1.0 / p.creep_speed,
         }
     }
 
@@ -122,15 +142,24 @@ impl Prepared {
             }
             FrictionScheme::Regularized => {
                 let s2 = v_star.length_squared();
-                // Viscous while γ·v_visc ≤ cap, v_visc = |v*|/(1 + x): compared squared. Both
-                // candidates are computed and one selected (measured a little faster here than
-                // a branch).
-                let viscous = self.m_dt * self.visc_share;
-                let coulomb = self.coulomb_factor(cap, s2);
+                // Viscous while γ·v_visc ≤ cap, v_visc = |v*|/(1 + x): compared squared.
                 let factor = if self.visc_drag * self.visc_drag * s2 <= cap * cap {
-                    viscous
+                    self.m_dt * self.visc_share
                 } else {
-                    coulomb
+                    self.coulomb_factor(cap, s2)
+                };
+                -factor * v_star
+            }
+            FrictionScheme::RegularizedAmontons => {
+                // γ = cap/v_c: x = dt·γ/m_eff; viscous while γ·|v*|/(1 + x) ≤ cap, that is
+                // |v*| ≤ v_c·(1 + x).
+                let s2 = v_star.length_squared();
+                let x = self.dt_m * cap * self.inv_creep;
+                let edge = (1.0 + x) * (1.0 + x);
+                let factor = if s2 * self.inv_creep * self.inv_creep <= edge {
+                    self.m_dt * (x / (1.0 + x))
+                } else {
+                    self.coulomb_factor(cap, s2)
                 };
                 -factor * v_star
             }
@@ -146,18 +175,11 @@ impl Prepared {
         self.m_dt
     }
 
-    /// The regularized law's (x/(1 + x), γ/(1 + x)), x = dt·γ/m_eff.
-    pub fn visc(&self) -> (f64, f64) {
-        (self.visc_share, self.visc_drag)
-    }
-
     pub fn scheme(&self) -> FrictionScheme {
         self.scheme
     }
 
-    /// F = −factor·v*: m/dt when the cap can stop v* (stick), cap/|v*| otherwise (slide; the
-    /// square root and the division only then: measured faster than computing both and
-    /// selecting without a branch).
+    /// F = −factor·v*: m/dt when the cap can stop v* (stick), cap/|v*| otherwise (slide).
     #[inline(always)]
     fn coulomb_factor(&self, cap: f64, s2: f64) -> f64 {
         if self.m_dt * self.m_dt * s2 <= cap * cap {
@@ -174,10 +196,13 @@ mod tests {
 
     fn law(scheme: FrictionScheme) -> Law {
         Law {
-            scheme,
+            params: LawParams {
+                scheme,
+                drag: 0.5,
+                stokes_speed: 10.0,
+                creep_speed: 4.0,
+            },
             cap: 2.0,
-            drag: 0.5,
-            stokes_speed: 10.0,
         }
     }
 
@@ -202,6 +227,7 @@ mod tests {
         for scheme in [
             FrictionScheme::Coulomb,
             FrictionScheme::Regularized,
+            FrictionScheme::RegularizedAmontons,
             FrictionScheme::Stokes,
         ] {
             for speed in [1e-3, 1.0, 10.0, 1e3, 1e5, 1e7] {
@@ -240,12 +266,15 @@ mod tests {
             FrictionScheme::Coulomb,
             FrictionScheme::Explicit,
             FrictionScheme::Regularized,
+            FrictionScheme::RegularizedAmontons,
             FrictionScheme::Stokes,
         ] {
             for (m, dt) in [(1e-6, 1e-5), (1.0, 1e-3), (3e-4, 7.6e-6)] {
                 let l = law(scheme);
-                let p = Prepared::new(scheme, l.drag, l.stokes_speed, m, dt);
-                for speed in [0.0, 1e-6, 1e-3, 0.1, 1.0, 3.9, 4.1, 10.0, 1e3, 1e5, 1e7] {
+                let p = Prepared::new(&l.params, m, dt);
+                for speed in [
+                    0.0, 1e-6, 1e-3, 0.1, 1.0, 3.9, 4.0, 4.1, 8.0, 10.0, 1e3, 1e5, 1e7,
+                ] {
                     for cap in [0.0, 0.5, 2.0] {
                         let v = DVec3::new(speed, -0.3 * speed, 0.1 * speed);
                         let vo = DVec3::new(-0.2 * speed, speed, 0.0);
@@ -273,4 +302,32 @@ mod tests {
         // κ·|v|·N = cap·|v|/v_ref
         assert!((f.x + 2.0 * 3.0 / 10.0).abs() < 1e-6);
     }
+
+    /// The load-proportional law: viscous k·N·|v|/v_c below the creep speed, k·N above, so at
+    /// every speed the force scales with the load (the paper's k·f_z scaling).
+    #[test]
+    fn regularized_amontons_scales_with_the_load() {
+        let dt = 1e-9;
+        let mut l = law(FrictionScheme::RegularizedAmontons);
+        for cap in [0.5, 2.0, 8.0] {
+            l.cap = cap;
+            // Large mass: the implicit factor ~1. Below v_c = 4: cap·v/v_c.
+            let v = DVec3::new(1.0, 0.0, 0.0);
+            let f = force(&l, v, v, 1.0, dt);
+            assert!((f.x + cap * 1.0 / 4.0).abs() < 1e-6 * cap, "{cap}: {f}");
+            // Above: cap.
+            let v = DVec3::new(40.0, 0.0, 0.0);
+            let f = force(&l, v, v, 1.0, dt);
+            assert!((f.x + cap).abs() < 1e-12, "{cap}: {f}");
+        }
+        // Continuous at the crossover for a small mass (strongly implicit).
+        let (m, dt) = (1e-6, 1e-5);
+        l.cap = 2.0;
+        let x = dt * l.cap / (l.params.creep_speed * m);
+        let edge = l.params.creep_speed * (1.0 + x);
+        let below = force(&l, DVec3::X * (edge * (1.0 - 1e-9)), DVec3::ZERO, m, dt);
+        let above = force(&l, DVec3::X * (edge * (1.0 + 1e-9)), DVec3::ZERO, m, dt);
+        assert!((below - above).length() < 1e-6 * l.cap, "{below} vs {above}");
+    }
 }
+

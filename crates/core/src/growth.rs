@@ -12,6 +12,8 @@ use rand::Rng;
 
 /// How new sphere centres are placed at insertion and division.
 pub use crate::config::Resampling;
+/// The distribution of the growth-rate noise.
+pub use crate::config::NoiseDistribution;
 
 #[derive(Clone, Copy, Debug)]
 pub struct GrowthParams {
@@ -21,8 +23,10 @@ pub struct GrowthParams {
     pub spheres_at_birth: usize,
     /// Doubling time τ (h).
     pub doubling_time: f64,
-    /// Half-width of ξ ~ U[−noise, noise].
+    /// Width of ξ: the half-width of U[−noise, noise], or the standard deviation of the
+    /// Gaussian truncated at ±3·noise.
     pub noise: f64,
+    pub distribution: NoiseDistribution,
 }
 
 impl GrowthParams {
@@ -35,12 +39,23 @@ impl GrowthParams {
 
     /// A newborn cell's growth rate dℓ/dt = ℓ_b(1+ξ)/τ (µm/h).
     pub fn draw_rate<R: Rng>(&self, rng: &mut R) -> f64 {
-        let xi = if self.noise > 0.0 {
-            rng.gen_range(-self.noise..=self.noise)
-        } else {
-            0.0
-        };
-        self.birth_length * (1.0 + xi) / self.doubling_time
+        self.birth_length * (1.0 + self.draw_noise(rng)) / self.doubling_time
+    }
+
+    /// One draw of ξ.
+    pub fn draw_noise<R: Rng>(&self, rng: &mut R) -> f64 {
+        if self.noise <= 0.0 {
+            return 0.0;
+        }
+        match self.distribution {
+            NoiseDistribution::Uniform => rng.gen_range(-self.noise..=self.noise),
+            NoiseDistribution::Gaussian => loop {
+                let z: f64 = rng.sample(rand_distr::StandardNormal);
+                if z.abs() <= 3.0 {
+                    break self.noise * z;
+                }
+            },
+        }
     }
 }
 
@@ -379,6 +394,110 @@ pub fn apply_events<R: Rng>(
     ev
 }
 
+/// After [`apply_events`]: for every sphere of the new state `new`, the sphere of the old
+/// state `old` it came from (`origin` maps new cells to old ones), into `out`. A cell that kept
+/// its spheres maps one to one; a cell that gained a sphere, or a daughter, maps each new
+/// sphere to the nearest sphere of the old cell. Used to carry per-sphere and per-contact
+/// quantities (the friction solve's warm start) across the renumbering.
+pub fn sphere_origins(new: &State, old: &State, origin: &[u32], out: &mut Vec<u32>) {
+    out.clear();
+    for c in 0..new.cells() {
+        let o = origin[c] as usize;
+        let r_old = old.range(o);
+        let r_new = new.range(c);
+        if new.id[c] == old.id[o] && r_new.len() == r_old.len() {
+            out.extend(r_old.start as u32..r_old.end as u32);
+            continue;
+        }
+        for i in r_new {
+            let p = new.position(i);
+            let mut best = (f64::INFINITY, r_old.start);
+            for j in r_old.clone() {
+                let d = (old.position(j) - p).length_squared();
+                if d < best.0 {
+                    best = (d, j);
+                }
+            }
+            out.push(best.1 as u32);
+        }
+    }
+}
+
+/// The spread of one division round of a lineage ([`synchrony`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct RoundSpread {
+    /// Generation g: the divisions of the cells g − 1 divisions away from the founder.
+    pub generation: usize,
+    /// Divisions in the round (per colony) and colonies averaged.
+    pub divisions: usize,
+    pub colonies: usize,
+    /// Mean division time of the round (min) and its standard deviation within a colony,
+    /// averaged over the colonies (min).
+    pub mean_min: f64,
+    pub sd_min: f64,
+    /// The division rate's modulation at the cycle frequency, |⟨exp(2πi·t/T)⟩| with T the
+    /// round's mean time over g: 1 for a sharp round, 0 once rounds have merged (for a
+    /// Gaussian spread σ it is exp(−2π²σ²/T²)).
+    pub modulation: f64,
+}
+
+/// Division synchrony of `colonies` lineage trees grown from one founder at birth (t = 0) by
+/// the growth law alone, to `generations` rounds. In this model a cell's cycle time is
+/// ℓ_b/rate = τ/(1 + ξ) whatever the mechanics, so these are the division times of a
+/// simulated colony in distribution (MODEL.md M3: the paper says its noise "lost synchrony in
+/// cell division after about 10 generations"; decision 0014 chooses the noise by this).
+pub fn synchrony<R: Rng>(
+    p: &GrowthParams,
+    generations: usize,
+    colonies: usize,
+    rng: &mut R,
+) -> Vec<RoundSpread> {
+    let g_max = generations.clamp(1, 20);
+    let mut sums = vec![(0.0f64, 0.0f64, 0.0f64); g_max];
+    for _ in 0..colonies {
+        // Division times of the current generation's cells (min).
+        let mut births = vec![0.0f64];
+        for sum in sums.iter_mut() {
+            let divisions: Vec<f64> = births
+                .iter()
+                .map(|&b| b + 60.0 * p.birth_length / p.draw_rate(rng))
+                .collect();
+            let n = divisions.len() as f64;
+            let mean = divisions.iter().sum::<f64>() / n;
+            let var = divisions.iter().map(|t| (t - mean).powi(2)).sum::<f64>() / n;
+            sum.0 += mean;
+            sum.1 += var.sqrt();
+            sum.2 += var;
+            births = divisions.iter().flat_map(|&t| [t, t]).collect();
+        }
+    }
+    let k = colonies.max(1) as f64;
+    let mut out = Vec::with_capacity(g_max);
+    for (g, &(m, sd, _)) in sums.iter().enumerate() {
+        let mean = m / k;
+        let sd = sd / k;
+        let period = mean / (g + 1) as f64;
+        out.push(RoundSpread {
+            generation: g + 1,
+            divisions: 1 << g,
+            colonies,
+            mean_min: mean,
+            sd_min: sd,
+            modulation: (-2.0 * std::f64::consts::PI.powi(2) * (sd / period).powi(2)).exp(),
+        });
+    }
+    out
+}
+
+/// The first generation whose round's modulation falls below `threshold` (none within
+/// `rounds`).
+pub fn synchrony_lost_at(rounds: &[RoundSpread], threshold: f64) -> Option<usize> {
+    rounds
+        .iter()
+        .find(|r| r.modulation < threshold)
+        .map(|r| r.generation)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -392,6 +511,7 @@ mod tests {
             spheres_at_birth: 8,
             doubling_time: 1.0 / 3.0,
             noise: 0.1,
+            distribution: NoiseDistribution::Uniform,
         }
     }
 
@@ -593,6 +713,40 @@ mod tests {
                 s.id[c],
                 old.id[o]
             );
+        }
+    }
+
+    /// The spread of round g within a colony is τ·SD(ξ)·√(g − 2 + 2^(1−g)) to first order
+    /// (two cells of round g share the cycles of their common ancestors: the founder's is
+    /// shared by all, the next by halves, …): checked for both distributions, and the
+    /// paper's "lost synchrony after about 10 generations" picks the Gaussian.
+    #[test]
+    fn synchrony_spread_grows_as_the_square_root_of_the_generation() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for (dist, sd_xi) in [
+            (NoiseDistribution::Uniform, 0.1 / 3f64.sqrt()),
+            (NoiseDistribution::Gaussian, 0.1),
+        ] {
+            let p = GrowthParams {
+                distribution: dist,
+                ..params()
+            };
+            let r = synchrony(&p, 16, 40, &mut rng);
+            let tau = 60.0 * p.doubling_time;
+            for g in [4usize, 8, 12, 16] {
+                let gf = g as f64;
+                let want = tau * sd_xi * (gf - 2.0 + 2f64.powf(1.0 - gf)).sqrt();
+                let got = r[g - 1].sd_min;
+                assert!((got - want).abs() < 0.15 * want, "{dist:?} g {g}: {got} vs {want}");
+            }
+            let lost = synchrony_lost_at(&r, 0.1);
+            match dist {
+                NoiseDistribution::Uniform => assert_eq!(lost, None, "uniform ±10 %"),
+                NoiseDistribution::Gaussian => {
+                    let g = lost.expect("gaussian SD 10 % loses synchrony");
+                    assert!((11..=16).contains(&g), "lost at {g}");
+                }
+            }
         }
     }
 }

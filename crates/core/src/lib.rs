@@ -26,4 +26,4 @@ pub mod simulation;
 pub mod state;
 
 pub use config::{Config, Preset};
-pub use simulation::{Observer, Outcome, Simulation, StopReason};
+pub use simulation::{Failure, Observer, Outcome, Simulation, StopReason};

@@ -29,6 +29,17 @@ pub struct Sample {
     pub max_gap_um: f64,
     /// Euler load π²·E_b·I/ℓ² of the shortest cell (nN), to compare with the compressive force.
     pub min_euler_load_nn: f64,
+    /// Lowest sphere centre above the glass surface, z − h(x, y) (µm; a sphere resting on the
+    /// glass has a, less its indentation; below 0 the state is unphysical).
+    pub min_centre_height_um: f64,
+    /// The friction solves since the previous sample: mean and largest number of sweeps, the
+    /// largest final residual (µm/h), the steps that did not converge, and the share of the
+    /// touching cell–cell contacts that stuck.
+    pub friction_sweeps_mean: f64,
+    pub friction_sweeps_max: u32,
+    pub friction_residual_max: f64,
+    pub friction_unconverged_steps: u64,
+    pub stuck_contact_fraction: f64,
 }
 
 /// The invading sphere.
@@ -135,6 +146,7 @@ pub fn sample(sim: &Simulation) -> Sample {
         min_euler = min_euler
             .min(std::f64::consts::PI.powi(2) * ei / (s.rest_length[c] * s.rest_length[c]));
     }
+    let fs = &sim.friction_stats;
     Sample {
         time_min: sim.minutes(),
         cells: s.cells(),
@@ -147,6 +159,16 @@ pub fn sample(sim: &Simulation) -> Sample {
         max_speed_um_per_h: sim.max_speed_since_sample,
         max_gap_um: sim.max_gap(),
         min_euler_load_nn: min_euler,
+        min_centre_height_um: sim.min_centre_height(),
+        friction_sweeps_mean: fs.mean_sweeps(),
+        friction_sweeps_max: fs.most_sweeps,
+        friction_residual_max: fs.largest_residual,
+        friction_unconverged_steps: fs.unconverged,
+        stuck_contact_fraction: if fs.contacts > 0 {
+            fs.stuck as f64 / fs.contacts as f64
+        } else {
+            0.0
+        },
     }
 }
 

@@ -7,8 +7,8 @@
 //!    terms (a block reaches two spheres back, whose bonds it evaluates again), the
 //!    sphere's contacts (its own half row, then the pairs in which it is the larger index), the
 //!    friction caps, and the kick u = v + (dt/m)·F,
-//! 4. cell–cell friction (once per contact), 5. in one pass per sphere: the gather of its
-//!    contacts' friction, surface friction and drift, 6. invasion check, 7. growth and events,
+//! 4. the friction of the step solved to convergence (surface, cell–cell and vertical drag,
+//!    `friction::solve`), 5. the drift, 6. invasion and failure checks, 7. growth and events,
 //!    8. geometry refresh every `geometry_interval` steps.
 
 use crate::config::{Config, Founders, FrictionDirection};
@@ -36,8 +36,8 @@ pub const PHASES: [&str; 7] = [
     "neighbour search",
     "hertz pairs",
     "cell loads, force pass, kick",
-    "friction pairs",
-    "friction gather + surface friction + drift",
+    "friction solve",
+    "drift",
     "growth + events",
     "geometry",
 ];
@@ -104,15 +104,6 @@ impl CellLoadParams {
     }
 }
 
-/// The first `len` entries of three slices, which keep the rest.
-fn split_front<'a>(a: &mut [&'a mut [f64]; 3], len: usize) -> [&'a mut [f64]; 3] {
-    a.each_mut().map(|s| {
-        let (front, rest) = std::mem::take(s).split_at_mut(len);
-        *s = rest;
-        front
-    })
-}
-
 /// Spheres per block of [`surface_terms`].
 const SURFACE_BLOCK: usize = 16;
 
@@ -140,6 +131,8 @@ struct SurfaceBlock {
     ay: [f64; SURFACE_BLOCK],
     gap: [f64; SURFACE_BLOCK],
     lift: [f64; SURFACE_BLOCK],
+    /// The glass force's horizontal part (its `normal` form only).
+    lift_xy: [[f64; 2]; SURFACE_BLOCK],
     /// Stretching + bending force: x, y, z.
     elastic: [[f64; SURFACE_BLOCK]; 3],
     /// Scratch: the bonds from two spheres before the block to two after it, their pulls and
@@ -157,6 +150,7 @@ impl Default for SurfaceBlock {
             ay: [0.0; SURFACE_BLOCK],
             gap: [0.0; SURFACE_BLOCK],
             lift: [0.0; SURFACE_BLOCK],
+            lift_xy: [[0.0; 2]; SURFACE_BLOCK],
             elastic: [[0.0; SURFACE_BLOCK]; 3],
             bonds: [[0.0; 4]; SURFACE_BLOCK + 3],
             pulls: [DVec3::ZERO; SURFACE_BLOCK + 3],
@@ -232,6 +226,12 @@ fn surface_terms_loop(
         out.gap[q] = gap;
         out.lift[q] = p.glass.force(gap);
     }
+    if p.glass.normal {
+        for q in 0..n {
+            let (hx, hy) = p.glass.slope(xs[q], ys[q]);
+            out.lift_xy[q] = [-out.lift[q] * hx, -out.lift[q] * hy];
+        }
+    }
     // Bond j joins spheres j and j + 1 of `pos`; triplet t joins bonds t and t + 1.
     let bonds = len.saturating_sub(1);
     for j in 0..bonds {
@@ -256,97 +256,6 @@ fn surface_terms_loop(
         out.elastic[0][q] = f.x;
         out.elastic[1][q] = f.y;
         out.elastic[2][q] = f.z;
-    }
-}
-
-/// The drift pass's kernel for a run of consecutive spheres
-/// ([`Simulation::surface_friction_and_drift`]): what it reads, and its body, always inlined
-/// into the entry that is compiled for AVX2 where the CPU has it (see [`ForceKernel`]).
-struct DriftKernel<'a> {
-    drift: friction::surface::Drift,
-    after_cell_friction: bool,
-    nl: &'a NeighbourList,
-    pair_fr: &'a [[f64; 3]],
-    /// The kicked velocities u = v + (dt/m)·F of the force pass.
-    u: [&'a [f64]; 3],
-    caps: &'a [f64],
-    /// The positions at the last neighbour build.
-    refs: [&'a [f64]; 3],
-}
-
-impl DriftKernel<'_> {
-    crate::simd::avx2_entry!(
-        run_on,
-        run_avx2,
-        run(first: usize, pos: [&mut [f64]; 3], vel: [&mut [f64]; 3]) -> (f64, f64)
-    );
-
-    /// w = u + (dt/m)·Σ_j F_ij of sphere i, after `cell_friction`: the pairs of its own half
-    /// row (i the smaller index) added, then those of its lower list (i the larger index)
-    /// subtracted, in the order of the indices. A pair that does not touch has +0, which
-    /// leaves the sum's bits as they are (x − (+0) = x for every x, −0 included), so the lower
-    /// list is read as the neighbour list holds it: no list of the touching pairs is kept.
-    /// Before cell–cell friction (μ = 0), u itself.
-    #[inline(always)]
-    fn w(&self, i: usize) -> DVec3 {
-        let [ux, uy, uz] = self.u;
-        if !self.after_cell_friction {
-            return DVec3::new(ux[i], uy[i], uz[i]);
-        }
-        let (hs, pair_fr) = (self.nl.half_start(), self.pair_fr);
-        let mut f = DVec3::ZERO;
-        for fr in &pair_fr[hs[i] as usize..hs[i + 1] as usize] {
-            f += DVec3::from_array(*fr);
-        }
-        for &p in self.nl.lower_of(i) {
-            f -= DVec3::from_array(pair_fr[p as usize]);
-        }
-        let dtm = self.drift.dtm;
-        DVec3::new(ux[i] + dtm * f.x, uy[i] + dtm * f.y, uz[i] + dtm * f.z)
-    }
-
-    /// Spheres `first..first + pos[0].len()` (the slices hold exactly them), in blocks: first
-    /// every sphere's w (kicked velocity and cell–cell friction), then the surface law and
-    /// the drift of the block (`friction::surface`, four spheres per instruction for the
-    /// default law). Returns (largest speed², largest displacement² since the last build).
-    #[inline(always)]
-    fn run(&self, first: usize, pos: [&mut [f64]; 3], vel: [&mut [f64]; 3]) -> (f64, f64) {
-        const BLOCK: usize = 64;
-        let mut w = [[0.0f64; BLOCK]; 3];
-        let mut most = (0.0f64, 0.0f64);
-        let n = pos[0].len();
-        let (mut pos, mut vel) = (pos, vel);
-        let (caps, refs) = (self.caps, self.refs);
-        let mut k0 = 0;
-        while k0 < n {
-            let len = BLOCK.min(n - k0);
-            for (k, i) in (first + k0..first + k0 + len).enumerate() {
-                let wi = self.w(i);
-                (w[0][k], w[1][k], w[2][k]) = (wi.x, wi.y, wi.z);
-            }
-            let ws = [&w[0][..len], &w[1][..len], &w[2][..len]];
-            let i = first + k0;
-            // The positions at the last neighbour build (a sphere added since has none: its
-            // displacement counts as infinite and forces a rebuild).
-            let covered = refs[0].len() >= i + len;
-            let x_ref = if covered {
-                refs.map(|a| &a[i..i + len])
-            } else {
-                ws
-            };
-            let block = friction::surface::Block {
-                w: ws,
-                caps: &caps[i..i + len],
-                pos: split_front(&mut pos, len),
-                vel: split_front(&mut vel, len),
-                x_ref,
-            };
-            let b = friction::surface::drift_block(&self.drift, block);
-            most.0 = most.0.max(b.0);
-            most.1 = most.1.max(if covered { b.1 } else { f64::INFINITY });
-            k0 += len;
-        }
-        most
     }
 }
 
@@ -460,6 +369,10 @@ impl ForceKernel<'_> {
             }
             let gap = sb.gap[b];
             f.z += sb.lift[b];
+            if glass.normal {
+                f.x += sb.lift_xy[b][0];
+                f.y += sb.lift_xy[b][1];
+            }
             if let Some(ext) = ext {
                 f += DVec3::from_array(ext[i]);
             }
@@ -520,15 +433,94 @@ pub enum StopReason {
     Invasion,
     MaxCells,
     MaxMinutes,
-    NonFinite,
+    /// The state left physical bounds ([`Failure`]): a numerical failure, never a result.
+    NumericalFailure,
+}
+
+/// A state that left physical bounds: what, where and when (decision 0013).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Failure {
+    /// `non_finite`, `centre_below_glass`, `strain` or `speed`.
+    pub kind: String,
+    /// The offending value and the bound it crossed.
+    pub value: f64,
+    pub bound: f64,
+    pub time_min: f64,
+    pub cells: usize,
+    /// The sphere (index now) where it happened.
+    pub sphere: usize,
+}
+
+impl Failure {
+    /// A sentence for the user: what happened and what to do.
+    pub fn message(&self) -> String {
+        let what = match self.kind.as_str() {
+            "non_finite" => "a position or velocity became non-finite".to_string(),
+            "centre_below_glass" => format!(
+                "sphere {} sank {:.3} µm below the glass surface (its centre must stay above it)",
+                self.sphere, -self.value
+            ),
+            "strain" => format!(
+                "a bond of sphere {} reached an axial strain of {:.3} (bound ±{}: run.failure_strain)",
+                self.sphere, self.value, self.bound
+            ),
+            "speed" => format!(
+                "sphere {} moved at {:.3e} µm/h (bound {:.3e}: run.failure_speed)",
+                self.sphere, self.value, self.bound
+            ),
+            other => format!("{other} = {} (bound {})", self.value, self.bound),
+        };
+        format!(
+            "numerical failure at t = {:.2} min with {} cells: {what}. This is an exploded integrator, not a colony; no invasion is reported. Reduce dynamics.dt (or raise cell.sphere_mass, or soften the stiffest contact) and run again",
+            self.time_min, self.cells
+        )
+    }
 }
 
 #[derive(Clone, Debug)]
 pub struct Outcome {
     pub stop: StopReason,
     pub invasion: Option<Invasion>,
+    /// Why the run stopped as a numerical failure.
+    pub failure: Option<Failure>,
     pub steps: u64,
     pub sphere_steps: u64,
+}
+
+/// The friction solves of a stretch of steps, summed ([`Simulation::friction_stats`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrictionStats {
+    pub steps: u64,
+    pub sweeps: u64,
+    pub most_sweeps: u32,
+    /// The largest final residual (µm/h).
+    pub largest_residual: f64,
+    /// Steps that stopped at `dynamics.friction_max_sweeps` above the tolerance.
+    pub unconverged: u64,
+    /// Touching contacts and those that stuck, summed over the steps.
+    pub contacts: u64,
+    pub stuck: u64,
+}
+
+impl FrictionStats {
+    pub fn add(&mut self, r: &friction::solve::Report) {
+        self.steps += 1;
+        self.sweeps += r.sweeps as u64;
+        self.most_sweeps = self.most_sweeps.max(r.sweeps);
+        self.largest_residual = self.largest_residual.max(r.residual);
+        self.unconverged += (!r.converged) as u64;
+        self.contacts += r.contacts as u64;
+        self.stuck += r.stuck as u64;
+    }
+
+    /// Mean sweeps per step (0 without steps).
+    pub fn mean_sweeps(&self) -> f64 {
+        if self.steps == 0 {
+            0.0
+        } else {
+            self.sweeps as f64 / self.steps as f64
+        }
+    }
 }
 
 pub struct Simulation {
@@ -546,21 +538,26 @@ pub struct Simulation {
     friction_cap: Vec<f64>,
     /// Per pair of the half list: [unit normal from j to i, Hertz force] (force 0: no contact).
     pair_nf: Vec<[f64; 4]>,
-    /// Per pair: cell–cell friction force on sphere i (−it on j); +0 for a pair that does not
-    /// touch.
-    pair_fr: Vec<[f64; 3]>,
     /// All contacts of each sphere this step (own half row and lower list): the friction
     /// pass shares the mass among them.
     contact_count: Vec<u32>,
     /// The largest `contact_count` of the last force pass.
     most_contacts: u32,
-    /// The cell–cell friction law prepared for each shared mass m/n, indexed by n (the two
-    /// spheres' contact count), refilled every step from the config.
-    cell_laws: Vec<friction::Prepared>,
-    /// Kicked velocities u = v + (dt/m)·F (force pass), read by the friction passes.
+    /// Kicked velocities u = v + (dt/m)·F (force pass), read by the friction solve.
     ux: Vec<f64>,
     uy: Vec<f64>,
     uz: Vec<f64>,
+    /// The friction solve's output velocities (swapped into the state).
+    wx: Vec<f64>,
+    wy: Vec<f64>,
+    wz: Vec<f64>,
+    /// The friction solve, with the forces it carries from step to step.
+    friction: friction::solve::FrictionSolver,
+    /// Its reports summed since the last sample, and the last one.
+    pub friction_stats: FrictionStats,
+    pub last_friction: friction::solve::Report,
+    /// New sphere → old sphere of the last growth events (scratch).
+    sphere_map: Vec<u32>,
     /// Externally applied load per sphere (nN), through [`Simulation::external_mut`]: none in a
     /// colony run, where the force pass then reads nothing for it.
     external: Vec<[f64; 3]>,
@@ -580,8 +577,9 @@ pub struct Simulation {
     neighbours_stale: bool,
     /// Largest gap to the glass at the last force evaluation (µm).
     gap_at_forces: f64,
-    /// Largest sphere speed since the last sample (µm/h).
+    /// Largest sphere speed since the last sample (µm/h), and of the last step.
     pub max_speed_since_sample: f64,
+    last_step_speed: f64,
     pub invasion: Option<Invasion>,
     pub founder_positions: Vec<(f64, f64)>,
     pub last_events: Events,
@@ -602,6 +600,7 @@ impl Simulation {
             spheres_at_birth: c.cell.spheres_at_birth,
             doubling_time: c.cell.doubling_time_min / 60.0,
             noise: c.cell.growth_noise,
+            distribution: c.cell.growth_noise_distribution,
         };
         let mut rng = ChaCha8Rng::seed_from_u64(c.seed);
         let founders: Vec<(f64, f64)> = match c.start.founders {
@@ -655,13 +654,18 @@ impl Simulation {
             cell_loads: Vec::new(),
             friction_cap: Vec::new(),
             pair_nf: Vec::new(),
-            pair_fr: Vec::new(),
             contact_count: Vec::new(),
             most_contacts: 0,
-            cell_laws: Vec::new(),
             ux: Vec::new(),
             uy: Vec::new(),
             uz: Vec::new(),
+            wx: Vec::new(),
+            wy: Vec::new(),
+            wz: Vec::new(),
+            friction: Default::default(),
+            friction_stats: FrictionStats::default(),
+            last_friction: Default::default(),
+            sphere_map: Vec::new(),
             external: Vec::new(),
             external_used: false,
             remap_peripheral: Vec::new(),
@@ -677,6 +681,7 @@ impl Simulation {
             neighbours_stale: true,
             gap_at_forces: f64::NEG_INFINITY,
             max_speed_since_sample: 0.0,
+            last_step_speed: 0.0,
             invasion: None,
             founder_positions: founders,
             last_events: Events::default(),
@@ -783,13 +788,14 @@ impl Simulation {
     pub fn compute_forces(&mut self) -> f64 {
         let mut t = self.profile.as_ref().map(|_| std::time::Instant::now());
         if self.topology_changed || self.neighbours_stale {
+            self.friction.before_rebuild(&self.neighbours);
             self.neighbours.build(&self.state);
+            self.friction.after_rebuild(&self.neighbours);
             self.topology_changed = false;
             self.neighbours_stale = false;
             // The pair arrays follow the list (resize keeps the capacity: it allocates only
             // when the list outgrows every earlier one).
             self.pair_nf.resize(self.neighbours.pairs(), [0.0; 4]);
-            self.pair_fr.resize(self.neighbours.pairs(), [0.0; 3]);
         }
         lap(&mut self.profile, 0, &mut t);
         // Hertz contacts, once per pair (i < j), as one flat loop over the half list (no
@@ -875,107 +881,110 @@ impl Simulation {
         summary.gap
     }
 
-    /// Cell–cell friction, once per contact: F_ij from the friction law on the relative
-    /// tangential kicked velocity (u = v + (dt/m)·F, from the force pass), the mass shared among
-    /// the spheres' contacts (a Jacobi step that cannot reverse any relative velocity). The drift
-    /// pass gathers w = u + (dt/m)·Σ_j F_ij ([`DriftKernel::w`]).
-    fn cell_friction(&mut self) {
-        let cf = &self.config.cell_friction;
-        let (dt, m) = (self.dt, self.mass);
-        let nl = &self.neighbours;
-        // A contact's mass share is m/(n_i + n_j): one prepared law per possible sum.
-        let most = self.most_contacts as usize;
-        self.cell_laws.clear();
-        self.cell_laws.extend((0..=2 * most).map(|n| {
-            let m_eff = m / n.max(1) as f64;
-            friction::Prepared::new(cf.scheme, cf.drag, cf.stokes_reference_speed, m_eff, dt)
-        }));
-        let mut t = self.profile.as_ref().map(|_| std::time::Instant::now());
-        // Each candidate pair of the half list once, from the smaller index i, as one flat loop
-        // (`friction::contacts`): swapping i and j negates du, dv and the normal exactly, so the
-        // force on j is exactly the negative (friction laws are odd). Pairs that do not touch
-        // get +0, which the drift's gather adds over each own half row without changing it.
-        let s = &self.state;
-        let inputs = friction::contacts::Inputs {
-            i: nl.pair_i(),
-            j: nl.half_j(),
-            nf: &self.pair_nf,
-            u: [&self.ux, &self.uy, &self.uz],
-            v: [&s.vx, &s.vy, &s.vz],
-            count: &self.contact_count,
-            laws: &self.cell_laws,
-            mu: cf.mu,
-        };
-        let band = 4 * parallel::chunk();
-        let work = self.pair_fr.len() / 4;
-        parallel::fold_bands(
-            &mut self.pair_fr,
-            band,
-            work,
-            (),
-            |k, out| friction::contacts::pairs(out, k * band, &inputs),
-            |_, _| (),
-        );
-        lap(&mut self.profile, 3, &mut t);
-    }
-
-    /// The drift pass's kernel ([`DriftKernel`]); `after_cell_friction`: whether the
-    /// cell–cell friction of this step is to be gathered (`cell_friction` ran).
-    fn drift_kernel(&self, after_cell_friction: bool) -> DriftKernel<'_> {
-        let sf = &self.config.surface_friction;
-        let (dt, m) = (self.dt, self.mass);
-        let nl = &self.neighbours;
-        DriftKernel {
-            drift: friction::surface::Drift {
-                law: friction::Prepared::new(sf.scheme, sf.drag, sf.stokes_reference_speed, m, dt),
-                full: sf.direction == FrictionDirection::Full,
-                dtm: dt / m,
-                dt,
-                // Implicit vertical drag: v_z ← v_z / (1 + dt·γ_n/m).
-                normal_damp: 1.0 / (1.0 + dt * self.config.agarose.normal_drag / m),
+    /// The friction solve's laws and numerics (decision 0012).
+    fn friction_settings(&self) -> friction::solve::Settings {
+        let c = &self.config;
+        let (sf, cf) = (&c.surface_friction, &c.cell_friction);
+        friction::solve::Settings {
+            surface: friction::LawParams {
+                scheme: sf.scheme,
+                drag: sf.drag,
+                stokes_speed: sf.stokes_reference_speed,
+                creep_speed: sf.creep_speed,
             },
-            after_cell_friction,
-            nl,
-            pair_fr: &self.pair_fr,
-            u: [&self.ux, &self.uy, &self.uz],
-            caps: &self.friction_cap,
-            refs: nl.reference_positions(),
+            full: sf.direction == FrictionDirection::Full,
+            contact: friction::LawParams {
+                scheme: cf.scheme,
+                drag: cf.drag,
+                stokes_speed: cf.stokes_reference_speed,
+                creep_speed: cf.creep_speed,
+            },
+            mu: cf.mu,
+            vertical_drag: c.dynamics.vertical_drag,
+            mass: self.mass,
+            dt: self.dt,
+            tolerance: c.dynamics.friction_tolerance,
+            max_sweeps: c.dynamics.friction_max_sweeps,
+            relaxation: c.dynamics.friction_relaxation,
         }
     }
 
-    /// Surface (agarose and glass) friction against the horizontal or the full velocity, then
-    /// the drift, in one pass. Returns (largest speed², largest displacement² since the last
-    /// neighbour build).
-    fn surface_friction_and_drift(&mut self, after_cell_friction: bool) -> (f64, f64) {
-        // The positions and velocities are written while the rest of the simulation is read.
-        let mut s = std::mem::take(&mut self.state);
-        let r = {
-            let kernel = self.drift_kernel(after_cell_friction);
-            let avx2 = simd::avx2();
-            parallel::drift_pass(
-                [&mut s.x, &mut s.y, &mut s.z],
-                [&mut s.vx, &mut s.vy, &mut s.vz],
-                |first, pos, vel| kernel.run_on(avx2, first, pos, vel),
-            )
+    /// Solves the step's friction (surface, cell–cell, vertical drag) from the kicked
+    /// velocities into the state's velocities.
+    fn solve_friction(&mut self) {
+        let settings = self.friction_settings();
+        let n = self.state.spheres();
+        for w in [&mut self.wx, &mut self.wy, &mut self.wz] {
+            w.resize(n, 0.0);
+        }
+        let s = &self.state;
+        let inputs = friction::solve::Inputs {
+            neighbours: &self.neighbours,
+            pair_nf: &self.pair_nf,
+            u: [&self.ux, &self.uy, &self.uz],
+            v_old: [&s.vx, &s.vy, &s.vz],
+            caps: &self.friction_cap,
         };
+        let r = self.friction.solve(
+            &settings,
+            &inputs,
+            [&mut self.wx, &mut self.wy, &mut self.wz],
+        );
+        std::mem::swap(&mut self.state.vx, &mut self.wx);
+        std::mem::swap(&mut self.state.vy, &mut self.wy);
+        std::mem::swap(&mut self.state.vz, &mut self.wz);
+        self.friction_stats.add(&r);
+        self.last_friction = r;
+    }
+
+    /// x ← x + dt·v for every sphere. Returns (largest speed², largest displacement² since the
+    /// last neighbour build; infinite for a sphere added since).
+    fn drift(&mut self) -> (f64, f64) {
+        let dt = self.dt;
+        let mut s = std::mem::take(&mut self.state);
+        let refs = self.neighbours.reference_positions();
+        let r = parallel::drift_pass(
+            [&mut s.x, &mut s.y, &mut s.z],
+            [&mut s.vx, &mut s.vy, &mut s.vz],
+            |first, pos, vel| {
+                let [x, y, z] = pos;
+                let [vx, vy, vz] = vel;
+                let mut most = (0.0f64, 0.0f64);
+                for k in 0..x.len() {
+                    let v = DVec3::new(vx[k], vy[k], vz[k]);
+                    let xn = integrator::drift(DVec3::new(x[k], y[k], z[k]), v, dt);
+                    (x[k], y[k], z[k]) = (xn.x, xn.y, xn.z);
+                    most.0 = most.0.max(v.length_squared());
+                    let i = first + k;
+                    let d2 = if i < refs[0].len() {
+                        (xn.x - refs[0][i]).powi(2)
+                            + (xn.y - refs[1][i]).powi(2)
+                            + (xn.z - refs[2][i]).powi(2)
+                    } else {
+                        f64::INFINITY
+                    };
+                    most.1 = most.1.max(d2);
+                }
+                most
+            },
+        );
         self.state = s;
         r
     }
 
     /// Advances one time step from forces already evaluated at the current positions.
     pub fn advance(&mut self) -> Events {
-        let with_cf = self.config.cell_friction.mu > 0.0;
-        if with_cf {
-            self.cell_friction();
-        }
         let mut t = self.profile.as_ref().map(|_| std::time::Instant::now());
-        let (v2, disp2) = self.surface_friction_and_drift(with_cf);
+        self.solve_friction();
+        lap(&mut self.profile, 3, &mut t);
+        let (v2, disp2) = self.drift();
         lap(&mut self.profile, 4, &mut t);
         let dt = self.dt;
         self.state.time += dt;
         self.step_count += 1;
         self.sphere_steps += self.state.spheres() as u64;
-        self.max_speed_since_sample = self.max_speed_since_sample.max(v2.sqrt());
+        self.last_step_speed = v2.sqrt();
+        self.max_speed_since_sample = self.max_speed_since_sample.max(self.last_step_speed);
         let skin = self.config.dynamics.neighbour_skin;
         self.neighbours_stale |= disp2 > 0.25 * skin * skin;
         growth::grow(&mut self.state, dt);
@@ -986,6 +995,14 @@ impl Simulation {
             &mut self.rng,
         );
         if ev.any() {
+            // The friction forces follow the spheres (the warm start of the next solve).
+            growth::sphere_origins(
+                &self.state,
+                &self.events.next,
+                &self.events.origin,
+                &mut self.sphere_map,
+            );
+            self.friction.remap_spheres(&self.sphere_map);
             // Per-cell geometry follows the cells: daughters inherit the mother's flags.
             let origin = &self.events.origin;
             let g = &mut self.geometry;
@@ -1038,6 +1055,13 @@ impl Simulation {
         parallel::max(s.spheres(), |i| self.glass.gap(s.x[i], s.y[i], s.z[i]))
     }
 
+    /// Lowest sphere centre above the glass surface, z − h(x, y) (µm).
+    pub fn min_centre_height(&self) -> f64 {
+        let s = &self.state;
+        let a = self.config.sphere_radius();
+        -parallel::max(s.spheres(), |i| -(self.glass.gap(s.x[i], s.y[i], s.z[i]) + a))
+    }
+
     /// Geometry parameters used for the dynamics (for measurements on a fresh raster).
     pub fn geometry_params(&self) -> &GeometryParams {
         &self.geometry_params
@@ -1049,14 +1073,24 @@ impl Simulation {
         let mut next_sample = self.state.time;
         let max_h = self.config.run.max_minutes / 60.0;
         let gap_limit = self.config.run.invasion_gap;
+        let check_every = self.config.colony.geometry_interval as u64;
         loop {
             // Forces at the current state give its largest gap: invasion is detected on the
-            // state the previous step produced, before it is advanced.
+            // state the previous step produced, before it is advanced, and only on a state
+            // within physical bounds.
             let g = self.compute_forces();
-            if !g.is_finite() {
-                return self.outcome(StopReason::NonFinite);
+            let speed_bad = !(self.last_step_speed <= self.config.run.failure_speed);
+            let due = g > gap_limit && self.invasion.is_none();
+            if !g.is_finite() || speed_bad || due || self.step_count.is_multiple_of(check_every) {
+                if let Some(f) = self.physical_failure() {
+                    let sample = measure::sample(self);
+                    observer.on_sample(self, &sample);
+                    let mut out = self.outcome(StopReason::NumericalFailure);
+                    out.failure = Some(f);
+                    return out;
+                }
             }
-            if g > gap_limit && self.invasion.is_none() {
+            if due {
                 let inv = measure::invasion(self);
                 observer.on_invasion(self, &inv);
                 self.invasion = Some(inv);
@@ -1069,6 +1103,7 @@ impl Simulation {
             if self.state.time + 1e-12 >= next_sample {
                 let sample = measure::sample(self);
                 self.max_speed_since_sample = 0.0;
+                self.friction_stats = FrictionStats::default();
                 observer.on_sample(self, &sample);
                 next_sample += sample_h;
             }
@@ -1082,9 +1117,60 @@ impl Simulation {
         }
     }
 
+    /// The first physical bound the state crosses now, if any (decision 0013): a non-finite
+    /// number, a sphere centre below the glass surface, a bond strained beyond
+    /// `run.failure_strain`, a sphere faster than `run.failure_speed` in the last step.
+    pub fn physical_failure(&self) -> Option<Failure> {
+        let s = &self.state;
+        let fail = |kind: &str, value: f64, bound: f64, sphere: usize| Failure {
+            kind: kind.into(),
+            value,
+            bound,
+            time_min: self.minutes(),
+            cells: s.cells(),
+            sphere,
+        };
+        let finite = |i: usize| {
+            [s.x[i], s.y[i], s.z[i], s.vx[i], s.vy[i], s.vz[i]]
+                .iter()
+                .all(|v| v.is_finite())
+        };
+        if let Some(i) = (0..s.spheres()).find(|&i| !finite(i)) {
+            return Some(fail("non_finite", f64::NAN, 0.0, i));
+        }
+        let a = self.config.sphere_radius();
+        let (low, i_low) = (0..s.spheres())
+            .map(|i| (self.glass.gap(s.x[i], s.y[i], s.z[i]) + a, i))
+            .fold((f64::INFINITY, 0), |b, x| if x.0 < b.0 { x } else { b });
+        if low < 0.0 {
+            return Some(fail("centre_below_glass", low, 0.0, i_low));
+        }
+        let d = self.config.cell.diameter;
+        let bound = self.config.run.failure_strain;
+        for c in 0..s.cells() {
+            let r = s.range(c);
+            let s0 = (s.rest_length[c] - d) / (r.len() - 1) as f64;
+            for i in r.start..r.end - 1 {
+                let e = ((s.position(i + 1) - s.position(i)).length() - s0) / s0;
+                if e.abs() > bound {
+                    return Some(fail("strain", e, bound, i));
+                }
+            }
+        }
+        let vmax = self.config.run.failure_speed;
+        if !(self.last_step_speed <= vmax) {
+            let (v, i) = (0..s.spheres())
+                .map(|i| (s.velocity(i).length(), i))
+                .fold((0.0, 0), |b, x| if x.0 > b.0 { x } else { b });
+            return Some(fail("speed", v, vmax, i));
+        }
+        None
+    }
+
     fn outcome(&self, stop: StopReason) -> Outcome {
         Outcome {
             stop,
+            failure: None,
             invasion: self.invasion.clone(),
             steps: self.step_count,
             sphere_steps: self.sphere_steps,
@@ -1132,6 +1218,7 @@ impl Simulation {
     /// Replaces the state (tests and benchmarks build special configurations).
     pub fn set_state(&mut self, state: State) {
         self.state = state;
+        self.friction.reset();
         self.geometry.refresh(&self.state, &self.geometry_params);
         self.resize_buffers();
         self.topology_changed = true;
@@ -1146,6 +1233,7 @@ mod tests {
     use crate::forces::agarose::Agarose;
     use crate::forces::bending::Bending;
     use crate::forces::stretching::Stretching;
+    use crate::config::FrictionScheme;
     use crate::forces::ForceTerm;
 
     /// A jittered dense colony (contacts and glass indentations all different), with random
@@ -1213,7 +1301,7 @@ mod tests {
         let mut c = Config::default();
         c.cell.spheres_at_birth = 2 * SURFACE_BLOCK - 5;
         // Closer spheres are stiffer bonds: a step below the validated stability limit.
-        c.dynamics.dt = 2f64.powi(-20);
+        c.dynamics.dt = 2f64.powi(-21);
         let mut sim = jittered_with(300, c);
         assert!(sim.state.count.iter().all(|&m| m as usize > SURFACE_BLOCK));
         let (_, entries) = check_forces_against_reference(&mut sim);
@@ -1226,9 +1314,11 @@ mod tests {
     fn force_pass_matches_brute_force_reference() {
         let mut sim = jittered(2000);
         let (in_glass, entries) = check_forces_against_reference(&mut sim);
+        // (The stiff glass of M5 is indented by ~10 nm, less than the jitter: about half
+        // of the spheres touch it.)
         assert!(
-            in_glass > sim.state.spheres() / 2,
-            "the glass carries the colony"
+            in_glass > sim.state.spheres() / 4,
+            "the glass carries the colony: {in_glass}"
         );
         assert!(
             entries > 2 * sim.state.spheres(),
@@ -1288,6 +1378,11 @@ mod tests {
             let h = g.amplitude * (g.wavenumber * s.x[i]).sin() * (g.wavenumber * s.y[i]).sin();
             let fg = hertz::force(g.e_star, a, -(s.z[i] - a - h));
             f_ref.z += fg;
+            if g.normal {
+                let (kx, ky) = (g.wavenumber * s.x[i], g.wavenumber * s.y[i]);
+                f_ref.x -= fg * g.amplitude * g.wavenumber * kx.cos() * ky.sin();
+                f_ref.y -= fg * g.amplitude * g.wavenumber * kx.sin() * ky.cos();
+            }
             scale += fg;
             in_contact += (fg > 0.0) as usize;
             let f = DVec3::new(s.fx[i], s.fy[i], s.fz[i]);
@@ -1315,44 +1410,88 @@ mod tests {
         (in_contact, contacts.iter().map(Vec::len).sum())
     }
 
-    /// Cell–cell friction evaluated once per pair equals the direct per-sphere gather.
+    /// The friction solve's oracle in the many-body case: in a dense jittered colony (every
+    /// sphere with several contacts, sliding and sticking ones), after one solve every contact
+    /// and every sphere satisfies its own law to the stated bound: a further exact update of
+    /// any one constraint would change a velocity by at most twice the tolerance (each
+    /// update is a proximal map; its inputs moved by at most the two spheres' staleness).
     #[test]
-    fn pair_friction_matches_direct_gather() {
-        let mut sim = jittered(300);
-        sim.compute_forces();
-        sim.cell_friction();
-        let kernel = sim.drift_kernel(true);
-        let contacts = brute_contacts(&sim);
-        let s = &sim.state;
-        let (dt, m) = (sim.dt, sim.mass);
-        let cf = &sim.config.cell_friction;
-        let kicked = |j: usize| s.velocity(j) + (dt / m) * DVec3::new(s.fx[j], s.fy[j], s.fz[j]);
-        for i in 0..s.spheres() {
-            let ui = kicked(i);
-            let mut f = DVec3::ZERO;
-            let mut scale = 0.0;
-            for &(j, n, fn_) in &contacts[i] {
-                let j = j as usize;
-                let du = ui - kicked(j);
-                let dv = s.velocity(i) - s.velocity(j);
-                let law = friction::Law {
-                    scheme: cf.scheme,
-                    cap: cf.mu * fn_,
-                    drag: cf.drag,
-                    stokes_speed: cf.stokes_reference_speed,
-                };
-                let m_eff = m / (contacts[i].len() + contacts[j].len()) as f64;
-                let fc = friction::force(&law, du - du.dot(n) * n, dv - dv.dot(n) * n, m_eff, dt);
-                f += fc;
-                scale += fc.length();
+    fn friction_solve_satisfies_every_law_in_a_dense_colony() {
+        for scheme in [FrictionScheme::Coulomb, FrictionScheme::RegularizedAmontons] {
+            let mut c = Config::default();
+            c.surface_friction.scheme = scheme;
+            c.dynamics.friction_tolerance = 1e-3;
+            c.dynamics.friction_max_sweeps = 100_000;
+            // The dense colony a little jittered (a few nN of elastic force per sphere, of the
+            // order of the contacts' caps), moving slowly: some contacts stick, others slide.
+            c.run.stop_at_invasion = false;
+            let mut sim = Simulation::new(c.clone()).unwrap();
+            let mut st = builders::dense_colony(&c, 300);
+            let mut seed = 0x2545_f491_4f6c_dd1du64;
+            let mut rnd = move || {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            for i in 0..st.spheres() {
+                st.x[i] += 0.002 * rnd();
+                st.y[i] += 0.002 * rnd();
+                st.vx[i] = 4.0 * rnd();
+                st.vy[i] = 4.0 * rnd();
             }
-            let w_ref = ui + (dt / m) * f;
-            let w = kernel.w(i);
-            let tol = 1e-12 * (ui.length() + (dt / m) * scale);
-            assert!(
-                (w - w_ref).length() <= tol,
-                "sphere {i}: {w:?} vs {w_ref:?}"
-            );
+            sim.set_state(st);
+            sim.compute_forces();
+            let v_old = [sim.state.vx.clone(), sim.state.vy.clone(), sim.state.vz.clone()];
+            sim.solve_friction();
+            let r = sim.last_friction;
+            assert!(r.converged, "{r:?}");
+            assert!(r.contacts > sim.state.spheres(), "{r:?}");
+            assert!(r.stuck > 0 && r.stuck < r.contacts, "stick and slide both present: {r:?}");
+            let settings = sim.friction_settings();
+            let (dt, m) = (sim.dt, sim.mass);
+            let dtm = dt / m;
+            let tol = 2.0 * settings.tolerance * (1.0 + 1e-9);
+            let contact = friction::Prepared::new(&settings.contact, 0.5 * m, dt);
+            let surface = friction::Prepared::new(&settings.surface, m, dt);
+            let w = |k: usize| sim.state.velocity(k);
+            let vo = |k: usize| DVec3::new(v_old[0][k], v_old[1][k], v_old[2][k]);
+            let nl = &sim.neighbours;
+            let forces = sim.friction.pair_forces();
+            let mut checked = 0;
+            for p in 0..nl.pairs() {
+                let [nx, ny, nz, fnm] = sim.pair_nf[p];
+                if fnm <= 0.0 {
+                    assert_eq!(forces[p], DVec3::ZERO);
+                    continue;
+                }
+                let (i, j) = nl.pair(p);
+                let (i, j) = (i as usize, j as usize);
+                let n = DVec3::new(nx, ny, nz);
+                let f = forces[p];
+                let cap = settings.mu * fnm;
+                assert!(f.dot(n).abs() < 1e-9 * cap.max(1.0), "tangential");
+                assert!(f.length() <= cap * (1.0 + 1e-9), "within its cone");
+                let d = w(i) - w(j);
+                let vt = d - d.dot(n) * n;
+                let again = contact.force(cap, vt - 2.0 * dtm * f, || {
+                    let dv = vo(i) - vo(j);
+                    dv - dv.dot(n) * n
+                });
+                let change = 2.0 * dtm * (again - f).length();
+                assert!(change <= tol, "contact {i}-{j}: {change} µm/h");
+                checked += 1;
+            }
+            assert_eq!(checked, r.contacts);
+            let g = sim.friction.surface_forces();
+            for i in 0..sim.state.spheres() {
+                let wo = w(i) - dtm * g[i];
+                let h = surface.force(sim.friction_cap[i], DVec3::new(wo.x, wo.y, 0.0), || vo(i));
+                let wz = wo.z / (1.0 + dtm * settings.vertical_drag);
+                let again = DVec3::new(wo.x + dtm * h.x, wo.y + dtm * h.y, wz);
+                let change = (again - w(i)).length();
+                assert!(change <= tol, "sphere {i}: {change} µm/h");
+            }
         }
     }
 }

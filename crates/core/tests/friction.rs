@@ -179,3 +179,112 @@ fn two_cells_stick_below_and_slide_above_mu_cc() {
         "B dragged at the Coulomb rate: {xb} vs {dragged} ({ratio})"
     );
 }
+
+/// Free space: no agarose load (E_a ≈ 0), no surface friction, cells far above the glass;
+/// two-sphere cells, no growth. Cell–cell friction alone.
+fn free_space_config(mass: f64, dt: f64) -> microcolony::Config {
+    let mut c = static_config();
+    c.cell.spheres_at_birth = 2;
+    c.agarose.modulus_slope_kpa = 0.0;
+    c.agarose.modulus_offset_kpa = 1e-9;
+    c.surface_friction.k0 = 0.0;
+    c.agarose.radial_multiplier = 0.0;
+    c.dynamics.vertical_drag = 0.0;
+    c.cell.sphere_mass = mass;
+    c.dynamics.dt = dt;
+    c
+}
+
+/// Sphere P of a two-sphere cell touched by n other cells, each pressed onto P by F0 along
+/// its contact normal (the eight directions are the corners of a cube, so the neighbours do
+/// not touch each other), each pulled tangentially by τ (P by the opposite sum). Below
+/// τ = μ_cc·F0 every contact must hold exactly: the earlier single Jacobi sweep let P creep at
+/// ≈ (n − 2)·dt·τ/m. Returns the largest relative tangential displacement of a contact over
+/// `steps` steps (µm) and the largest relative tangential speed after the first step (µm/h).
+fn n_contacts_slip(n: usize, factor: f64, mass: f64, dt: f64, steps: usize) -> (f64, f64) {
+    let c = free_space_config(mass, dt);
+    let s0 = rest_spacing(&c, 2);
+    let a = c.sphere_radius();
+    let overlap = 0.1;
+    let r = 2.0 * a - overlap;
+    let p = DVec3::new(0.0, 0.0, 10.0);
+    let corners: Vec<DVec3> = (0..8)
+        .map(|k| {
+            let sx = if k & 1 == 0 { 1.0 } else { -1.0 };
+            let sy = if k & 2 == 0 { 1.0 } else { -1.0 };
+            let sz = if k & 4 == 0 { 1.0 } else { -1.0 };
+            DVec3::new(sx, sy, sz).normalize()
+        })
+        .collect();
+    let dirs = &corners[..n];
+    let mut cells = vec![vec![p, p - DVec3::X * s0]];
+    for &e in dirs {
+        cells.push(vec![p + e * r, p + e * (r + s0)]);
+    }
+    let mut sim = sim_with_cells(c.clone(), &cells, DVec3::ZERO);
+    let f0 = microcolony::forces::hertz::force(
+        microcolony::forces::hertz::contact_modulus(
+            c.cell.youngs_modulus_kpa,
+            c.cell.poisson_ratio,
+        ),
+        0.5 * a,
+        overlap,
+    );
+    let tau = factor * c.cell_friction.mu * f0;
+    let mut on_p = DVec3::ZERO;
+    for (k, &e) in dirs.iter().enumerate() {
+        // Normal load onto P (the Hertz force it meets), tangential pull τ ⟂ e.
+        let t = DVec3::Z.cross(e).normalize();
+        let f = -f0 * e + tau * t;
+        sim.external_mut()[2 * (k + 1)] = f.to_array();
+        on_p -= f;
+    }
+    sim.external_mut()[0] = on_p.to_array();
+    let rel = |sim: &microcolony::Simulation, k: usize| {
+        let e = dirs[k];
+        let d = sim.state.position(2 * (k + 1)) - sim.state.position(0);
+        d - d.dot(e) * e
+    };
+    let start: Vec<DVec3> = (0..n).map(|k| rel(&sim, k)).collect();
+    sim.step();
+    let first_speed = (0..n)
+        .map(|k| {
+            let e = dirs[k];
+            let dv = sim.state.velocity(2 * (k + 1)) - sim.state.velocity(0);
+            (dv - dv.dot(e) * e).length()
+        })
+        .fold(0.0, f64::max);
+    let mut most: f64 = 0.0;
+    for _ in 1..steps {
+        sim.step();
+        for (k, s) in start.iter().enumerate() {
+            most = most.max((rel(&sim, k) - *s).length());
+        }
+    }
+    (most, first_speed)
+}
+
+/// The regression test of the friction solve (decision 0012): n = 1…8 contacts on one sphere
+/// under a tangential load of 0.8·μ_cc·F_n each hold (no creep) at three dt/m, and slide
+/// under 1.5·μ_cc·F_n.
+#[test]
+fn a_sphere_with_n_contacts_holds_below_mu_cc_and_slides_above_for_any_dt_over_m() {
+    let cases = [
+        (1e-6, 2f64.powi(-17)),
+        (1e-6, 2f64.powi(-19)),
+        (2.5e-7, 2f64.powi(-18)),
+    ];
+    for n in 1..=8 {
+        for &(m, dt) in &cases {
+            let tol = microcolony::Config::default().dynamics.friction_tolerance;
+            let steps = (0.01 / dt) as usize;
+            let (slip, first) = n_contacts_slip(n, 0.8, m, dt, steps);
+            // The solve is converged to `tol` (µm/h) per step: at most tol·t of slip.
+            let bound = 2.0 * tol * steps as f64 * dt;
+            assert!(first <= 2.0 * tol, "n = {n}, m = {m}, dt = {dt}: first step slips at {first} µm/h");
+            assert!(slip <= bound, "n = {n}, m = {m}, dt = {dt}: crept {slip} µm (bound {bound})");
+            let (slip, _) = n_contacts_slip(n, 1.5, m, dt, 200);
+            assert!(slip > 1e-4, "n = {n}, m = {m}, dt = {dt}: slides, {slip} µm");
+        }
+    }
+}

@@ -21,6 +21,7 @@ fn population_doubling_time_is_tau() {
         spheres_at_birth: 8,
         doubling_time: 20.0 / 60.0,
         noise: 0.1,
+        distribution: microcolony::config::NoiseDistribution::Gaussian,
     };
     for seed in 0..3u64 {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);

@@ -64,7 +64,7 @@ pub struct RunRecord {
     /// Why the run failed (failed runs only).
     pub message: Option<String>,
     pub invaded: bool,
-    /// invasion, max_cells, max_minutes or non_finite (absent when the run could not start).
+    /// invasion, max_cells, max_minutes or numerical_failure (absent when the run could not start).
     pub stop_reason: Option<String>,
     /// The M9 record at the first invasion.
     pub invasion: Option<Invasion>,

@@ -575,14 +575,14 @@ pub fn run_one(task: &RunTask, point: &Point, sweep: &str) -> RunRecord {
         rec.distance_from_contact_um = i.distance_from_contact_um;
     }
     rec.invasion = inv;
-    if outcome.stop == StopReason::NonFinite {
+    if outcome.stop == StopReason::NumericalFailure {
+        // Never a result (an invasion is only ever detected on a state within bounds, so one
+        // recorded here happened before the failure, when continuing past invasion).
         rec.status = Status::Failed;
-        rec.message = Some(format!(
-            "the numerics became non-finite at t = {:.2} min with {} cells (step {}); reduce dynamics.dt or raise cell.sphere_mass for this point",
-            sim.minutes(),
-            sim.state.cells(),
-            outcome.steps
-        ));
+        rec.message = Some(match &outcome.failure {
+            Some(f) => format!("{} (step {})", f.message(), outcome.steps),
+            None => "numerical failure".into(),
+        });
     } else {
         let (fit, err) = fit_growth(&series, rec.t_inv_min, task.seed);
         rec.doubling_time_min = fit.as_ref().map(|f| f.doubling_time_min);

@@ -1,9 +1,11 @@
 //! Contact with the glass slide (MODEL.md M2, M5): the glass is z = h(x, y) with
-//! h = A·sin(2πx/λ)·sin(2πy/λ); where the gap g = z − a − h is negative the sphere is pushed up
-//! (+z) with Hertz F = (4/3)·E*_g·√a·(−g)^(3/2).
+//! h = A·sin(2πx/λ)·sin(2πy/λ); where the gap g = z − a − h is negative the sphere is pushed
+//! with Hertz F = (4/3)·E_g·√a·(−g)^(3/2), E_g = E_glass (the paper's reading, M5 as corrected)
+//! or the combined modulus (the earlier misreading), along +z (`glass.force = "vertical"`) or
+//! along ∇g = (−∂h/∂x, −∂h/∂y, 1) (`"normal"`: the force of the potential (2/5)·C·(−g)^(5/2)).
 
 use super::{ForceContext, ForceTerm};
-use crate::config::{Config, GlassContactModulus};
+use crate::config::{Config, GlassContactModulus, GlassForce};
 use glam::DVec3;
 use std::f64::consts::PI;
 
@@ -17,6 +19,8 @@ pub struct Glass {
     pub prefactor: f64,
     pub e_star: f64,
     pub radius: f64,
+    /// The force along ∇g (true) or +z.
+    pub normal: bool,
 }
 
 impl Glass {
@@ -36,7 +40,37 @@ impl Glass {
             inv_wavelength: 1.0 / c.glass.wavelength,
             e_star,
             radius: c.sphere_radius(),
+            normal: c.glass.force == GlassForce::Normal,
         }
+    }
+
+    /// The slope (∂h/∂x, ∂h/∂y) of the glass at (x, y).
+    #[inline]
+    pub fn slope(&self, x: f64, y: f64) -> (f64, f64) {
+        let (tx, ty) = (x * self.inv_wavelength, y * self.inv_wavelength);
+        let ak = self.amplitude * self.wavenumber;
+        (
+            ak * sin_turns(tx + 0.25) * sin_turns(ty),
+            ak * sin_turns(tx) * sin_turns(ty + 0.25),
+        )
+    }
+
+    /// The force on a sphere at (x, y, z): magnitude [`Glass::force`] along +z, or along ∇g.
+    #[inline]
+    pub fn force_vector(&self, x: f64, y: f64, z: f64) -> DVec3 {
+        let f = self.force(self.gap(x, y, z));
+        if self.normal && f > 0.0 {
+            let (hx, hy) = self.slope(x, y);
+            DVec3::new(-f * hx, -f * hy, f)
+        } else {
+            DVec3::new(0.0, 0.0, f)
+        }
+    }
+
+    /// The largest stiffness dF/dδ of the contact under a load of `load` nN (nN/µm):
+    /// (3/2)·C^(2/3)·F^(1/3) for F = C·δ^(3/2).
+    pub fn stiffness_at(&self, load: f64) -> f64 {
+        1.5 * self.prefactor.powf(2.0 / 3.0) * load.max(0.0).powf(1.0 / 3.0)
     }
 
     /// Height of the glass surface at (x, y).
@@ -115,7 +149,7 @@ impl ForceTerm for Glass {
     #[inline]
     fn on_sphere(&self, i: usize, ctx: &ForceContext) -> DVec3 {
         let s = ctx.state;
-        DVec3::new(0.0, 0.0, self.force(self.gap(s.x[i], s.y[i], s.z[i])))
+        self.force_vector(s.x[i], s.y[i], s.z[i])
     }
 }
 
@@ -160,9 +194,46 @@ mod tests {
         assert!(worst <= 1.0);
     }
 
+    /// The normal form is the gradient of its potential: the work along a closed loop in
+    /// contact is zero (the +z form's is not), and the slope is the derivative of the height.
+    #[test]
+    fn normal_form_is_conservative() {
+        let mut c = Config::default();
+        c.glass.force = GlassForce::Normal;
+        c.glass.amplitude = 0.05;
+        let g = Glass::from_config(&c);
+        let (x, y, h) = (0.37, 0.81, 1e-6);
+        let (hx, hy) = g.slope(x, y);
+        assert!((hx - (g.height(x + h, y) - g.height(x - h, y)) / (2.0 * h)).abs() < 1e-8);
+        assert!((hy - (g.height(x, y + h) - g.height(x, y - h)) / (2.0 * h)).abs() < 1e-8);
+        let work = |vertical: bool| {
+            let n = 20_000;
+            let mut w = 0.0;
+            for k in 0..n {
+                let t0 = k as f64 / n as f64 * std::f64::consts::TAU;
+                let t1 = (k + 1) as f64 / n as f64 * std::f64::consts::TAU;
+                let p = |t: f64| DVec3::new(0.3 * t.cos(), 0.3 * t.sin(), 0.62 + 0.03 * t.sin());
+                let (a, b) = (p(t0), p(t1));
+                let m = 0.5 * (a + b);
+                let f = if vertical {
+                    DVec3::new(0.0, 0.0, g.force(g.gap(m.x, m.y, m.z)))
+                } else {
+                    g.force_vector(m.x, m.y, m.z)
+                };
+                w += f.dot(b - a);
+            }
+            w
+        };
+        let scale = g.force(-0.1) * 0.3;
+        assert!(work(false).abs() < 1e-6 * scale, "normal: {}", work(false));
+        assert!(work(true).abs() > 1e-4 * scale, "vertical: {}", work(true));
+    }
+
     #[test]
     fn combined_modulus_and_force() {
-        let g = Glass::from_config(&Config::default());
+        let mut c = Config::default();
+        c.glass.contact_modulus = GlassContactModulus::Combined;
+        let g = Glass::from_config(&c);
         // 1/E* = 0.75/375 + 0.75/10000
         assert!((g.e_star - 1.0 / (0.75 / 375.0 + 0.75 / 10_000.0)).abs() < 1e-9);
         assert_eq!(g.force(0.01), 0.0);
@@ -175,5 +246,12 @@ mod tests {
         let n = 80.0;
         let delta = (3.0 * n / (4.0 * g.e_star * 0.7f64.sqrt())).powf(2.0 / 3.0);
         assert!((g.force(-delta) - n).abs() < 1e-9);
+        // The stiffness is the derivative of the force at that indentation.
+        let h = 1e-7;
+        let k = (g.force(-delta - h) - g.force(-delta + h)) / (2.0 * h);
+        assert!((g.stiffness_at(n) - k).abs() < 1e-5 * k);
+        // The paper's reading: E_glass alone, 20-fold stiffer.
+        let stiff = Glass::from_config(&Config::default());
+        assert_eq!(stiff.e_star, 10_000.0);
     }
 }
