@@ -45,7 +45,7 @@ pub struct BenchArgs {
     /// Also print where the time goes, per phase of the step (ns per sphere-step).
     #[arg(long)]
     pub profile: bool,
-    /// Benchmark this preset instead of the default (`calibrated` or `literal`).
+    /// Benchmark this preset instead of the default (`regularized` or `literal`).
     #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
     pub preset: Option<Preset>,
     /// Override a configuration key, as in `run` (repeatable): times a variant of the model.
@@ -62,7 +62,7 @@ pub struct BenchArgs {
 
 /// The configuration the workloads start from: the preset, then every --set.
 fn base_config(args: &BenchArgs) -> Result<Config> {
-    let mut c = args.preset.unwrap_or(Preset::Calibrated).config();
+    let mut c = args.preset.unwrap_or(Preset::Regularized).config();
     for s in &args.set {
         c = c.with_override(s).map_err(anyhow::Error::msg)?;
     }

@@ -5,6 +5,7 @@ mod bench;
 mod figure;
 mod output;
 mod run;
+mod synchrony;
 
 use clap::{Parser, Subcommand};
 
@@ -25,6 +26,8 @@ enum Command {
     Run(run::RunArgs),
     /// Print the complete default configuration as TOML, every key with its unit and meaning.
     Config(run::ConfigArgs),
+    /// How fast the growth-rate noise erases the division rounds (decision 0014).
+    Synchrony(synchrony::SynchronyArgs),
     /// Standard speed workloads: spheres, steps, ns per sphere-step.
     Bench(bench::BenchArgs),
     /// Run a set of runs (a sweep file or a built-in set: fig4, figA1, figA2, fig3, fig2) in parallel, resumable.
@@ -46,6 +49,7 @@ fn main() {
         Command::Run(args) => run::run(&args),
         Command::Config(args) => run::print_config(&args),
         Command::Bench(args) => bench::bench(&args),
+        Command::Synchrony(args) => synchrony::synchrony(&args),
         Command::Sweep(args) => microcolony_sweep::run_sweep_cmd(&args),
         Command::Aggregate(args) => microcolony_sweep::run_aggregate_cmd(&args),
         Command::Reproduce(args) => microcolony_sweep::run_reproduce_cmd(&args),

@@ -19,7 +19,7 @@ pub enum FoundersArg {
 
 #[derive(Args, Debug, Clone)]
 pub struct RunArgs {
-    /// Starting point: `calibrated` (default; decision 0007) or `literal` (MODEL.md as written).
+    /// Starting point: `regularized` (default; decision 0016) or `literal` (MODEL.md as written).
     #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
     pub preset: Option<Preset>,
     /// TOML configuration file (keys not given keep the preset's values; it may name a `preset`).
@@ -102,7 +102,7 @@ impl Default for RunArgs {
 
 #[derive(Args, Debug, Clone)]
 pub struct ConfigArgs {
-    /// Print this preset instead of the default (`calibrated` or `literal`).
+    /// Print this preset instead of the default (`regularized` or `literal`).
     #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
     pub preset: Option<Preset>,
 }
@@ -117,7 +117,7 @@ pub fn resolve_config(args: &RunArgs) -> Result<Config> {
             Config::from_toml_str_on(args.preset, &text)
                 .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
         }
-        None => args.preset.unwrap_or(Preset::Calibrated).config(),
+        None => args.preset.unwrap_or(Preset::Regularized).config(),
     };
     for s in &args.set {
         config = config.with_override(s).map_err(anyhow::Error::msg)?;
@@ -342,7 +342,7 @@ fn centre_of_founders(sim: &Simulation) -> (f64, f64) {
 pub fn print_config(args: &ConfigArgs) -> Result<()> {
     print!(
         "{}",
-        documented_config(args.preset.unwrap_or(Preset::Calibrated))
+        documented_config(args.preset.unwrap_or(Preset::Regularized))
     );
     Ok(())
 }
@@ -358,11 +358,11 @@ pub fn documented_config(preset: Preset) -> String {
             .unwrap_or_default()
     };
     let about = match preset {
-        Preset::Calibrated => "the default: the paper's model (Grant et al. 2014, MODEL.md) with its low-speed surface friction calibrated (docs/decisions/0007)",
-        Preset::Literal => "MODEL.md read literally (Coulomb stick; invades at a few cells, ../shared/FINDINGS.md)",
+        Preset::Regularized => "the default: the paper's model (Grant et al. 2014, MODEL.md) with its low-speed surface friction a capped viscous law (docs/decisions/0016)",
+        Preset::Literal => "MODEL.md read literally (Coulomb stick on the surfaces; a lone cell is crushed at the small-colony loads, docs/decisions/0016)",
     };
     let mut out = format!(
-        "# microcolony configuration, preset `{}`: {about}.\n# Units: µm, h, kPa; forces nN. Every key may be given in a --config file or with --set key=value.\npreset = \"{}\"  # [-] starting point (calibrated|literal); every key below overrides it\n\n",
+        "# microcolony configuration, preset `{}`: {about}.\n# Units: µm, h, kPa; forces nN. Every key may be given in a --config file or with --set key=value.\npreset = \"{}\"  # [-] starting point (regularized|literal); every key below overrides it\n\n",
         microcolony::config::name(&preset),
         microcolony::config::name(&preset),
     );

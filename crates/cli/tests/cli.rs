@@ -14,8 +14,11 @@ fn default_run_writes_every_output_and_is_thread_independent() {
     let mut outs = Vec::new();
     for threads in [1, 2] {
         let out = tmp.path().join(format!("t{threads}"));
+        // To 24 cells (the run to invasion takes minutes).
         let st = bin()
-            .args(["run", "--quiet", "--threads", &threads.to_string(), "--out"])
+            .args(["run", "--quiet", "--max-cells", "24", "--threads"])
+            .arg(threads.to_string())
+            .arg("--out")
             .arg(&out)
             .env("MICROCOLONY_SERIAL_BELOW", "0")
             .output()
@@ -27,9 +30,10 @@ fn default_run_writes_every_output_and_is_thread_independent() {
         );
         let text = String::from_utf8_lossy(&st.stdout);
         assert!(
-            text.contains("t_inv") && text.contains("sphere-steps/s"),
+            text.contains("invasion") && text.contains("sphere-steps/s"),
             "{text}"
         );
+        assert!(text.contains("friction solve"), "{text}");
         for f in ["summary.json", "timeseries.csv", "cells.csv", "colony.png"] {
             assert!(out.join(f).exists(), "{f} missing");
         }
@@ -48,7 +52,11 @@ fn default_run_writes_every_output_and_is_thread_independent() {
     ] {
         assert!(a.get(key).is_some(), "summary lacks {key}");
     }
-    assert_eq!(a["invaded"], true);
+    assert_eq!(a["stop_reason"], "max_cells");
+    assert_eq!(a["cells"], 24);
+    let fs = &a["friction_solve"];
+    assert!(fs["mean_sweeps"].as_f64().unwrap() >= 1.0, "{fs}");
+    assert_eq!(fs["unconverged_steps"], 0, "{fs}");
     for v in [&mut a, &mut b] {
         let o = v.as_object_mut().unwrap();
         for k in ["wall_time_s", "sphere_steps_per_s", "threads"] {
@@ -114,6 +122,41 @@ fn impossible_values_stop_before_the_run_and_write_nothing() {
     );
 }
 
+/// A state that leaves physical bounds stops as a numerical failure: exit status 3, a
+/// sentence that says what to do, `stop_reason = numerical_failure` and no invasion (the
+/// colony of seed 1 explodes at its third division when the guard's compression margin is
+/// switched off at dt = 2^-17 h, decision 0013).
+#[test]
+fn an_exploding_run_is_a_numerical_failure_not_an_invasion() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("boom");
+    let st = bin()
+        .args([
+            "run",
+            "--quiet",
+            "--threads",
+            "1",
+            "--set",
+            "dynamics.guard_compression=0",
+            "--set",
+            "dynamics.dt=7.62939453125e-06",
+            "--max-minutes",
+            "90",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(3), "{}", String::from_utf8_lossy(&st.stderr));
+    let err = String::from_utf8_lossy(&st.stderr);
+    assert!(err.contains("numerical failure") && err.contains("dynamics.dt"), "{err}");
+    let s = summary(&out);
+    assert_eq!(s["stop_reason"], "numerical_failure");
+    assert_eq!(s["invaded"], false);
+    assert!(s["failure"]["kind"].is_string(), "{}", s["failure"]);
+    assert!(out.join("timeseries.csv").exists());
+}
+
 #[test]
 fn config_prints_a_documented_default_that_runs() {
     let st = bin().arg("config").output().unwrap();
@@ -141,8 +184,8 @@ fn config_prints_a_documented_default_that_runs() {
     assert_eq!(s["stop_reason"], "max_minutes");
 }
 
-/// `reproduce --quick`: the whole path of the paper's experiments once (CI's smoke test), on the
-/// literal preset, whose colonies invade at a few cells, to keep it to a minute.
+/// `reproduce --quick`: the whole path of the paper's experiments once (CI's smoke test), with
+/// colonies of at most 16 cells to keep it to a minute.
 #[test]
 fn reproduce_quick_writes_a_report() {
     let tmp = tempfile::tempdir().unwrap();
@@ -150,9 +193,9 @@ fn reproduce_quick_writes_a_report() {
     let st = bin()
         .args([
             "reproduce",
-            "--preset",
-            "literal",
             "--quick",
+            "--set",
+            "run.max_cells=16",
             "--quiet",
             "-j",
             "2",

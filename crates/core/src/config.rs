@@ -207,7 +207,7 @@ pub struct SurfaceFrictionConfig {
 impl Default for SurfaceFrictionConfig {
     fn default() -> Self {
         Self {
-            // The calibrated preset (decision 0007): capped viscous law, γ from `calibrate` at 1.5 %.
+            // The default preset (decisions 0007, 0016): capped viscous law.
             scheme: FrictionScheme::Regularized,
             direction: FrictionDirection::Horizontal,
             law: FrictionLaw::Piecewise,
@@ -216,7 +216,7 @@ impl Default for SurfaceFrictionConfig {
             reference_modulus_kpa: 148.0,
             breakpoint_concentration: 2.5,
             stokes_reference_speed: 10.0,
-            drag: CALIBRATED_SURFACE_DRAG,
+            drag: SURFACE_DRAG,
             creep_speed: 1.0,
         }
     }
@@ -271,6 +271,7 @@ pub struct DynamicsConfig {
     pub max_omega_dt: f64,
     pub neighbour_skin: f64,
     pub friction_tolerance: f64,
+    pub friction_relative_tolerance: f64,
     pub friction_max_sweeps: u32,
     pub friction_relaxation: f64,
     pub vertical_drag: f64,
@@ -284,6 +285,7 @@ impl Default for DynamicsConfig {
             max_omega_dt: 1.5,
             neighbour_skin: 0.2,
             friction_tolerance: 0.1,
+            friction_relative_tolerance: 0.01,
             friction_max_sweeps: 200,
             friction_relaxation: 1.0,
             vertical_drag: 0.1,
@@ -336,24 +338,26 @@ impl Default for RunConfig {
     }
 }
 
-/// γ of the calibrated preset, nN·h/µm per sphere: `microcolony calibrate` at C_a = 1.5 % with
-/// E_b = 375 kPa and k₀ = 0.7 kept (docs/results/calibration.md, decision 0007).
-pub const CALIBRATED_SURFACE_DRAG: f64 = 0.07;
+/// γ of the default preset, nN·h/µm per sphere: calibrated at C_a = 1.5 % with E_b = 375 kPa
+/// and k₀ = 0.7 kept (decision 0007) under the soft glass and the creeping cell–cell friction
+/// of that model; kept, not recalibrated, by decision 0016.
+pub const SURFACE_DRAG: f64 = 0.07;
 
 /// A named starting point for a configuration; a file's `preset = "…"` key or `--preset` picks one,
 /// every other key then overrides it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
-    /// The default: the paper's model with the one detail it leaves open (the low-speed surface
-    /// friction) fixed by a converged, physical law calibrated as the paper calibrated (0007).
-    Calibrated,
-    /// MODEL.md read literally: Coulomb friction with true stick everywhere (invades at 1–4 cells).
+    /// The default: the paper's model (MODEL.md, M5 as corrected) with the low-speed surface
+    /// friction it leaves open fixed by a capped viscous law (decisions 0007, 0016).
+    Regularized,
+    /// MODEL.md read literally: Coulomb friction with true stick on the surfaces too (a lone
+    /// cell is crushed by it at the small-colony loads: decision 0016).
     Literal,
 }
 
 impl Preset {
-    pub const ALL: [Preset; 2] = [Preset::Calibrated, Preset::Literal];
+    pub const ALL: [Preset; 2] = [Preset::Regularized, Preset::Literal];
 
     pub fn config(self) -> Config {
         let mut c = Config::default();
@@ -373,12 +377,15 @@ impl Preset {
                 crate::config::name(&a),
                 crate::config::name(&b)
             )),
-            (a, b) => Ok(a.or(b).unwrap_or(Preset::Calibrated)),
+            (a, b) => Ok(a.or(b).unwrap_or(Preset::Regularized)),
         }
     }
 
     /// Reads a preset name; the error lists the names there are.
     pub fn parse(name: &str) -> Result<Self, String> {
+        if name == "calibrated" {
+            return Err("preset `calibrated` was retired on 2026-12-17: its γ was calibrated on a model with a soft glass and creeping cell–cell friction (decision 0016); `regularized` is the same law, not recalibrated".into());
+        }
         Self::ALL
             .into_iter()
             .find(|p| crate::config::name(p) == name)
@@ -392,8 +399,8 @@ impl Preset {
     }
 }
 
-/// The complete model and run description. `Config::default()` is the calibrated preset
-/// ([`Preset::Calibrated`]); [`Preset::Literal`] is MODEL.md read literally.
+/// The complete model and run description. `Config::default()` is the default preset
+/// ([`Preset::Regularized`]); [`Preset::Literal`] is MODEL.md read literally.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
@@ -572,7 +579,7 @@ pub const DOCS: &[(&str, &str, &str)] = &[
     (
         "surface_friction.drag",
         "nN·h/µm",
-        "γ per sphere of the regularized scheme (drag capped at the Coulomb force); calibrated at 1.5 %",
+        "γ per sphere of the regularized scheme (drag capped at the Coulomb force)",
     ),
     (
         "surface_friction.creep_speed",
@@ -638,7 +645,12 @@ pub const DOCS: &[(&str, &str, &str)] = &[
     (
         "dynamics.friction_tolerance",
         "µm/h",
-        "the friction solve stops when no update of a sweep changes a velocity by more than this",
+        "the friction solve stops when no sphere's velocity moved by more than this (plus the relative part) since its laws were solved",
+    ),
+    (
+        "dynamics.friction_relative_tolerance",
+        "-",
+        "relative part of the friction solve's tolerance: a sphere moving at |v| is converged within tolerance + this·|v|",
     ),
     (
         "dynamics.friction_max_sweeps",
@@ -808,7 +820,7 @@ impl Config {
             _ => String::new(),
         };
         format!(
-            "surface_friction.scheme={}{}, direction={}, law={}, k0={}, alpha={}; cell_friction.scheme={}{}, mu={}; colony.radius={}, min_radius={}; glass.contact_modulus={}, E_glass={}, force={}; cell.E_b={}, resampling={}, division={}, growth_noise={} {}; dynamics.vertical_drag={}, friction_tolerance={}; dt=2^{:.1} h, m={}",
+            "surface_friction.scheme={}{}, direction={}, law={}, k0={}, alpha={}; cell_friction.scheme={}{}, mu={}; colony.radius={}, min_radius={}; glass.contact_modulus={}, E_glass={}, force={}; cell.E_b={}, resampling={}, division={}, growth_noise={} {}; dynamics.vertical_drag={}, friction_tolerance={}+{}·|v|; dt=2^{:.1} h, m={}",
             name(&sf.scheme),
             law_detail(sf.scheme, sf.drag, sf.creep_speed),
             name(&sf.direction),
@@ -830,6 +842,7 @@ impl Config {
             name(&self.cell.growth_noise_distribution),
             self.dynamics.vertical_drag,
             self.dynamics.friction_tolerance,
+            self.dynamics.friction_relative_tolerance,
             self.dynamics.dt.log2(),
             self.cell.sphere_mass,
         )
@@ -1026,6 +1039,10 @@ impl Config {
         positive("surface_friction.creep_speed", sf.creep_speed)?;
         positive("cell_friction.creep_speed", self.cell_friction.creep_speed)?;
         positive("dynamics.friction_tolerance", self.dynamics.friction_tolerance)?;
+        non_negative(
+            "dynamics.friction_relative_tolerance",
+            self.dynamics.friction_relative_tolerance,
+        )?;
         check(
             "dynamics.friction_max_sweeps",
             self.dynamics.friction_max_sweeps as f64,
@@ -1220,11 +1237,11 @@ mod tests {
     #[test]
     fn presets_differ_only_in_the_low_speed_surface_friction() {
         let lit = Preset::Literal.config();
-        let cal = Preset::Calibrated.config();
+        let cal = Preset::Regularized.config();
         assert_eq!(cal, Config::default());
         assert_eq!(lit.surface_friction.scheme, FrictionScheme::Coulomb);
         assert_eq!(cal.surface_friction.scheme, FrictionScheme::Regularized);
-        assert_eq!(cal.surface_friction.drag, CALIBRATED_SURFACE_DRAG);
+        assert_eq!(cal.surface_friction.drag, SURFACE_DRAG);
         let mut back = cal.clone();
         back.surface_friction.scheme = FrictionScheme::Coulomb;
         assert_eq!(back, lit);
@@ -1239,12 +1256,12 @@ mod tests {
         assert_eq!(c.surface_friction.k0, 0.5);
         let e = Config::from_toml_str("preset = \"literal\"\n[cell]\ndiamter = 1.0\n").unwrap_err();
         assert!(e.contains("line 3") && e.contains("diamter"), "{e}");
-        let e = Config::from_toml_str_on(Some(Preset::Calibrated), "preset = \"literal\"\n")
+        let e = Config::from_toml_str_on(Some(Preset::Regularized), "preset = \"literal\"\n")
             .unwrap_err();
         assert!(e.contains("disagrees"), "{e}");
         let e = Config::from_toml_str("preset = \"paper\"\n").unwrap_err();
         assert!(
-            e.contains("paper") && e.contains("calibrated, literal"),
+            e.contains("paper") && e.contains("regularized, literal"),
             "{e}"
         );
     }

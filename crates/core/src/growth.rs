@@ -489,6 +489,18 @@ pub fn synchrony<R: Rng>(
     out
 }
 
+/// [`synchrony`] with the run's random stream (ChaCha8) from `seed`.
+pub fn synchrony_from_seed(
+    p: &GrowthParams,
+    generations: usize,
+    colonies: usize,
+    seed: u64,
+) -> Vec<RoundSpread> {
+    use rand::SeedableRng;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    synchrony(p, generations, colonies, &mut rng)
+}
+
 /// The first generation whose round's modulation falls below `threshold` (none within
 /// `rounds`).
 pub fn synchrony_lost_at(rounds: &[RoundSpread], threshold: f64) -> Option<usize> {

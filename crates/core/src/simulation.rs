@@ -904,6 +904,7 @@ impl Simulation {
             mass: self.mass,
             dt: self.dt,
             tolerance: c.dynamics.friction_tolerance,
+            relative_tolerance: c.dynamics.friction_relative_tolerance,
             max_sweeps: c.dynamics.friction_max_sweeps,
             relaxation: c.dynamics.friction_relaxation,
         }
@@ -1421,6 +1422,7 @@ mod tests {
             let mut c = Config::default();
             c.surface_friction.scheme = scheme;
             c.dynamics.friction_tolerance = 1e-3;
+            c.dynamics.friction_relative_tolerance = 0.0;
             c.dynamics.friction_max_sweeps = 100_000;
             // The dense colony a little jittered (a few nN of elastic force per sphere, of the
             // order of the contacts' caps), moving slowly: some contacts stick, others slide.

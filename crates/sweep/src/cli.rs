@@ -35,7 +35,7 @@ pub struct SweepArgs {
     /// Sweep seed (overrides the file).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Starting point of the base configuration: `calibrated` (default) or `literal`.
+    /// Starting point of the base configuration: `regularized` (default) or `literal`.
     #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
     pub preset: Option<Preset>,
     /// Change the base configuration of every point, e.g. --set surface_friction.scheme=explicit
@@ -68,7 +68,7 @@ pub struct AggregateArgs {
 
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct ReproduceArgs {
-    /// Starting point of every set's configuration: `calibrated` (default) or `literal`.
+    /// Starting point of every set's configuration: `regularized` (default) or `literal`.
     #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
     pub preset: Option<Preset>,
     /// Replicates per point for every set (default: the paper's, 10 and 50 for Fig. 3).
@@ -117,7 +117,7 @@ pub fn load_spec(
     } else if let Some(name) = builtin_name(what) {
         builtin_on(
             name,
-            &preset.unwrap_or(Preset::Calibrated).config(),
+            &preset.unwrap_or(Preset::Regularized).config(),
             &CONCENTRATIONS,
         )?
     } else {
@@ -252,7 +252,7 @@ pub fn run_reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
         quick: args.quick,
         out,
         jobs: args.jobs.unwrap_or(0),
-        preset: args.preset.unwrap_or(Preset::Calibrated),
+        preset: args.preset.unwrap_or(Preset::Regularized),
         set: args.set.clone(),
         only: args.only.clone(),
         progress: !args.quiet,
@@ -265,7 +265,7 @@ pub fn run_reproduce_cmd(args: &ReproduceArgs) -> Result<()> {
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct CalibrateArgs {
-    /// Starting point of the configuration: `calibrated` (default) or `literal`.
+    /// Starting point of the configuration: `regularized` (default) or `literal`.
     #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
     pub preset: Option<Preset>,
     /// A quantity to match at the calibration concentration, MEASURE=VALUE with MEASURE one of
@@ -303,7 +303,7 @@ pub struct CalibrateArgs {
 
 /// `microcolony calibrate`.
 pub fn run_calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
-    let mut base = args.preset.unwrap_or(Preset::Calibrated).config();
+    let mut base = args.preset.unwrap_or(Preset::Regularized).config();
     base.agarose.concentration = args.agarose;
     for s in &args.set {
         base = base.with_override(s).map_err(anyhow::Error::msg)?;

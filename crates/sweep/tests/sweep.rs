@@ -405,7 +405,7 @@ fn quick_plan_is_small_and_valid() {
         quick: true,
         out: "unused".into(),
         jobs: 1,
-        preset: microcolony::Preset::Calibrated,
+        preset: microcolony::Preset::Regularized,
         set: vec!["surface_friction.scheme=explicit".into()],
         only: vec![],
         progress: false,
@@ -587,12 +587,12 @@ fn sweep_files_name_their_preset() {
     )
     .unwrap();
     assert_eq!(on.base, spec.base);
-    let e = SweepSpec::from_toml_str_on(Some(Preset::Calibrated), text)
+    let e = SweepSpec::from_toml_str_on(Some(Preset::Regularized), text)
         .unwrap_err()
         .to_string();
     assert!(e.contains("disagrees"), "{e}");
     let e = SweepSpec::from_toml_str(&text.replace("literal", "paper"))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("calibrated, literal"), "{e}");
+    assert!(e.contains("regularized, literal"), "{e}");
 }

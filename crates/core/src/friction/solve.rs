@@ -43,12 +43,22 @@ pub struct Settings {
     /// Sphere mass and time step.
     pub mass: f64,
     pub dt: f64,
-    /// Converged when no update of a sweep changes a velocity by more than this (µm/h).
+    /// Converged when no sphere's velocity has moved by more than tolerance +
+    /// relative_tolerance·|w| since its constraints were last solved (µm/h).
     pub tolerance: f64,
+    pub relative_tolerance: f64,
     /// Sweeps at most; a step that needs more is counted as not converged.
     pub max_sweeps: u32,
     /// Over-relaxation ω of the contact updates (1: Gauss–Seidel), in (0, 2).
     pub relaxation: f64,
+}
+
+impl Settings {
+    /// The tolerance of a sphere moving at w (µm/h).
+    #[inline]
+    pub fn tolerance_of(&self, w: DVec3) -> f64 {
+        self.tolerance + self.relative_tolerance * w.length()
+    }
 }
 
 /// What one solve did.
@@ -292,7 +302,7 @@ impl FrictionSolver {
                 let touches = self.adj_start[i + 1] > self.adj_start[i];
                 if !touches {
                     self.spheres[i].stale = 0.0;
-                } else if self.spheres[i].stale > s.tolerance {
+                } else if self.spheres[i].stale > s.tolerance_of(self.spheres[i].w) {
                     self.dirty.push(i as u32);
                 }
             }
@@ -326,7 +336,7 @@ impl FrictionSolver {
             for &i in list.iter().chain(touched.iter()) {
                 let i = i as usize;
                 self.marked[i] = false;
-                if self.spheres[i].stale > s.tolerance {
+                if self.spheres[i].stale > s.tolerance_of(self.spheres[i].w) {
                     self.dirty.push(i as u32);
                 }
             }
