@@ -124,8 +124,8 @@ fn impossible_values_stop_before_the_run_and_write_nothing() {
 
 /// A state that leaves physical bounds stops as a numerical failure: exit status 3, a
 /// sentence that says what to do, `stop_reason = numerical_failure` and no invasion (the
-/// colony of seed 1 explodes at its third division when the guard's compression margin is
-/// switched off at dt = 2^-17 h, decision 0013).
+/// colony of seed 1 explodes at its third division with m = 1e-6, no small-colony radius and
+/// the guard's compression margin switched off at dt = 2^-17 h, decision 0013).
 #[test]
 fn an_exploding_run_is_a_numerical_failure_not_an_invasion() {
     let tmp = tempfile::tempdir().unwrap();
@@ -140,6 +140,10 @@ fn an_exploding_run_is_a_numerical_failure_not_an_invasion() {
             "dynamics.guard_compression=0",
             "--set",
             "dynamics.dt=7.62939453125e-06",
+            "--set",
+            "cell.sphere_mass=1e-6",
+            "--set",
+            "colony.min_radius=0",
             "--max-minutes",
             "90",
             "--out",
@@ -147,9 +151,17 @@ fn an_exploding_run_is_a_numerical_failure_not_an_invasion() {
         .arg(&out)
         .output()
         .unwrap();
-    assert_eq!(st.status.code(), Some(3), "{}", String::from_utf8_lossy(&st.stderr));
+    assert_eq!(
+        st.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     let err = String::from_utf8_lossy(&st.stderr);
-    assert!(err.contains("numerical failure") && err.contains("dynamics.dt"), "{err}");
+    assert!(
+        err.contains("numerical failure") && err.contains("dynamics.dt"),
+        "{err}"
+    );
     let s = summary(&out);
     assert_eq!(s["stop_reason"], "numerical_failure");
     assert_eq!(s["invaded"], false);

@@ -2,10 +2,9 @@
 //! sphere (criterion's throughput: spheres per second):
 //! - `force_law/*`: every force law in its reference form (`ForceTerm::on_sphere`, a sphere
 //!   gathering what acts on it), summed over all spheres;
-//! - `kernel/*`: the vector kernels the step runs (the Hertz pairs of the half list, the
-//!   cell–cell friction pairs, the surface friction and drift);
-//! - `pass/*`: the neighbour build, the whole force evaluation (Hertz pairs included), a full
-//!   step and the geometry refresh.
+//! - `kernel/*`: the vector kernel of the Hertz pairs of the half list;
+//! - `pass/*`: the neighbour build, the whole force evaluation (Hertz pairs included), the force
+//!   evaluation with the friction solve, a full step and the geometry refresh.
 //!
 //! `force_law/*` and `kernel/*` run on one thread; `pass/*` on rayon's global pool (every
 //! core, or `RAYON_NUM_THREADS`).
@@ -14,7 +13,6 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use glam::DVec3;
 use microcolony::forces::{agarose::Agarose, bending::Bending, hertz, stretching::Stretching};
 use microcolony::forces::{ForceContext, ForceTerm};
-use microcolony::friction::{self, contacts, surface};
 use microcolony::{builders, Config, Simulation};
 use std::hint::black_box;
 
@@ -75,75 +73,6 @@ fn vector_kernels(cr: &mut Criterion) {
     g.bench_function("hertz_pairs", |b| {
         b.iter(|| hertz::pairs(&mut nf, pi, pj, [&s.x, &s.y, &s.z], 2.0 * a, pre))
     });
-    // Cell–cell friction: the velocities of the relaxing colony stand in for the kicked ones
-    // (the Coulomb kernel evaluates both the stick and the slide branch of every pair).
-    let mut count = vec![0u32; n];
-    for (p, r) in nf.iter().enumerate() {
-        if r[3] > 0.0 {
-            count[pi[p] as usize] += 1;
-            count[pj[p] as usize] += 1;
-        }
-    }
-    let most = count.iter().copied().max().unwrap_or(0) as usize;
-    let (dt, m) = (sim.dt(), sim.config.cell.sphere_mass);
-    let cf = &sim.config.cell_friction;
-    let laws: Vec<friction::Prepared> = (0..=2 * most)
-        .map(|k| {
-            let m_eff = m / k.max(1) as f64;
-            friction::Prepared::new(cf.scheme, cf.drag, cf.stokes_reference_speed, m_eff, dt)
-        })
-        .collect();
-    let inputs = contacts::Inputs {
-        i: pi,
-        j: pj,
-        nf: &nf,
-        u: [&s.vx, &s.vy, &s.vz],
-        v: [&s.vx, &s.vy, &s.vz],
-        count: &count,
-        laws: &laws,
-        mu: cf.mu,
-    };
-    let mut fr = vec![[0.0f64; 3]; pi.len()];
-    g.bench_function("cell_friction_pairs", |b| {
-        b.iter(|| contacts::pairs(&mut fr, 0, &inputs))
-    });
-    // Surface friction and drift, in the step's blocks of 64 spheres, on copies of the
-    // positions and velocities (each iteration moves them one step further).
-    let sf = &sim.config.surface_friction;
-    let drift = surface::Drift {
-        law: friction::Prepared::new(sf.scheme, sf.drag, sf.stokes_reference_speed, m, dt),
-        full: false,
-        dtm: dt / m,
-        dt,
-        normal_damp: 1.0,
-    };
-    let (mut pos, mut vel) = (
-        [s.x.clone(), s.y.clone(), s.z.clone()],
-        [s.vx.clone(), s.vy.clone(), s.vz.clone()],
-    );
-    let w = [s.vx.clone(), s.vy.clone(), s.vz.clone()];
-    let caps = sim.friction_cap().to_vec();
-    let x_ref = [s.x.clone(), s.y.clone(), s.z.clone()];
-    g.bench_function("surface_friction_drift", |b| {
-        b.iter(|| {
-            let mut most = (0.0f64, 0.0f64);
-            for k in (0..n).step_by(64) {
-                let r = k..(k + 64).min(n);
-                let [px, py, pz] = &mut pos;
-                let [vx, vy, vz] = &mut vel;
-                let block = surface::Block {
-                    w: w.each_ref().map(|a| &a[r.clone()]),
-                    caps: &caps[r.clone()],
-                    pos: [&mut px[r.clone()], &mut py[r.clone()], &mut pz[r.clone()]],
-                    vel: [&mut vx[r.clone()], &mut vy[r.clone()], &mut vz[r.clone()]],
-                    x_ref: x_ref.each_ref().map(|a| &a[r.clone()]),
-                };
-                let (v2, d2) = surface::drift_block(&drift, block);
-                most = (most.0.max(v2), most.1.max(d2));
-            }
-            most
-        })
-    });
     g.finish();
 }
 
@@ -157,6 +86,13 @@ fn passes(cr: &mut Criterion) {
     });
     let mut sim = setup();
     g.bench_function("forces", |b| b.iter(|| sim.compute_forces()));
+    let mut sim = setup();
+    g.bench_function("forces_and_friction_solve", |b| {
+        b.iter(|| {
+            sim.compute_forces();
+            sim.solve_friction();
+        })
+    });
     let mut sim = setup();
     g.bench_function("full_step", |b| b.iter(|| sim.step()));
     let mut sim = setup();

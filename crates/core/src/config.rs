@@ -138,7 +138,7 @@ impl Default for CellConfig {
             growth_noise: 0.1,
             growth_noise_distribution: NoiseDistribution::Gaussian,
             spheres_at_birth: 8,
-            sphere_mass: 1e-6,
+            sphere_mass: 4e-6,
             youngs_modulus_kpa: 375.0,
             poisson_ratio: 0.5,
             resampling: Resampling::Material,
@@ -257,7 +257,7 @@ impl Default for ColonyConfig {
     fn default() -> Self {
         Self {
             radius: RadiusDefinition::Area,
-            min_radius: 0.0,
+            min_radius: 5.0,
             pixel_size: 0.2,
             geometry_interval: 64,
         }
@@ -289,7 +289,7 @@ impl Default for DynamicsConfig {
             friction_max_sweeps: 200,
             friction_relaxation: 1.0,
             vertical_drag: 0.1,
-            guard_compression: 0.4,
+            guard_compression: 0.6,
         }
     }
 }
@@ -327,7 +327,7 @@ pub struct RunConfig {
 impl Default for RunConfig {
     fn default() -> Self {
         Self {
-            max_cells: 5000,
+            max_cells: 1000,
             max_minutes: 600.0,
             stop_at_invasion: true,
             invasion_gap: 0.7,
@@ -690,7 +690,7 @@ pub const DOCS: &[(&str, &str, &str)] = &[
     (
         "run.max_cells",
         "-",
-        "stop when the colony has this many cells",
+        "stop when the colony has this many cells (the paper's colonies invade below ≈ 600)",
     ),
     ("run.max_minutes", "min", "stop at this simulated time"),
     (
@@ -941,7 +941,10 @@ impl Config {
     /// The cell–cell Hertz contact's mode ω = √(2k/m) at an overlap of a/2 (1/h).
     pub fn omega_contact(&self) -> f64 {
         let a = self.sphere_radius();
-        let e = crate::forces::hertz::contact_modulus(self.cell.youngs_modulus_kpa, self.cell.poisson_ratio);
+        let e = crate::forces::hertz::contact_modulus(
+            self.cell.youngs_modulus_kpa,
+            self.cell.poisson_ratio,
+        );
         // F = (4/3)·E*·√(a/2)·δ^(3/2): dF/dδ = 2·E*·√(a/2)·√δ.
         let k = 2.0 * e * (0.5 * a).sqrt() * (0.5 * a).sqrt();
         (2.0 * k / self.cell.sphere_mass).sqrt()
@@ -1038,7 +1041,10 @@ impl Config {
         non_negative("cell_friction.drag", self.cell_friction.drag)?;
         positive("surface_friction.creep_speed", sf.creep_speed)?;
         positive("cell_friction.creep_speed", self.cell_friction.creep_speed)?;
-        positive("dynamics.friction_tolerance", self.dynamics.friction_tolerance)?;
+        positive(
+            "dynamics.friction_tolerance",
+            self.dynamics.friction_tolerance,
+        )?;
         non_negative(
             "dynamics.friction_relative_tolerance",
             self.dynamics.friction_relative_tolerance,

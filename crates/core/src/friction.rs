@@ -327,7 +327,9 @@ mod tests {
         let edge = l.params.creep_speed * (1.0 + x);
         let below = force(&l, DVec3::X * (edge * (1.0 - 1e-9)), DVec3::ZERO, m, dt);
         let above = force(&l, DVec3::X * (edge * (1.0 + 1e-9)), DVec3::ZERO, m, dt);
-        assert!((below - above).length() < 1e-6 * l.cap, "{below} vs {above}");
+        assert!(
+            (below - above).length() < 1e-6 * l.cap,
+            "{below} vs {above}"
+        );
     }
 }
-

@@ -10,10 +10,10 @@ use crate::state::State;
 use glam::DVec3;
 use rand::Rng;
 
-/// How new sphere centres are placed at insertion and division.
-pub use crate::config::Resampling;
 /// The distribution of the growth-rate noise.
 pub use crate::config::NoiseDistribution;
+/// How new sphere centres are placed at insertion and division.
+pub use crate::config::Resampling;
 
 #[derive(Clone, Copy, Debug)]
 pub struct GrowthParams {
@@ -401,8 +401,8 @@ pub fn apply_events<R: Rng>(
 /// quantities (the friction solve's warm start) across the renumbering.
 pub fn sphere_origins(new: &State, old: &State, origin: &[u32], out: &mut Vec<u32>) {
     out.clear();
-    for c in 0..new.cells() {
-        let o = origin[c] as usize;
+    for (c, &o) in origin.iter().enumerate().take(new.cells()) {
+        let o = o as usize;
         let r_old = old.range(o);
         let r_new = new.range(c);
         if new.id[c] == old.id[o] && r_new.len() == r_old.len() {
@@ -749,7 +749,10 @@ mod tests {
                 let gf = g as f64;
                 let want = tau * sd_xi * (gf - 2.0 + 2f64.powf(1.0 - gf)).sqrt();
                 let got = r[g - 1].sd_min;
-                assert!((got - want).abs() < 0.15 * want, "{dist:?} g {g}: {got} vs {want}");
+                assert!(
+                    (got - want).abs() < 0.15 * want,
+                    "{dist:?} g {g}: {got} vs {want}"
+                );
             }
             let lost = synchrony_lost_at(&r, 0.1);
             match dist {

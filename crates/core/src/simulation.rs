@@ -911,8 +911,9 @@ impl Simulation {
     }
 
     /// Solves the step's friction (surface, cell–cell, vertical drag) from the kicked
-    /// velocities into the state's velocities.
-    fn solve_friction(&mut self) {
+    /// velocities of the last [`Simulation::compute_forces`] into the state's velocities (the
+    /// first half of [`Simulation::advance`]; public for benchmarks).
+    pub fn solve_friction(&mut self) {
         let settings = self.friction_settings();
         let n = self.state.spheres();
         for w in [&mut self.wx, &mut self.wy, &mut self.wz] {
@@ -1060,7 +1061,9 @@ impl Simulation {
     pub fn min_centre_height(&self) -> f64 {
         let s = &self.state;
         let a = self.config.sphere_radius();
-        -parallel::max(s.spheres(), |i| -(self.glass.gap(s.x[i], s.y[i], s.z[i]) + a))
+        -parallel::max(s.spheres(), |i| {
+            -(self.glass.gap(s.x[i], s.y[i], s.z[i]) + a)
+        })
     }
 
     /// Geometry parameters used for the dynamics (for measurements on a fresh raster).
@@ -1080,7 +1083,9 @@ impl Simulation {
             // state the previous step produced, before it is advanced, and only on a state
             // within physical bounds.
             let g = self.compute_forces();
-            let speed_bad = !(self.last_step_speed <= self.config.run.failure_speed);
+            // (NaN counts as too fast.)
+            let speed_bad = self.last_step_speed.is_nan()
+                || self.last_step_speed > self.config.run.failure_speed;
             let due = g > gap_limit && self.invasion.is_none();
             if !g.is_finite() || speed_bad || due || self.step_count.is_multiple_of(check_every) {
                 if let Some(f) = self.physical_failure() {
@@ -1159,7 +1164,7 @@ impl Simulation {
             }
         }
         let vmax = self.config.run.failure_speed;
-        if !(self.last_step_speed <= vmax) {
+        if self.last_step_speed.is_nan() || self.last_step_speed > vmax {
             let (v, i) = (0..s.spheres())
                 .map(|i| (s.velocity(i).length(), i))
                 .fold((0.0, 0), |b, x| if x.0 > b.0 { x } else { b });
@@ -1231,10 +1236,10 @@ impl Simulation {
 mod tests {
     use super::*;
     use crate::builders;
+    use crate::config::FrictionScheme;
     use crate::forces::agarose::Agarose;
     use crate::forces::bending::Bending;
     use crate::forces::stretching::Stretching;
-    use crate::config::FrictionScheme;
     use crate::forces::ForceTerm;
 
     /// A jittered dense colony (contacts and glass indentations all different), with random
@@ -1444,12 +1449,19 @@ mod tests {
             }
             sim.set_state(st);
             sim.compute_forces();
-            let v_old = [sim.state.vx.clone(), sim.state.vy.clone(), sim.state.vz.clone()];
+            let v_old = [
+                sim.state.vx.clone(),
+                sim.state.vy.clone(),
+                sim.state.vz.clone(),
+            ];
             sim.solve_friction();
             let r = sim.last_friction;
             assert!(r.converged, "{r:?}");
             assert!(r.contacts > sim.state.spheres(), "{r:?}");
-            assert!(r.stuck > 0 && r.stuck < r.contacts, "stick and slide both present: {r:?}");
+            assert!(
+                r.stuck > 0 && r.stuck < r.contacts,
+                "stick and slide both present: {r:?}"
+            );
             let settings = sim.friction_settings();
             let (dt, m) = (sim.dt, sim.mass);
             let dtm = dt / m;
@@ -1461,16 +1473,15 @@ mod tests {
             let nl = &sim.neighbours;
             let forces = sim.friction.pair_forces();
             let mut checked = 0;
-            for p in 0..nl.pairs() {
+            for (p, &f) in forces.iter().enumerate().take(nl.pairs()) {
                 let [nx, ny, nz, fnm] = sim.pair_nf[p];
                 if fnm <= 0.0 {
-                    assert_eq!(forces[p], DVec3::ZERO);
+                    assert_eq!(f, DVec3::ZERO);
                     continue;
                 }
                 let (i, j) = nl.pair(p);
                 let (i, j) = (i as usize, j as usize);
                 let n = DVec3::new(nx, ny, nz);
-                let f = forces[p];
                 let cap = settings.mu * fnm;
                 assert!(f.dot(n).abs() < 1e-9 * cap.max(1.0), "tangential");
                 assert!(f.length() <= cap * (1.0 + 1e-9), "within its cone");
@@ -1486,8 +1497,8 @@ mod tests {
             }
             assert_eq!(checked, r.contacts);
             let g = sim.friction.surface_forces();
-            for i in 0..sim.state.spheres() {
-                let wo = w(i) - dtm * g[i];
+            for (i, &gi) in g.iter().enumerate().take(sim.state.spheres()) {
+                let wo = w(i) - dtm * gi;
                 let h = surface.force(sim.friction_cap[i], DVec3::new(wo.x, wo.y, 0.0), || vo(i));
                 let wz = wo.z / (1.0 + dtm * settings.vertical_drag);
                 let again = DVec3::new(wo.x + dtm * h.x, wo.y + dtm * h.y, wz);

@@ -281,10 +281,19 @@ fn a_sphere_with_n_contacts_holds_below_mu_cc_and_slides_above_for_any_dt_over_m
             let (slip, first) = n_contacts_slip(n, 0.8, m, dt, steps);
             // The solve is converged to `tol` (µm/h) per step: at most tol·t of slip.
             let bound = 2.0 * tol * steps as f64 * dt;
-            assert!(first <= 2.0 * tol, "n = {n}, m = {m}, dt = {dt}: first step slips at {first} µm/h");
-            assert!(slip <= bound, "n = {n}, m = {m}, dt = {dt}: crept {slip} µm (bound {bound})");
+            assert!(
+                first <= 2.0 * tol,
+                "n = {n}, m = {m}, dt = {dt}: first step slips at {first} µm/h"
+            );
+            assert!(
+                slip <= bound,
+                "n = {n}, m = {m}, dt = {dt}: crept {slip} µm (bound {bound})"
+            );
             let (slip, _) = n_contacts_slip(n, 1.5, m, dt, 200);
-            assert!(slip > 1e-4, "n = {n}, m = {m}, dt = {dt}: slides, {slip} µm");
+            assert!(
+                slip > 1e-4,
+                "n = {n}, m = {m}, dt = {dt}: slides, {slip} µm"
+            );
         }
     }
 }

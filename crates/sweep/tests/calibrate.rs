@@ -1,5 +1,6 @@
-//! `calibrate` end to end on cheap runs (the preset invades at a few cells): the files appear,
-//! the best point is one of the evaluated ones, and its uncertainty range contains it.
+//! `calibrate` end to end on cheap runs (colonies of about ten cells, stopped at 60 min): the
+//! files appear, the best point is one of the evaluated ones, and its uncertainty range
+//! contains it.
 
 use microcolony_sweep::calibrate::{calibrate, parse_param, parse_target};
 
@@ -7,7 +8,7 @@ use microcolony_sweep::calibrate::{calibrate, parse_param, parse_target};
 fn calibration_writes_its_outputs_and_a_consistent_best() {
     let tmp = tempfile::tempdir().unwrap();
     let mut base = microcolony::Config::default();
-    base.run.max_minutes = 120.0;
+    base.run.max_minutes = 60.0;
     let targets = vec![
         parse_target("cells=2").unwrap(),
         parse_target("density=0.2").unwrap(),

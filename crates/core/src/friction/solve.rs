@@ -178,8 +178,9 @@ impl FrictionSolver {
         }
         let (hs, hj) = (nl.half_start(), nl.half_j());
         for i in 0..hs.len().saturating_sub(1) {
-            for p in hs[i] as usize..hs[i + 1] as usize {
-                let j = hj[p] as usize;
+            let row = hs[i] as usize..hs[i + 1] as usize;
+            for (p, &j) in row.clone().zip(&hj[row]) {
+                let j = j as usize;
                 let (oi, oj) = match &map {
                     Some(m) => (m[i], m[j]),
                     None => (i as u32, j as u32),
@@ -243,7 +244,8 @@ impl FrictionSolver {
             if !with_contacts {
                 continue;
             }
-            for p in hs[i] as usize..hs[i + 1] as usize {
+            let row = hs[i] as usize..hs[i + 1] as usize;
+            for (p, &j) in row.clone().zip(&hj[row]) {
                 let [nx, ny, nz, fn_] = inp.pair_nf[p];
                 if fn_ <= 0.0 {
                     continue;
@@ -252,7 +254,7 @@ impl FrictionSolver {
                 let f = self.pair_force[p];
                 self.contacts.push(Contact {
                     i: i as u32,
-                    j: hj[p],
+                    j,
                     pair: p as u32,
                     n: nrm,
                     cap: s.mu * fn_,
@@ -309,7 +311,7 @@ impl FrictionSolver {
         }
         let max_sweeps = s.max_sweeps.max(1);
         while !self.dirty.is_empty() && report.sweeps < max_sweeps {
-            let up = report.sweeps % 2 == 0;
+            let up = report.sweeps.is_multiple_of(2);
             let list = std::mem::take(&mut self.dirty);
             let mut touched = std::mem::take(&mut self.touched);
             touched.clear();
@@ -404,7 +406,9 @@ impl FrictionSolver {
         relaxation: f64,
         v_old: &impl Fn(usize) -> DVec3,
     ) {
-        let Contact { i, j, n, cap, f, .. } = self.contacts[c];
+        let Contact {
+            i, j, n, cap, f, ..
+        } = self.contacts[c];
         let (i, j) = (i as usize, j as usize);
         let d = self.spheres[i].w - self.spheres[j].w;
         // The relative tangential velocity without this contact's friction.

@@ -18,6 +18,9 @@ pub fn straight(c: DVec3, dir: DVec3, n: usize, s0: f64) -> Vec<DVec3> {
 pub fn static_config() -> Config {
     let mut c = microcolony::Preset::Literal.config();
     c.cell.growth_noise = 0.0;
+    // Hand-built cells that are not compressed: the guard's margin for compressed daughters
+    // (decision 0013) does not apply, and tests may use the lighter spheres of MODEL.md.
+    c.dynamics.guard_compression = 0.0;
     c
 }
 
