@@ -77,26 +77,32 @@ for name, by_seed in rows.items():
 
 if base in rows and len(rows) > 1:
     print()
-    print(f"Against `{base}` on the seeds both have (runs stopped at the cell limit; z = Δ/√(SEM²+SEM_base²)):")
+    print(f"Against `{base}` on the seeds both have (runs stopped at the cell limit): Δ = mean(row) − mean(base), z = Δ/√(SEM²+SEM_base²), and the paired z_p = mean(per-seed difference)/SEM(per-seed differences), in brackets [relative Δ, z, z_p]:")
     print()
-    print("| row | seeds | Δ area (z) | Δ density (z) | Δ largest strain (z) | largest |z| |")
-    print("|---|---|---|---|---|---|")
+    print("| row | seeds | Δ area [rel, z, z_p] | Δ density [rel, z, z_p] | Δ largest strain [z, z_p] | largest |z| | largest |z_p| |")
+    print("|---|---|---|---|---|---|---|")
     b = rows[base]
     for name, by_seed in rows.items():
         if name == base:
             continue
         seeds = [k for k in by_seed if k in b and at_limit(by_seed[k]) and at_limit(b[k])]
         if len(seeds) < 2:
-            print(f"| {name} | {len(seeds)} | – | – | – | – |")
+            print(f"| {name} | {len(seeds)} | – | – | – | – | – |")
             continue
         cells = []
-        zs = []
+        zs, zps = [], []
         for key in ["area_um2", "density_per_um2", "_strain"]:
             x = stats([by_seed[k][key] for k in seeds])
             y = stats([b[k][key] for k in seeds])
             d = x[0] - y[0]
             se = math.sqrt(x[1] ** 2 + y[1] ** 2)
             z = d / se if se > 0 else float("inf")
+            diffs = stats([by_seed[k][key] - b[k][key] for k in seeds])
+            zp = diffs[0] / diffs[1] if diffs[1] > 0 else (0.0 if diffs[0] == 0 else float("inf"))
             zs.append(abs(z))
-            cells.append(f"{d:+.3g} ({z:+.2f})")
-        print(f"| {name} | {len(seeds)} | " + " | ".join(cells) + f" | {max(zs):.2f} |")
+            zps.append(abs(zp))
+            if key == "_strain":
+                cells.append(f"{d:+.3g} [{z:+.2f}, {zp:+.2f}]")
+            else:
+                cells.append(f"{d:+.3g} [{100 * d / y[0]:+.1f} %, {z:+.2f}, {zp:+.2f}]")
+        print(f"| {name} | {len(seeds)} | " + " | ".join(cells) + f" | {max(zs):.2f} | {max(zps):.2f} |")

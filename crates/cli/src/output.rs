@@ -165,7 +165,9 @@ impl Summary {
                 self.stop_reason, self.final_time_min, self.cells, self.area_um2, self.density_per_um2
             )),
         }
-        if self.stop_reason == StopReason::Invasion {
+        if self.stop_reason == StopReason::NumericalFailure {
+            s.push_str("  growth curve    (not fitted: the run failed numerically)\n");
+        } else if self.stop_reason == StopReason::Invasion {
             // Without post-invasion samples the hinge fit can only find a start-up kink.
             s.push_str("  growth curve    (stopped at invasion: --continue-after-invasion gives the two-segment fit of ln area)\n");
         } else if let Some(f) = &self.curve_fit {

@@ -1265,6 +1265,8 @@ mod tests {
         let e = Config::from_toml_str_on(Some(Preset::Regularized), "preset = \"literal\"\n")
             .unwrap_err();
         assert!(e.contains("disagrees"), "{e}");
+        let e = Preset::parse("calibrated").unwrap_err();
+        assert!(e.contains("retired") && e.contains("regularized"), "{e}");
         let e = Config::from_toml_str("preset = \"paper\"\n").unwrap_err();
         assert!(
             e.contains("paper") && e.contains("regularized, literal"),
