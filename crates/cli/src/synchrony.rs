@@ -58,15 +58,7 @@ pub fn synchrony(args: &SynchronyArgs) -> Result<()> {
         c.cell.growth_noise = args.noise;
         c.cell.growth_noise_distribution = d;
         c.validate()?;
-        let p = GrowthParams {
-            resampling: c.cell.resampling,
-            birth_length: c.cell.birth_length,
-            diameter: c.cell.diameter,
-            spheres_at_birth: c.cell.spheres_at_birth,
-            doubling_time: c.cell.doubling_time_min / 60.0,
-            noise: c.cell.growth_noise,
-            distribution: d,
-        };
+        let p = GrowthParams::from_config(&c);
         let r = growth::synchrony_from_seed(&p, args.generations, args.colonies, args.seed);
         let name = microcolony::config::name(&d);
         println!(

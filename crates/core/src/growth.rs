@@ -30,6 +30,19 @@ pub struct GrowthParams {
 }
 
 impl GrowthParams {
+    /// The growth law of a configuration.
+    pub fn from_config(c: &crate::config::Config) -> Self {
+        Self {
+            resampling: c.cell.resampling,
+            birth_length: c.cell.birth_length,
+            diameter: c.cell.diameter,
+            spheres_at_birth: c.cell.spheres_at_birth,
+            doubling_time: c.cell.doubling_time_min / 60.0,
+            noise: c.cell.growth_noise,
+            distribution: c.cell.growth_noise_distribution,
+        }
+    }
+
     /// Number of spheres for rest length ℓ: n_b + ⌊n_b(ℓ − ℓ_b)/ℓ_b⌋, at most 2n_b − 1.
     pub fn spheres_for(&self, length: f64) -> usize {
         let nb = self.spheres_at_birth;

@@ -593,15 +593,7 @@ impl Simulation {
         config.validate()?;
         let c = &config;
         let a = c.sphere_radius();
-        let growth = GrowthParams {
-            resampling: c.cell.resampling,
-            birth_length: c.cell.birth_length,
-            diameter: c.cell.diameter,
-            spheres_at_birth: c.cell.spheres_at_birth,
-            doubling_time: c.cell.doubling_time_min / 60.0,
-            noise: c.cell.growth_noise,
-            distribution: c.cell.growth_noise_distribution,
-        };
+        let growth = GrowthParams::from_config(c);
         let mut rng = ChaCha8Rng::seed_from_u64(c.seed);
         let founders: Vec<(f64, f64)> = match c.start.founders {
             Founders::One => vec![(0.0, 0.0)],
@@ -1242,6 +1234,16 @@ mod tests {
     use crate::forces::stretching::Stretching;
     use crate::forces::ForceTerm;
 
+    /// Uniform numbers in [−1/2, 1/2) from a xorshift stream (independent of the run's RNG).
+    fn xorshift(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }
+    }
+
     /// A jittered dense colony (contacts and glass indentations all different), with random
     /// velocities, advanced a few steps so the Verlet list is older than the positions.
     fn jittered(cells: usize) -> Simulation {
@@ -1252,13 +1254,7 @@ mod tests {
         c.run.stop_at_invasion = false;
         let mut sim = Simulation::new(c.clone()).unwrap();
         let mut s = builders::dense_colony(&c, cells);
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rnd = xorshift(0x9e37_79b9_7f4a_7c15);
         for i in 0..s.spheres() {
             s.x[i] += 0.06 * rnd();
             s.y[i] += 0.06 * rnd();
@@ -1434,13 +1430,7 @@ mod tests {
             c.run.stop_at_invasion = false;
             let mut sim = Simulation::new(c.clone()).unwrap();
             let mut st = builders::dense_colony(&c, 300);
-            let mut seed = 0x2545_f491_4f6c_dd1du64;
-            let mut rnd = move || {
-                seed ^= seed << 13;
-                seed ^= seed >> 7;
-                seed ^= seed << 17;
-                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            };
+            let mut rnd = xorshift(0x2545_f491_4f6c_dd1d);
             for i in 0..st.spheres() {
                 st.x[i] += 0.002 * rnd();
                 st.y[i] += 0.002 * rnd();
