@@ -934,8 +934,25 @@ impl Config {
     /// The glass contact's mode ω = √(k_g/m) at twice [`Config::largest_sphere_load`] (the
     /// load of a sphere that also bears a neighbour's push), k_g = dF/dδ of the Hertz law (1/h).
     pub fn omega_glass(&self) -> f64 {
-        let g = crate::forces::glass::Glass::from_config(self);
-        (g.stiffness_at(2.0 * self.largest_sphere_load()) / self.cell.sphere_mass).sqrt()
+        (self.glass_stiffness_at(2.0 * self.largest_sphere_load()) / self.cell.sphere_mass).sqrt()
+    }
+
+    /// The glass contact's stiffness dF/dδ under a load of `load` nN (nN/µm): for
+    /// F = C·δ^(3/2), C = (4/3)·E_g·√a, it is (3/2)·C^(2/3)·F^(1/3).
+    pub fn glass_stiffness_at(&self, load: f64) -> f64 {
+        let c = 4.0 / 3.0 * self.glass_contact_modulus() * self.sphere_radius().sqrt();
+        1.5 * c.powf(2.0 / 3.0) * load.max(0.0).powf(1.0 / 3.0)
+    }
+
+    /// The modulus E_g of the glass contact (kPa): E_glass, or the combined modulus.
+    pub fn glass_contact_modulus(&self) -> f64 {
+        match self.glass.contact_modulus {
+            GlassContactModulus::Combined => {
+                let nu2 = 1.0 - self.cell.poisson_ratio.powi(2);
+                1.0 / (nu2 / self.cell.youngs_modulus_kpa + nu2 / self.glass.youngs_modulus_kpa)
+            }
+            GlassContactModulus::Glass => self.glass.youngs_modulus_kpa,
+        }
     }
 
     /// The cell–cell Hertz contact's mode ω = √(2k/m) at an overlap of a/2 (1/h).

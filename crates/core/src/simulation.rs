@@ -470,8 +470,13 @@ impl Failure {
             ),
             other => format!("{other} = {} (bound {})", self.value, self.bound),
         };
+        let advice = if self.kind == "strain" {
+            "Reduce dynamics.dt (or raise cell.sphere_mass) and run again; if the strain still grows, the cells are being crushed beyond what the bond law describes and the model is outside its range (decision 0016: friction that resists slow motion in proportion to k·N crushes small colonies)"
+        } else {
+            "Reduce dynamics.dt (or raise cell.sphere_mass, or soften the stiffest contact) and run again"
+        };
         format!(
-            "numerical failure at t = {:.2} min with {} cells: {what}. This is an exploded integrator, not a colony; no invasion is reported. Reduce dynamics.dt (or raise cell.sphere_mass, or soften the stiffest contact) and run again",
+            "numerical failure at t = {:.2} min with {} cells: {what}. This is not a colony state; no invasion is reported. {advice}",
             self.time_min, self.cells
         )
     }

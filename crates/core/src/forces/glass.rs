@@ -5,7 +5,7 @@
 //! along ∇g = (−∂h/∂x, −∂h/∂y, 1) (`"normal"`: the force of the potential (2/5)·C·(−g)^(5/2)).
 
 use super::{ForceContext, ForceTerm};
-use crate::config::{Config, GlassContactModulus, GlassForce};
+use crate::config::{Config, GlassForce};
 use glam::DVec3;
 use std::f64::consts::PI;
 
@@ -25,13 +25,7 @@ pub struct Glass {
 
 impl Glass {
     pub fn from_config(c: &Config) -> Self {
-        let nu2 = 1.0 - c.cell.poisson_ratio.powi(2);
-        let e_star = match c.glass.contact_modulus {
-            GlassContactModulus::Combined => {
-                1.0 / (nu2 / c.cell.youngs_modulus_kpa + nu2 / c.glass.youngs_modulus_kpa)
-            }
-            GlassContactModulus::Glass => c.glass.youngs_modulus_kpa,
-        };
+        let e_star = c.glass_contact_modulus();
         let radius = c.sphere_radius();
         Self {
             prefactor: 4.0 / 3.0 * e_star * radius.sqrt(),
@@ -65,12 +59,6 @@ impl Glass {
         } else {
             DVec3::new(0.0, 0.0, f)
         }
-    }
-
-    /// The largest stiffness dF/dδ of the contact under a load of `load` nN (nN/µm):
-    /// (3/2)·C^(2/3)·F^(1/3) for F = C·δ^(3/2).
-    pub fn stiffness_at(&self, load: f64) -> f64 {
-        1.5 * self.prefactor.powf(2.0 / 3.0) * load.max(0.0).powf(1.0 / 3.0)
     }
 
     /// Height of the glass surface at (x, y).
@@ -231,6 +219,7 @@ mod tests {
 
     #[test]
     fn combined_modulus_and_force() {
+        use crate::config::GlassContactModulus;
         let mut c = Config::default();
         c.glass.contact_modulus = GlassContactModulus::Combined;
         let g = Glass::from_config(&c);
@@ -249,7 +238,7 @@ mod tests {
         // The stiffness is the derivative of the force at that indentation.
         let h = 1e-7;
         let k = (g.force(-delta - h) - g.force(-delta + h)) / (2.0 * h);
-        assert!((g.stiffness_at(n) - k).abs() < 1e-5 * k);
+        assert!((c.glass_stiffness_at(n) - k).abs() < 1e-5 * k);
         // The paper's reading: E_glass alone, 20-fold stiffer.
         let stiff = Glass::from_config(&Config::default());
         assert_eq!(stiff.e_star, 10_000.0);
