@@ -47,8 +47,10 @@ pub struct Summary {
 /// The friction solves of a run, from the samples' per-interval statistics.
 #[derive(Serialize, Debug, Clone, Default)]
 pub struct FrictionSummary {
-    /// dynamics.friction_tolerance (µm/h).
+    /// dynamics.friction_tolerance (µm/h) and dynamics.friction_relative_tolerance: a sphere's
+    /// solve is converged when its last change is below tolerance + relative_tolerance·|v|.
     pub tolerance: f64,
+    pub relative_tolerance: f64,
     /// Mean and largest Gauss–Seidel sweeps per step (after the first sweep, only the spheres
     /// still moving by more than the tolerance are swept).
     pub mean_sweeps: f64,
@@ -60,9 +62,10 @@ pub struct FrictionSummary {
 }
 
 impl FrictionSummary {
-    pub fn of(samples: &[Sample], tolerance: f64, steps: u64) -> Self {
+    pub fn of(samples: &[Sample], tolerance: f64, relative_tolerance: f64, steps: u64) -> Self {
         let mut f = FrictionSummary {
             tolerance,
+            relative_tolerance,
             ..Default::default()
         };
         let mut weighted = 0.0;
@@ -119,6 +122,7 @@ impl Summary {
             friction_solve: FrictionSummary::of(
                 samples,
                 sim.config.dynamics.friction_tolerance,
+                sim.config.dynamics.friction_relative_tolerance,
                 outcome.steps,
             ),
             seed: sim.config.seed,
@@ -171,15 +175,26 @@ impl Summary {
             // Without post-invasion samples the hinge fit can only find a start-up kink.
             s.push_str("  growth curve    (stopped at invasion: --continue-after-invasion gives the two-segment fit of ln area)\n");
         } else if let Some(f) = &self.curve_fit {
+            // Without an invasion the best hinge is the start-up kink of ln area, not a transition.
+            let what = if self.invaded {
+                "two-segment fit of ln area"
+            } else {
+                "two-segment fit of ln area; no invasion, so not a transition"
+            };
             s.push_str(&format!(
-                "  growth curve    fitted break at {:.1} min, doubling time {:.1} min (two-segment fit of ln area)\n",
+                "  growth curve    fitted break at {:.1} min, doubling time {:.1} min ({what})\n",
                 f.invasion_time, f.doubling_time
             ));
         }
         let f = &self.friction_solve;
         s.push_str(&format!(
-            "  friction solve  {:.1} sweeps per step on average, {} at most; largest residual {:.3} µm/h (tolerance {}); {} steps unconverged\n",
-            f.mean_sweeps, f.most_sweeps, f.largest_residual, f.tolerance, f.unconverged_steps
+            "  friction solve  {:.1} sweeps per step on average, {} at most; largest residual {:.3} µm/h (tolerance {} µm/h + {} % of the sphere's speed); {} steps unconverged\n",
+            f.mean_sweeps,
+            f.most_sweeps,
+            f.largest_residual,
+            f.tolerance,
+            100.0 * f.relative_tolerance,
+            f.unconverged_steps
         ));
         s.push_str(&format!(
             "  wall time       {:.2} s on {} thread(s)\n  speed           {:.3e} sphere-steps/s ({} steps)",

@@ -332,7 +332,7 @@ impl Default for RunConfig {
             stop_at_invasion: true,
             invasion_gap: 0.7,
             sample_interval_min: 1.0,
-            failure_speed: 5.0e4,
+            failure_speed: 2.0e4,
             failure_strain: 0.9,
         }
     }
