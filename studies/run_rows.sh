@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Run every row of a rows file ("name|--set ... args", one per line, # comments) for each seed,
 # two single-threaded runs at a time, skipping finished runs. Usage:
-#   studies/run_rows.sh ROWS_FILE OUT_DIR [BIN]     then: python3 studies/table.py OUT_DIR
+#   studies/run_rows.sh ROWS_FILE OUT_DIR [BIN]     then: python3 studies/rows_table.py OUT_DIR ROWS_FILE
 set -euo pipefail
 ROWS=$1; OUT=$2; BIN=${3:-target/release/microcolony}
 SEEDS=${SEEDS:-"1 2 3 4 5"}

@@ -471,7 +471,7 @@ impl Failure {
             other => format!("{other} = {} (bound {})", self.value, self.bound),
         };
         let advice = if self.kind == "strain" {
-            "Reduce dynamics.dt (or raise cell.sphere_mass) and run again; if the strain still grows, the cells are being crushed beyond what the bond law describes and the model is outside its range (decision 0016: friction that resists slow motion in proportion to k·N crushes small colonies)"
+            "Reduce dynamics.dt (or raise cell.sphere_mass) and run again; if the strain still grows, the cells are being crushed beyond what the bond law describes and the model is outside its range (decision 0016: the paper's loads crush small colonies, the more so under friction ∝ k·N at low speed)"
         } else {
             "Reduce dynamics.dt (or raise cell.sphere_mass, or soften the stiffest contact) and run again"
         };

@@ -66,7 +66,7 @@ fn the_skin_does_not_change_the_colony() {
             ..Default::default()
         };
         c.dynamics.neighbour_skin = skin;
-        c.run.max_minutes = 90.0;
+        c.run.max_minutes = 110.0;
         c.run.stop_at_invasion = false;
         let mut sim = Simulation::new(c).unwrap();
         sim.run(&mut ());
@@ -80,7 +80,7 @@ fn the_skin_does_not_change_the_colony() {
     };
     let (wide, cells, wide_builds) = grow_with(0.6);
     let (narrow, narrow_cells, narrow_builds) = grow_with(0.08);
-    assert!(cells >= 12, "grew to {cells} cells");
+    assert!(cells >= 24, "grew to {cells} cells");
     // Different lists, built at different steps.
     assert!(
         narrow_builds > wide_builds + 100,
