@@ -62,11 +62,7 @@ pub struct BenchArgs {
 
 /// The configuration the workloads start from: the preset, then every --set.
 fn base_config(args: &BenchArgs) -> Result<Config> {
-    let mut c = args.preset.unwrap_or(Preset::Regularized).config();
-    for s in &args.set {
-        c = c.with_override(s).map_err(anyhow::Error::msg)?;
-    }
-    Ok(c)
+    Config::layered(args.preset, None, &args.set).map_err(anyhow::Error::msg)
 }
 
 #[derive(Serialize, Debug)]

@@ -109,19 +109,15 @@ pub struct ConfigArgs {
 
 /// Resolves the configuration: preset, then file, then --set, then the explicit flags.
 pub fn resolve_config(args: &RunArgs) -> Result<Config> {
-    let mut config = match &args.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| {
-                format!("could not read the configuration file {}", path.display())
-            })?;
-            Config::from_toml_str_on(args.preset, &text)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
-        }
-        None => args.preset.unwrap_or(Preset::Regularized).config(),
+    let text = match &args.config {
+        Some(path) => Some(std::fs::read_to_string(path).with_context(|| {
+            format!("could not read the configuration file {}", path.display())
+        })?),
+        None => None,
     };
-    for s in &args.set {
-        config = config.with_override(s).map_err(anyhow::Error::msg)?;
-    }
+    let name = args.config.as_ref().map(|p| p.display().to_string());
+    let file = name.as_deref().zip(text.as_deref());
+    let mut config = Config::layered(args.preset, file, &args.set).map_err(anyhow::Error::msg)?;
     if let Some(c) = args.agarose {
         config.agarose.concentration = c;
     }

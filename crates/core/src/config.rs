@@ -1189,6 +1189,27 @@ impl Config {
         Ok(())
     }
 
+    /// The one layering of a configuration every caller uses: the preset (`given`, else the
+    /// document's `preset = "…"`, else the default), then the TOML document `file` = (its name
+    /// for messages, its text) if any, then each `--set key=value` in order. Not validated
+    /// (callers may still change keys).
+    pub fn layered(
+        given: Option<Preset>,
+        file: Option<(&str, &str)>,
+        sets: &[String],
+    ) -> Result<Self, String> {
+        let mut config = match file {
+            Some((name, text)) => {
+                Self::from_toml_str_on(given, text).map_err(|e| format!("{name}: {e}"))?
+            }
+            None => given.unwrap_or(Preset::Regularized).config(),
+        };
+        for s in sets {
+            config = config.with_override(s)?;
+        }
+        Ok(config)
+    }
+
     /// Sets one dotted key (`section.key`) from a TOML literal (a bare word is read as a string).
     pub fn with_override(&self, assignment: &str) -> Result<Self, String> {
         let (key, raw) = assignment

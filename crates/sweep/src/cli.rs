@@ -7,7 +7,7 @@ use crate::reproduce::{reproduce, ReproduceOptions};
 use crate::runner::{effective_jobs, run_sweep_with, SweepOptions};
 use crate::spec::SweepSpec;
 use anyhow::{bail, Result};
-use microcolony::Preset;
+use microcolony::{Config, Preset};
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -303,11 +303,13 @@ pub struct CalibrateArgs {
 
 /// `microcolony calibrate`.
 pub fn run_calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
-    let mut base = args.preset.unwrap_or(Preset::Regularized).config();
-    base.agarose.concentration = args.agarose;
-    for s in &args.set {
-        base = base.with_override(s).map_err(anyhow::Error::msg)?;
-    }
+    let concentration = format!("[agarose]\nconcentration = {:?}\n", args.agarose);
+    let base = Config::layered(
+        args.preset,
+        Some(("--agarose", &concentration)),
+        &args.set,
+    )
+    .map_err(anyhow::Error::msg)?;
     base.validate()?;
     let targets = args
         .targets
