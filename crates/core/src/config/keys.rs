@@ -1,0 +1,205 @@
+//! The one table of configuration keys: each key is declared here once, and only here.
+//!
+//! A key is one entry of its `[section]`:
+//!
+//! ```text
+//! /// meaning (one line: `microcolony config` prints it)
+//! name: type = default, "unit", (bound);
+//! ```
+//!
+//! The order of the entries is the order of the TOML (summary.json, sweep hashes): never
+//! reorder them. The bound is optional (an enum, a bool or the seed has none) and takes one of
+//! the forms
+//!
+//! - a range with constant ends, its message generated from them: `(v > 0)`, `(v >= 0)`,
+//!   `(0 < v <= 1)`, `(0 <= v < 0.9)`, `(2 <= v <= 32)`, `(v >= 1)`, … optionally with a note
+//!   appended to the message: `(0 < v < 1, ": why")`;
+//! - a relation to other keys, with its own message: `(|c, v| v > c.cell.diameter, "it must
+//!   exceed cell.diameter = {} µm", c.cell.diameter)`, where `c` is the whole [`Config`] and
+//!   `v` the key's value; `(|c, v| if applies => condition, …)` checks it only where `applies`.
+//!
+//! Every value must also be finite. The bounds are checked in the order of
+//! [`Config::validate`] (`validate.rs`), with the checks that derive from several keys (the
+//! time-step guards) among them.
+//!
+//! Units: µm, h, kPa (force nN, mass nN·h²/µm).
+
+use super::declare::{
+    check, check_range, declare_config, key, meaning, range, Bound, End, Key, KeyValue,
+};
+use super::{
+    name, Division, Founders, FrictionDirection, FrictionLaw, FrictionScheme, GlassContactModulus,
+    GlassForce, NoiseDistribution, RadiusDefinition, Resampling, SURFACE_DRAG,
+};
+use serde::{Deserialize, Serialize};
+
+declare_config! {
+    /// The complete model and run description. `Config::default()` is the default preset
+    /// ([`super::Preset::Regularized`]); [`super::Preset::Literal`] is MODEL.md read literally.
+    pub struct Config {
+        /// seed of the run's random stream (orientation, growth noise)
+        seed: u64 = 1, "-";
+
+        [cell] CellConfig {
+            /// cell diameter d = 2a (sphere diameter, colony height)
+            diameter: f64 = 1.4, "µm", (v > 0);
+            /// rest length ℓ_b at birth, tip to tip; division at 2ℓ_b
+            birth_length: f64 = 3.47, "µm",
+                (|c, v| v > c.cell.diameter, "it must exceed cell.diameter = {} µm", c.cell.diameter);
+            /// mean doubling time τ of the rest length
+            doubling_time_min: f64 = 20.0, "min", (v > 0);
+            /// width of the growth-rate noise ξ (rate ∝ 1+ξ): half-width (uniform) or SD (gaussian)
+            growth_noise: f64 = 0.1, "-",
+                (|c, v| v >= 0.0 && v < c.cell.growth_noise_distribution.width_limit(),
+                    "it must lie in [0, {:.4}) for the {} distribution, so that every growth rate stays positive",
+                    c.cell.growth_noise_distribution.width_limit(),
+                    name(&c.cell.growth_noise_distribution));
+            /// distribution of ξ, drawn once per cell at birth (gaussian truncated at ±3 SD)
+            growth_noise_distribution: NoiseDistribution = NoiseDistribution::Gaussian, "uniform|gaussian";
+            /// spheres per newborn cell (one more per ℓ_b/8 of growth)
+            spheres_at_birth: usize = 8, "-", (2 <= v <= 32);
+            /// mass m of one sphere (artificial; results must not depend on it)
+            sphere_mass: f64 = 4e-6, "nN·h²/µm", (v > 0);
+            /// Young's modulus E_b of a cell (beam and Hertz contacts)
+            youngs_modulus_kpa: f64 = 375.0, "kPa", (v > 0);
+            /// Poisson ratio ν of cells and glass in the Hertz contact modulus
+            poisson_ratio: f64 = 0.5, "-", (0 <= v <= 0.5);
+            /// placement of sphere centres at insertion (material keeps the strain profile)
+            resampling: Resampling = Resampling::Material, "material|arc_length";
+            /// daughters' placement: facing spheres touching (M3) or keeping the mother's strain
+            division: Division = Division::Touching, "touching|keep_strain";
+        }
+
+        [glass] GlassConfig {
+            /// amplitude A of the glass height modulation A·sin(2πx/λ)·sin(2πy/λ)
+            amplitude: f64 = 0.01, "µm", (v >= 0);
+            /// period λ of the glass height modulation
+            wavelength: f64 = 1.0, "µm", (v > 0);
+            /// Young's modulus of the glass (10 MPa in the paper)
+            youngs_modulus_kpa: f64 = 10_000.0, "kPa", (v > 0);
+            /// glass contact modulus: E_glass alone (M5, the paper's reading) or the combined E*_g (the earlier misreading)
+            contact_modulus: GlassContactModulus = GlassContactModulus::Glass, "combined|glass";
+            /// direction of the glass contact force: +z only, or along the gradient of the gap (conservative)
+            force: GlassForce = GlassForce::Vertical, "vertical|normal";
+        }
+
+        [agarose] AgaroseConfig {
+            /// agarose concentration C_a
+            concentration: f64 = 2.5, "%wt",
+                (|c, v| c.agarose.modulus_slope_kpa * v + c.agarose.modulus_offset_kpa > 0.0,
+                    "E_a = {}·C_a + {} kPa must be positive, so C_a must exceed {:.4} %",
+                    c.agarose.modulus_slope_kpa,
+                    c.agarose.modulus_offset_kpa,
+                    -c.agarose.modulus_offset_kpa / c.agarose.modulus_slope_kpa);
+            /// slope of E_a(C_a) = slope·C_a + offset
+            modulus_slope_kpa: f64 = 216.0, "kPa/%";
+            /// offset of E_a(C_a) = slope·C_a + offset
+            modulus_offset_kpa: f64 = -176.0, "kPa";
+            /// λ_rad, multiplier of the radial edge compression (10: radial-dominant)
+            radial_multiplier: f64 = 1.0, "-", (v >= 0);
+        }
+
+        // The default preset (decisions 0007, 0016): capped viscous law.
+        [surface_friction] SurfaceFrictionConfig {
+            /// low-speed law of the agarose/glass friction (M13)
+            scheme: FrictionScheme = FrictionScheme::Regularized, "coulomb|explicit|regularized|regularized_amontons|stokes";
+            /// friction opposes the horizontal or the full velocity
+            direction: FrictionDirection = FrictionDirection::Horizontal, "horizontal|full";
+            /// k(C_a) law (M6)
+            law: FrictionLaw = FrictionLaw::Piecewise, "piecewise|inverse|constant";
+            /// friction coefficient k at the reference modulus
+            k0: f64 = 0.7, "-", (v >= 0);
+            /// exponent α of f_r = k·f_z^α·E_a^(1-α), in (0, 1]
+            alpha: f64 = 1.0, "-", (0 < v <= 1);
+            /// E_a at which k = k0 (148 kPa = 1.5 %)
+            reference_modulus_kpa: f64 = 148.0, "kPa", (v > 0);
+            /// C_a above which the piecewise k is constant
+            breakpoint_concentration: f64 = 2.5, "%wt",
+                (|c, v| if c.surface_friction.law == FrictionLaw::Piecewise
+                    => c.agarose.modulus_slope_kpa * v + c.agarose.modulus_offset_kpa > 0.0,
+                    "E_a at the breakpoint must be positive");
+            /// v_ref of the Stokes scheme: κ = k / v_ref
+            stokes_reference_speed: f64 = 10.0, "µm/h", (v > 0);
+            /// γ per sphere of the regularized scheme (drag capped at the Coulomb force)
+            drag: f64 = SURFACE_DRAG, "nN·h/µm", (v >= 0);
+            /// v_c of the regularized_amontons scheme: k·N·|v|/v_c below it, k·N above
+            creep_speed: f64 = 1.0, "µm/h", (v > 0);
+        }
+
+        [cell_friction] CellFrictionConfig {
+            /// low-speed law of the cell–cell friction
+            scheme: FrictionScheme = FrictionScheme::Coulomb, "coulomb|explicit|regularized|regularized_amontons|stokes";
+            /// cell–cell friction coefficient μ_cc
+            mu: f64 = 0.3, "-", (v >= 0);
+            /// v_ref of the Stokes scheme for cell–cell friction
+            stokes_reference_speed: f64 = 10.0, "µm/h", (v > 0);
+            /// γ per contact of the regularized scheme for cell–cell friction
+            drag: f64 = 0.13, "nN·h/µm", (v >= 0);
+            /// v_c of the regularized_amontons scheme for cell–cell friction
+            creep_speed: f64 = 0.01, "µm/h", (v > 0);
+        }
+
+        [colony] ColonyConfig {
+            /// colony radius: √(A/π) of the footprint, or the extent of the spheres
+            radius: RadiusDefinition = RadiusDefinition::Area, "area|extent";
+            /// R₀: the agarose forces use R_eff = max(R, R₀)
+            min_radius: f64 = 5.0, "µm", (v >= 0);
+            /// pixel of the rasterised footprint
+            pixel_size: f64 = 0.2, "µm",
+                (|c, v| v > 0.0 && v <= 0.5 * c.cell.diameter,
+                    "it must lie in (0, d/2 = {}] µm", 0.5 * c.cell.diameter);
+            /// steps between refreshes of the colony geometry (footprint, centre, R, periphery)
+            geometry_interval: usize = 64, "steps", (v >= 1, " step");
+        }
+
+        [dynamics] DynamicsConfig {
+            /// time step (2^-18 h by default; the paper used 2^-18 to 2^-16 h)
+            dt: f64 = 2f64.powi(-18), "h", (v > 0);
+            /// largest ω·dt allowed for the fastest axial mode √(4·k_s,max/m)
+            max_omega_dt: f64 = 1.5, "-", (v > 0);
+            /// Verlet skin of the neighbour list (speed only: any skin gives the same bits)
+            neighbour_skin: f64 = 0.2, "µm", (v > 0);
+            /// the friction solve stops when no sphere's velocity moved by more than this (plus the relative part) since its laws were solved
+            friction_tolerance: f64 = 0.1, "µm/h", (v > 0);
+            /// relative part of the friction solve's tolerance: a sphere moving at |v| is converged within tolerance + this·|v|
+            friction_relative_tolerance: f64 = 0.01, "-", (v >= 0);
+            /// Gauss–Seidel sweeps of the friction solve at most per step (more: counted as unconverged)
+            friction_max_sweeps: u32 = 200, "-", (v >= 1);
+            /// over-relaxation ω of the friction solve's contact updates (1: Gauss–Seidel)
+            friction_relaxation: f64 = 1.0, "-", (0 < v < 2);
+            /// regulariser: viscous drag γ_n·v_z per sphere that makes vertical motion quasi-static (not in the paper; results must not depend on it)
+            vertical_drag: f64 = 0.1, "nN·h/µm", (v >= 0);
+            /// axial compression of a cell the time-step guard allows for (its bending mode is faster by 1/(1 − ε))
+            guard_compression: f64 = 0.6, "-", (0 <= v < 0.9);
+        }
+
+        [start] StartConfig {
+            /// one founder cell, or two colliding colonies
+            founders: Founders = Founders::One, "one|two";
+            /// distance between the two founders along x
+            separation: f64 = 10.0, "µm",
+                (|c, v| if c.start.founders == Founders::Two => v >= c.cell.birth_length,
+                    "the founders must not overlap: it must be at least cell.birth_length = {} µm",
+                    c.cell.birth_length);
+            /// agarose loads ramped linearly from 0 over this time at the start (0: applied at once, the paper's model)
+            load_ramp_min: f64 = 0.0, "min", (v >= 0);
+        }
+
+        [run] RunConfig {
+            /// stop when the colony has this many cells (the paper's colonies invade below ≈ 600)
+            max_cells: usize = 1000, "-", (v >= 1);
+            /// stop at this simulated time
+            max_minutes: f64 = 600.0, "min", (v > 0);
+            /// stop at the first invasion (false: continue to a limit)
+            stop_at_invasion: bool = true, "bool";
+            /// invasion when a sphere's gap to the glass exceeds this (d/2)
+            invasion_gap: f64 = 0.7, "µm", (v > 0);
+            /// simulated minutes between rows of timeseries.csv
+            sample_interval_min: f64 = 1.0, "min", (v > 0);
+            /// a sphere faster than this stops the run as a numerical failure (never an invasion)
+            failure_speed: f64 = 2.0e4, "µm/h", (v > 0);
+            /// a bond strained beyond ±this stops the run as a numerical failure
+            failure_strain: f64 = 0.9, "-", (0 < v < 1, ": a bond compressed by 1 has length 0");
+        }
+    }
+}
