@@ -321,6 +321,7 @@ macro_rules! declare_config {
         }
     ) => {
         $(
+            #[doc = concat!("The `[", stringify!($sec), "]` section of the configuration.")]
             #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
             #[serde(deny_unknown_fields, default)]
             pub struct $Sec {
