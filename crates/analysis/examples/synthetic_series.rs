@@ -10,7 +10,8 @@
 use std::path::PathBuf;
 
 use microcolony_analysis::{
-    render_colony, run_images, CellShape, ImageSize, ImagesArgs, Polarity, RenderOptions,
+    analyze_to_dir, render_colony, CellShape, FitOptions, ImageOptions, ImageSize, Polarity,
+    RenderOptions, ThresholdMethod,
 };
 
 fn ring_colony(area: f64) -> Vec<Vec<[f64; 3]>> {
@@ -69,19 +70,35 @@ fn main() {
             .save_png(&frames.join(format!("frame_{i:03}.png")))
             .expect("write frame");
     }
-    let args = ImagesArgs {
-        input: frames,
-        pixel_size: 0.2,
+    // What `microcolony analyze images OUT_DIR/frames --pixel-size 0.2 --interval 1 --overlays
+    // --out OUT_DIR/analysis` does, without the printing.
+    let opts = ImageOptions {
+        pixel_size_um: 0.2,
         interval: 1.0,
-        threshold: None,
+        threshold: ThresholdMethod::Otsu,
         polarity: Polarity::Auto,
-        out: out.join("analysis"),
-        overlays: true,
+    };
+    let fit = FitOptions {
         bootstrap: 200,
         seed: 1,
     };
-    if let Err(e) = run_images(&args) {
-        eprintln!("error: {e}");
-        std::process::exit(1);
+    match analyze_to_dir(&frames, &opts, &out.join("analysis"), true, &fit, "min") {
+        Ok(report) => {
+            if let Some(f) = &report.fit {
+                println!(
+                    "invasion time {:.2} min, doubling time {:.2} min",
+                    f.invasion_time, f.doubling_time
+                );
+            }
+            println!(
+                "wrote {} file(s) to {}",
+                report.written.len(),
+                out.join("analysis").display()
+            );
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
     }
 }

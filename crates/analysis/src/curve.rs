@@ -362,6 +362,131 @@ pub fn fit_series(
     fit_curve(times, areas, &FitOptions { bootstrap, seed })
 }
 
+/// The growth fit of a simulated series ([`fit_growth`]), times in minutes: the two-segment fit
+/// of ln(area) against time, or its straight-line fallback. Stored in sweep run records.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GrowthFit {
+    /// "two_segment" (the paper's fit) or "single_line" (fallback: a straight line through
+    /// ln(area) before invasion, used when the two-segment fit is impossible).
+    pub method: String,
+    pub doubling_time_min: f64,
+    /// Growth rate of ln(area) before the crossover (1/min).
+    pub pre_rate_per_min: f64,
+    /// Two-segment fit only: the crossover (the "invasion time" of the area curve) and the
+    /// slope after it.
+    pub crossover_min: Option<f64>,
+    pub post_rate_per_min: Option<f64>,
+    pub ln_area_at_crossover: Option<f64>,
+    pub points: usize,
+    /// Why the straight-line fit was used.
+    pub note: Option<String>,
+}
+
+/// Least-squares line through (t, ln a): (slope, points).
+fn line_rate(t: &[f64], a: &[f64]) -> Option<(f64, usize)> {
+    let pts: Vec<(f64, f64)> = t
+        .iter()
+        .zip(a)
+        .filter(|(t, a)| t.is_finite() && a.is_finite() && **a > 0.0)
+        .map(|(&t, &a)| (t, a.ln()))
+        .collect();
+    let n = pts.len();
+    if n < 3 {
+        return None;
+    }
+    let mt = pts.iter().map(|p| p.0).sum::<f64>() / n as f64;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n as f64;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum();
+    if sxx <= 0.0 {
+        return None;
+    }
+    Some((sxy / sxx, n))
+}
+
+/// Samples after invasion needed before the two-segment fit is used: the paper's fit finds the
+/// bend of ln(area) at invasion, so it needs the curve after it; a series that stops at invasion
+/// has no bend, and the fit then puts its crossover anywhere (doubling times of 10^9 min were seen).
+pub const MIN_POST_INVASION_SAMPLES: usize = 4;
+
+/// The doubling time of a series. With at least [`MIN_POST_INVASION_SAMPLES`] samples after the
+/// invasion: the paper's two-segment fit of ln(area) ([`fit_series`], no bootstrap), doubling time
+/// ln 2 / pre-invasion slope. Otherwise (the run stopped at invasion, or never invaded), or when
+/// that fit fails: a straight line through ln(area) up to the invasion (the whole series when
+/// there was none). This is the growth fit of every sweep record; times in minutes, areas in µm².
+pub fn fit_growth(
+    time_min: &[f64],
+    area_um2: &[f64],
+    t_inv: Option<f64>,
+    seed: u64,
+) -> (Option<GrowthFit>, Option<String>) {
+    let post = match t_inv {
+        Some(t) => time_min.iter().filter(|&&x| x > t).count(),
+        None => 0,
+    };
+    let two = if post >= MIN_POST_INVASION_SAMPLES {
+        fit_series(time_min, area_um2, 0, seed).map_err(|e| e.to_string())
+    } else {
+        Err(format!(
+            "{post} sample(s) after invasion (the two-segment fit needs {MIN_POST_INVASION_SAMPLES}): straight-line fit up to invasion"
+        ))
+    };
+    let reason;
+    match two {
+        Ok(f) if f.doubling_time.is_finite() && f.doubling_time > 0.0 => {
+            return (
+                Some(GrowthFit {
+                    method: "two_segment".into(),
+                    doubling_time_min: f.doubling_time,
+                    pre_rate_per_min: f.pre_rate,
+                    crossover_min: Some(f.invasion_time),
+                    post_rate_per_min: Some(f.post_rate),
+                    ln_area_at_crossover: Some(f.ln_area_at_invasion),
+                    points: f.n_points,
+                    note: None,
+                }),
+                None,
+            )
+        }
+        Ok(f) => {
+            reason = Some(format!(
+                "the two-segment fit gave a non-positive growth rate ({:.3e} /min)",
+                f.pre_rate
+            ))
+        }
+        Err(e) => reason = Some(e),
+    }
+    let limit = t_inv.unwrap_or(f64::INFINITY);
+    let (t, a): (Vec<f64>, Vec<f64>) = time_min
+        .iter()
+        .zip(area_um2)
+        .filter(|(t, _)| **t <= limit)
+        .map(|(t, a)| (*t, *a))
+        .unzip();
+    match line_rate(&t, &a) {
+        Some((rate, n)) if rate > 0.0 => (
+            Some(GrowthFit {
+                method: "single_line".into(),
+                doubling_time_min: std::f64::consts::LN_2 / rate,
+                pre_rate_per_min: rate,
+                crossover_min: None,
+                post_rate_per_min: None,
+                ln_area_at_crossover: None,
+                points: n,
+                note: reason,
+            }),
+            None,
+        ),
+        _ => (
+            None,
+            Some(format!(
+                "{}; too few growing samples for a straight-line fit either",
+                reason.unwrap_or_default()
+            )),
+        ),
+    }
+}
+
 /// A growth curve read from CSV.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CurveData {
@@ -492,5 +617,36 @@ mod tests {
         let h = fit_hinge(&t, &y);
         assert!((h.tc - 9.0).abs() < 1e-9, "{h:?}");
         assert!(h.rss < 1e-20);
+    }
+
+    #[test]
+    fn growth_fit_uses_the_two_segment_fit_only_with_data_after_invasion() {
+        // ln(area) rises at ln2/20 per minute, then at a quarter of that after t = 40.
+        let mut s = (Vec::new(), Vec::new());
+        for i in 0..=60 {
+            let t = i as f64;
+            let la = if t <= 40.0 {
+                t * std::f64::consts::LN_2 / 20.0
+            } else {
+                40.0 * std::f64::consts::LN_2 / 20.0 + (t - 40.0) * std::f64::consts::LN_2 / 80.0
+            };
+            s.0.push(t);
+            s.1.push(5.0 * la.exp());
+        }
+        let (fit, err) = fit_growth(&s.0, &s.1, Some(40.0), 1);
+        let fit = fit.unwrap();
+        assert!(err.is_none());
+        assert_eq!(fit.method, "two_segment");
+        assert!((fit.doubling_time_min - 20.0).abs() < 0.1, "{fit:?}");
+        assert!((fit.crossover_min.unwrap() - 40.0).abs() < 0.5);
+        // Stopped at invasion: a straight line up to it.
+        let (fit, _) = fit_growth(&s.0, &s.1, Some(58.0), 1);
+        let fit = fit.unwrap();
+        assert_eq!(fit.method, "single_line");
+        assert!(fit.note.is_some());
+        let (fit, _) = fit_growth(&s.0, &s.1, None, 1);
+        assert_eq!(fit.unwrap().method, "single_line");
+        let (fit, err) = fit_growth(&[0.0, 1.0], &[1.0, 1.1], None, 1);
+        assert!(fit.is_none() && err.is_some());
     }
 }

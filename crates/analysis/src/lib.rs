@@ -7,10 +7,12 @@
 //!
 //! Pipeline: [`images`] reads frames, [`threshold`] separates colony from
 //! background, [`segment`] keeps the colony and measures it, [`curve`] fits
-//! two straight segments to ln(area) against time, [`plot`] and [`report`]
-//! write the result, and [`cli`] wraps it all for the `microcolony` program.
+//! two straight segments to ln(area) against time (also the growth fit of
+//! the sweeps, [`curve::fit_growth`]), [`report`] writes the result, and
+//! [`plot`] is the workspace's one plotting layer (the fit figure and the
+//! multi-panel figures of the paper). The command-line arguments live in the
+//! `microcolony` program (crates/cli).
 
-pub mod cli;
 pub mod curve;
 pub mod error;
 pub mod frame;
@@ -21,8 +23,9 @@ pub mod report;
 pub mod segment;
 pub mod threshold;
 
-pub use cli::{run, run_curve, run_images, AnalyzeCommand, CurveArgs, ImagesArgs};
-pub use curve::{fit_curve, fit_series, read_curve_csv, CurveData, CurveFit, FitOptions};
+pub use curve::{
+    fit_curve, fit_growth, fit_series, read_curve_csv, CurveData, CurveFit, FitOptions, GrowthFit,
+};
 pub use error::AnalysisError;
 pub use frame::GrayFrame;
 pub use images::{analyze_series, analyze_to_dir, FrameMeasurement, ImageOptions, ImagesReport};

@@ -9,7 +9,7 @@ use crate::frame::GrayFrame;
 use crate::segment::Mask;
 
 /// Which side of the threshold is colony.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Polarity {
     /// Colony is darker than the background (bright-field default).

@@ -1,10 +1,13 @@
 //! `microcolony`: the command-line front end. Thin: it reads configuration, runs the core
-//! library and writes files people already use (JSON, CSV, PNG).
+//! library, the sweep engine, the paper's experiments and the analysis, and writes files people
+//! already use (JSON, CSV, PNG). Every command-line struct (clap) of the workspace lives here.
 
+mod analyze;
 mod bench;
-mod figure;
 mod output;
 mod run;
+mod snapshot;
+mod sweep;
 mod synchrony;
 
 use clap::{Parser, Subcommand};
@@ -31,16 +34,16 @@ enum Command {
     /// Standard speed workloads: spheres, steps, ns per sphere-step.
     Bench(bench::BenchArgs),
     /// Run a set of runs (a sweep file or a built-in set: fig4, figA1, figA2, fig3, fig2) in parallel, resumable.
-    Sweep(microcolony_sweep::SweepArgs),
+    Sweep(sweep::SweepArgs),
     /// Aggregate a sweep folder into points.csv (mean, SEM, SD, n, failures) and figures.
-    Aggregate(microcolony_sweep::AggregateArgs),
+    Aggregate(sweep::AggregateArgs),
     /// Run every experiment of the paper (MODEL.md M11) and write report/REPORT.md.
-    Reproduce(microcolony_sweep::ReproduceArgs),
+    Reproduce(sweep::ReproduceArgs),
     /// Fit free parameters (e.g. E_b, k0) to targets at one concentration: grid, then refinement.
-    Calibrate(microcolony_sweep::CalibrateArgs),
+    Calibrate(sweep::CalibrateArgs),
     /// The experimental side: colony area from bright-field frames, invasion time from the growth curve.
     #[command(subcommand)]
-    Analyze(microcolony_analysis::AnalyzeCommand),
+    Analyze(analyze::AnalyzeCommand),
 }
 
 fn main() {
@@ -50,11 +53,11 @@ fn main() {
         Command::Config(args) => run::print_config(&args),
         Command::Bench(args) => bench::bench(&args),
         Command::Synchrony(args) => synchrony::synchrony(&args),
-        Command::Sweep(args) => microcolony_sweep::run_sweep_cmd(&args),
-        Command::Aggregate(args) => microcolony_sweep::run_aggregate_cmd(&args),
-        Command::Reproduce(args) => microcolony_sweep::run_reproduce_cmd(&args),
-        Command::Calibrate(args) => microcolony_sweep::run_calibrate_cmd(&args),
-        Command::Analyze(cmd) => microcolony_analysis::run(&cmd).map_err(anyhow::Error::from),
+        Command::Sweep(args) => sweep::run_sweep_cmd(&args),
+        Command::Aggregate(args) => sweep::run_aggregate_cmd(&args),
+        Command::Reproduce(args) => sweep::run_reproduce_cmd(&args),
+        Command::Calibrate(args) => sweep::run_calibrate_cmd(&args),
+        Command::Analyze(cmd) => analyze::run(&cmd).map_err(anyhow::Error::from),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -1,6 +1,6 @@
 //! `microcolony run` and `microcolony config`.
 
-use crate::{figure, output};
+use crate::{output, snapshot};
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -271,7 +271,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .all(|r| r.x.is_finite() && r.y.is_finite() && r.z.is_finite());
     output::write_all(&args.out, &summary, &obs.samples, &snapshot, |dir| {
         if drawable {
-            figure::colony_png(
+            snapshot::colony_png(
                 &dir.join("colony.png"),
                 &snapshot,
                 &sim,

@@ -1,13 +1,14 @@
 //! # microcolony-sweep
 //!
-//! Parameter sweeps of the microcolony model (MODEL.md M11): a base configuration, axes (any
-//! configuration key and its values), optional zipped variants and a replicate count. Every run
-//! is single-threaded, `jobs` of them at once; each result is written atomically to
-//! `<out>/runs/<run-id>.json`, so a rerun of the same sweep only does the missing runs. Failed
-//! runs (invalid configuration, non-finite numerics, panics) are recorded, never lost.
-//! [`aggregate`] turns the run files into `points.csv` (mean, SEM, SD, n, failures per point and
-//! measure); [`figures`] draws the paper's figures; [`reproduce`] runs every row of M11 and
-//! writes a report that sets each claim of the paper beside what was measured.
+//! The sweep engine of the microcolony model (MODEL.md M11), a library any caller can drive: a
+//! base configuration, axes (any configuration key and its values), optional zipped variants and
+//! a replicate count ([`spec`]). Every run is single-threaded, `jobs` of them at once
+//! ([`runner`]); each result is written atomically to `<out>/runs/<run-id>.json` ([`record`]),
+//! so a rerun of the same sweep only does the missing runs ([`hash`] derives the run ids and
+//! seeds). Failed runs (invalid configuration, non-finite numerics, panics) are recorded, never
+//! lost. [`aggregate`] turns the run files into `points.csv` (mean, SEM, SD, n, failures per
+//! point and measure). The paper's sets, figures, `reproduce` and `calibrate` are built on this
+//! engine in microcolony-paper; the command line is in the `microcolony` program.
 //!
 //! ```no_run
 //! use microcolony_sweep::{run_sweep, aggregate, SweepSpec};
@@ -26,25 +27,16 @@
 //! ```
 
 pub mod aggregate;
-pub mod builtin;
-pub mod calibrate;
-pub mod cli;
-pub mod figures;
 pub mod hash;
-pub mod plot;
 pub mod record;
-pub mod reproduce;
 pub mod runner;
 pub mod spec;
 
 pub use aggregate::{aggregate, MeasureStats, PointStats, ProfileStats};
-pub use builtin::{builtin, builtin_on, BUILTIN_NAMES};
-pub use cli::{
-    run_aggregate_cmd, run_calibrate_cmd, run_reproduce_cmd, run_sweep_cmd, AggregateArgs,
-    CalibrateArgs, ReproduceArgs, SweepArgs,
-};
 pub use record::{RunRecord, Series, Status};
-pub use runner::{failed_record, run_sweep, run_sweep_with, SweepOptions, SweepSummary};
+pub use runner::{
+    failed_record, run_sweep, run_sweep_with, DrawFigures, SweepOptions, SweepSummary,
+};
 pub use spec::{FigureKind, Point, RunTask, SweepSpec, Variant};
 
 /// Result type of this crate (errors are sentences that say what to do).

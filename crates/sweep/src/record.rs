@@ -26,24 +26,8 @@ pub struct Series {
     pub area_um2: Vec<f64>,
 }
 
-/// The two-segment fit of ln(area) against time (microcolony-analysis), times in minutes.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct GrowthFit {
-    /// "two_segment" (the paper's fit) or "single_line" (fallback: a straight line through
-    /// ln(area) before invasion, used when the two-segment fit is impossible).
-    pub method: String,
-    pub doubling_time_min: f64,
-    /// Growth rate of ln(area) before the crossover (1/min).
-    pub pre_rate_per_min: f64,
-    /// Two-segment fit only: the crossover (the "invasion time" of the area curve) and the
-    /// slope after it.
-    pub crossover_min: Option<f64>,
-    pub post_rate_per_min: Option<f64>,
-    pub ln_area_at_crossover: Option<f64>,
-    pub points: usize,
-    /// Why the straight-line fit was used.
-    pub note: Option<String>,
-}
+/// The growth fit of a run (its definition and the fit are in microcolony-analysis).
+pub use microcolony_analysis::curve::GrowthFit;
 
 /// Everything a run leaves behind.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

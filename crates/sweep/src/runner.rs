@@ -3,12 +3,13 @@
 //! panics) are recorded, never fatal.
 
 use crate::aggregate::{self, PointStats};
-use crate::record::{self, GrowthFit, RunRecord, Series, Status, RECORD_FORMAT};
+use crate::record::{self, RunRecord, Series, Status, RECORD_FORMAT};
 use crate::spec::{plain, Point, RunTask, SweepSpec};
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use microcolony::measure::{Invasion, Sample};
 use microcolony::{Observer, Simulation, StopReason};
+use microcolony_analysis::curve::fit_growth;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -27,10 +28,16 @@ pub struct SweepOptions {
     /// Redo runs whose stored result came from a different configuration (by default that is an
     /// error: the base, the defaults or the seed changed, and the folder would mix both).
     pub rerun_changed: bool,
-    /// Aggregate and draw the figures at the end.
+    /// Aggregate at the end (points.csv, profiles.csv, runs.csv).
     pub aggregate: bool,
-    pub figures: bool,
+    /// After aggregating, draw the figures with this function of the output folder (the
+    /// engine draws none itself; the paper's are `microcolony_paper::figures::draw_all`).
+    /// A failure is a warning, not an error: the results are already written.
+    pub figures: Option<DrawFigures>,
 }
+
+/// Draws the figures of a sweep folder and returns the files written.
+pub type DrawFigures = fn(&Path) -> Result<Vec<PathBuf>>;
 
 impl Default for SweepOptions {
     fn default() -> Self {
@@ -40,7 +47,7 @@ impl Default for SweepOptions {
             retry_failed: false,
             rerun_changed: false,
             aggregate: true,
-            figures: true,
+            figures: None,
         }
     }
 }
@@ -76,7 +83,7 @@ pub fn effective_jobs(jobs: usize) -> usize {
     }
 }
 
-/// Runs every missing run of `spec` into `out` (resumable), aggregates, draws the figures.
+/// Runs every missing run of `spec` into `out` (resumable) and aggregates (no figures).
 pub fn run_sweep(
     spec: &SweepSpec,
     out: &Path,
@@ -247,8 +254,8 @@ pub(crate) fn run_sweep_using(
     }
     let points_stats = if opts.aggregate {
         let stats = aggregate::aggregate(out)?;
-        if opts.figures {
-            if let Err(e) = crate::figures::draw_all(out) {
+        if let Some(draw) = opts.figures {
+            if let Err(e) = draw(out) {
                 eprintln!("warning: the figures could not be drawn: {e:#}");
             }
         }
@@ -420,112 +427,6 @@ pub fn failed_record(task: &RunTask, point: &Point, sweep: &str, message: String
     }
 }
 
-/// Least-squares line through (t, ln a): (slope, points).
-fn line_rate(t: &[f64], a: &[f64]) -> Option<(f64, usize)> {
-    let pts: Vec<(f64, f64)> = t
-        .iter()
-        .zip(a)
-        .filter(|(t, a)| t.is_finite() && a.is_finite() && **a > 0.0)
-        .map(|(&t, &a)| (t, a.ln()))
-        .collect();
-    let n = pts.len();
-    if n < 3 {
-        return None;
-    }
-    let mt = pts.iter().map(|p| p.0).sum::<f64>() / n as f64;
-    let my = pts.iter().map(|p| p.1).sum::<f64>() / n as f64;
-    let sxx: f64 = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
-    let sxy: f64 = pts.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum();
-    if sxx <= 0.0 {
-        return None;
-    }
-    Some((sxy / sxx, n))
-}
-
-/// Samples after invasion needed before the two-segment fit is used: the paper's fit finds the
-/// bend of ln(area) at invasion, so it needs the curve after it; a series that stops at invasion
-/// has no bend, and the fit then puts its crossover anywhere (doubling times of 10^9 min were seen).
-pub const MIN_POST_INVASION_SAMPLES: usize = 4;
-
-/// The doubling time of a series. With at least [`MIN_POST_INVASION_SAMPLES`] samples after the
-/// invasion: the paper's two-segment fit of ln(area) (microcolony-analysis), doubling time
-/// ln 2 / pre-invasion slope. Otherwise (the run stopped at invasion, or never invaded), or when
-/// that fit fails: a straight line through ln(area) up to the invasion (the whole series when
-/// there was none).
-pub fn fit_growth(
-    series: &Series,
-    t_inv: Option<f64>,
-    seed: u64,
-) -> (Option<GrowthFit>, Option<String>) {
-    let post = match t_inv {
-        Some(t) => series.time_min.iter().filter(|&&x| x > t).count(),
-        None => 0,
-    };
-    let two = if post >= MIN_POST_INVASION_SAMPLES {
-        microcolony_analysis::fit_series(&series.time_min, &series.area_um2, 0, seed)
-            .map_err(|e| e.to_string())
-    } else {
-        Err(format!(
-            "{post} sample(s) after invasion (the two-segment fit needs {MIN_POST_INVASION_SAMPLES}): straight-line fit up to invasion"
-        ))
-    };
-    let reason;
-    match two {
-        Ok(f) if f.doubling_time.is_finite() && f.doubling_time > 0.0 => {
-            return (
-                Some(GrowthFit {
-                    method: "two_segment".into(),
-                    doubling_time_min: f.doubling_time,
-                    pre_rate_per_min: f.pre_rate,
-                    crossover_min: Some(f.invasion_time),
-                    post_rate_per_min: Some(f.post_rate),
-                    ln_area_at_crossover: Some(f.ln_area_at_invasion),
-                    points: f.n_points,
-                    note: None,
-                }),
-                None,
-            )
-        }
-        Ok(f) => {
-            reason = Some(format!(
-                "the two-segment fit gave a non-positive growth rate ({:.3e} /min)",
-                f.pre_rate
-            ))
-        }
-        Err(e) => reason = Some(e),
-    }
-    let limit = t_inv.unwrap_or(f64::INFINITY);
-    let (t, a): (Vec<f64>, Vec<f64>) = series
-        .time_min
-        .iter()
-        .zip(&series.area_um2)
-        .filter(|(t, _)| **t <= limit)
-        .map(|(t, a)| (*t, *a))
-        .unzip();
-    match line_rate(&t, &a) {
-        Some((rate, n)) if rate > 0.0 => (
-            Some(GrowthFit {
-                method: "single_line".into(),
-                doubling_time_min: std::f64::consts::LN_2 / rate,
-                pre_rate_per_min: rate,
-                crossover_min: None,
-                post_rate_per_min: None,
-                ln_area_at_crossover: None,
-                points: n,
-                note: reason,
-            }),
-            None,
-        ),
-        _ => (
-            None,
-            Some(format!(
-                "{}; too few growing samples for a straight-line fit either",
-                reason.unwrap_or_default()
-            )),
-        ),
-    }
-}
-
 /// Runs one simulation (on the calling thread's rayon pool) and builds its record.
 pub fn run_one(task: &RunTask, point: &Point, sweep: &str) -> RunRecord {
     let t0 = Instant::now();
@@ -584,7 +485,7 @@ pub fn run_one(task: &RunTask, point: &Point, sweep: &str) -> RunRecord {
             None => "numerical failure".into(),
         });
     } else {
-        let (fit, err) = fit_growth(&series, rec.t_inv_min, task.seed);
+        let (fit, err) = fit_growth(&series.time_min, &series.area_um2, rec.t_inv_min, task.seed);
         rec.doubling_time_min = fit.as_ref().map(|f| f.doubling_time_min);
         rec.fit = fit;
         rec.fit_error = err;
@@ -665,42 +566,5 @@ mod tests {
                 .any(|l| l.starts_with("2.0,invaded_fraction,") && l.ends_with(",1,0")),
             "{csv}"
         );
-    }
-
-    #[test]
-    fn growth_fit_uses_the_two_segment_fit_only_with_data_after_invasion() {
-        // ln(area) rises at ln2/20 per minute, then at a quarter of that after t = 40.
-        let mut s = Series::default();
-        for i in 0..=60 {
-            let t = i as f64;
-            let la = if t <= 40.0 {
-                t * std::f64::consts::LN_2 / 20.0
-            } else {
-                40.0 * std::f64::consts::LN_2 / 20.0 + (t - 40.0) * std::f64::consts::LN_2 / 80.0
-            };
-            s.time_min.push(t);
-            s.cells.push(1);
-            s.area_um2.push(5.0 * la.exp());
-        }
-        let (fit, err) = fit_growth(&s, Some(40.0), 1);
-        let fit = fit.unwrap();
-        assert!(err.is_none());
-        assert_eq!(fit.method, "two_segment");
-        assert!((fit.doubling_time_min - 20.0).abs() < 0.1, "{fit:?}");
-        assert!((fit.crossover_min.unwrap() - 40.0).abs() < 0.5);
-        // Stopped at invasion: a straight line up to it.
-        let (fit, _) = fit_growth(&s, Some(58.0), 1);
-        let fit = fit.unwrap();
-        assert_eq!(fit.method, "single_line");
-        assert!(fit.note.is_some());
-        let (fit, _) = fit_growth(&s, None, 1);
-        assert_eq!(fit.unwrap().method, "single_line");
-        let short = Series {
-            time_min: vec![0.0, 1.0],
-            cells: vec![1, 1],
-            area_um2: vec![1.0, 1.1],
-        };
-        let (fit, err) = fit_growth(&short, None, 1);
-        assert!(fit.is_none() && err.is_some());
     }
 }

@@ -1,75 +1,15 @@
 //! Sweeps end to end: resuming after an interruption, failures kept, aggregation against hand
-//! computation, stable seeds, built-in sets.
+//! computation, stable seeds, sweep files. (The paper's built-in sets are tested in
+//! crates/paper.)
 
+mod common;
+
+use common::*;
 use microcolony::Config;
-use microcolony_sweep::record::{self, RunRecord, Status};
-use microcolony_sweep::{
-    aggregate, builtin, failed_record, run_sweep, run_sweep_with, SweepOptions, SweepSpec,
-    BUILTIN_NAMES,
-};
+use microcolony_sweep::record::{self, Status};
+use microcolony_sweep::{aggregate, run_sweep, run_sweep_with, SweepOptions, SweepSpec};
 use std::collections::BTreeSet;
-use std::path::Path;
 use toml::Value;
-
-fn tiny_base() -> Config {
-    let mut c = Config::default();
-    c.run.max_minutes = 30.0;
-    c.run.max_cells = 8;
-    c
-}
-
-fn tiny_spec() -> SweepSpec {
-    SweepSpec::new(
-        "tiny",
-        tiny_base(),
-        vec![(
-            "agarose.concentration".into(),
-            vec![Value::Float(1.5), Value::Float(3.0)],
-        )],
-        2,
-        7,
-    )
-}
-
-fn ids_in(out: &Path) -> BTreeSet<String> {
-    std::fs::read_dir(out.join("runs"))
-        .unwrap()
-        .filter_map(|e| {
-            let p = e.unwrap().path();
-            let name = p.file_name()?.to_string_lossy().to_string();
-            name.strip_suffix(".json")
-                .filter(|_| !name.starts_with('.'))
-                .map(String::from)
-        })
-        .collect()
-}
-
-/// (params..., measure) -> row of points.csv as a map.
-fn points_csv(out: &Path) -> Vec<std::collections::HashMap<String, String>> {
-    let mut r = csv::Reader::from_path(out.join("points.csv")).unwrap();
-    let headers = r.headers().unwrap().clone();
-    r.records()
-        .map(|row| {
-            let row = row.unwrap();
-            headers
-                .iter()
-                .zip(row.iter())
-                .map(|(h, v)| (h.to_string(), v.to_string()))
-                .collect()
-        })
-        .collect()
-}
-
-fn row<'a>(
-    rows: &'a [std::collections::HashMap<String, String>],
-    key: &str,
-    value: &str,
-    measure: &str,
-) -> &'a std::collections::HashMap<String, String> {
-    rows.iter()
-        .find(|r| r[key] == value && r["measure"] == measure)
-        .unwrap_or_else(|| panic!("no row {key}={value} {measure}"))
-}
 
 #[test]
 fn interrupted_sweep_resumes_with_exactly_the_missing_runs() {
@@ -195,49 +135,12 @@ fn failed_points_are_recorded_not_lost() {
         &SweepOptions {
             jobs: 2,
             retry_failed: true,
-            figures: false,
+            figures: None,
             ..SweepOptions::default()
         },
     )
     .unwrap();
     assert_eq!(retry.ran.len(), 2);
-}
-
-fn fabricate(
-    spec: &SweepSpec,
-    point: usize,
-    replicate: usize,
-    f: impl FnOnce(&mut RunRecord),
-) -> RunRecord {
-    let points = spec.points();
-    let task = spec
-        .tasks()
-        .into_iter()
-        .find(|t| t.point == point && t.replicate == replicate)
-        .unwrap();
-    let mut r = failed_record(&task, &points[point], &spec.name, String::new());
-    r.status = Status::Ok;
-    r.message = None;
-    f(&mut r);
-    r
-}
-
-fn invaded(r: &mut RunRecord, area: f64, d: f64, cells: usize, t: f64, dt: f64) {
-    r.invaded = true;
-    r.area_at_invasion_um2 = Some(area);
-    r.d_inv = Some(d);
-    r.cells_at_invasion = Some(cells);
-    r.density_per_um2 = Some(cells as f64 / area);
-    r.t_inv_min = Some(t);
-    r.mean_cell_area_um2 = Some(4.0);
-    r.doubling_time_min = Some(dt);
-}
-
-fn close(a: &str, b: f64) {
-    let a: f64 = a
-        .parse()
-        .unwrap_or_else(|_| panic!("`{a}` is not a number"));
-    assert!((a - b).abs() < 1e-9 * b.abs().max(1.0), "{a} != {b}");
 }
 
 #[test]
@@ -314,15 +217,6 @@ fn aggregation_matches_hand_computation() {
     let c = row(&rows, "agarose.concentration", "1.5", "cells_at_invasion");
     close(&c["mean"], 23.0);
     close(&c["sem"], 3.0);
-    // The figures draw from fabricated data too.
-    microcolony_sweep::figures::draw_all(&out).unwrap();
-    assert!(
-        out.join("figures/fab-measures.png")
-            .metadata()
-            .unwrap()
-            .len()
-            > 1000
-    );
 }
 
 #[test]
@@ -371,118 +265,6 @@ fn adding_points_or_replicates_keeps_ids_and_seeds() {
 const PINNED_SEED: u64 = 1_869_920_426_321_903_969;
 
 #[test]
-fn builtin_sets_parse_validate_and_print_round_trip() {
-    for name in BUILTIN_NAMES {
-        let spec = builtin(name).unwrap();
-        spec.check().unwrap();
-        for t in spec.tasks() {
-            let c = t
-                .config
-                .unwrap_or_else(|e| panic!("{name}: point of {} invalid: {e}", t.id));
-            c.validate()
-                .unwrap_or_else(|e| panic!("{name}: {} does not validate: {e}", t.id));
-        }
-        let text = spec.to_toml_string();
-        let back = SweepSpec::from_toml_str(&text)
-            .unwrap_or_else(|e| panic!("{name}: printed file does not parse: {e:#}\n{text}"));
-        assert_eq!(back, spec, "{name}: round trip\n{text}");
-        let ids: Vec<_> = spec.tasks().into_iter().map(|t| t.id).collect();
-        let ids_back: Vec<_> = back.tasks().into_iter().map(|t| t.id).collect();
-        assert_eq!(ids, ids_back);
-    }
-    let fig3 = builtin("fig3").unwrap();
-    assert_eq!(fig3.replicates, 50);
-    assert_eq!(fig3.points().len(), 2);
-    let fig4 = builtin("fig4").unwrap();
-    assert_eq!(fig4.points().len(), 12);
-    assert!(builtin("fig9").unwrap_err().to_string().contains("fig4"));
-}
-
-#[test]
-fn quick_plan_is_small_and_valid() {
-    let opts = microcolony_sweep::reproduce::ReproduceOptions {
-        replicates: None,
-        quick: true,
-        out: "unused".into(),
-        jobs: 1,
-        preset: microcolony::Preset::Regularized,
-        set: vec!["surface_friction.scheme=explicit".into()],
-        only: vec![],
-        progress: false,
-        retry_failed: false,
-        rerun_changed: false,
-    };
-    let plan = microcolony_sweep::reproduce::plan(&opts).unwrap();
-    assert_eq!(plan.len(), 5);
-    let runs: usize = plan.iter().map(|s| s.run_count()).sum();
-    assert!(runs <= 120, "{runs} runs");
-    for s in &plan {
-        assert!(s.base.run.max_cells <= 300);
-        assert!(s.base.run.max_minutes <= 200.0);
-        for t in s.tasks() {
-            let c = t.config.unwrap();
-            // --set reaches every set, except where a set pins the key itself (Stokes rows).
-            if !t.id.contains("sfstokes") {
-                assert_eq!(
-                    record::name(&c.surface_friction.scheme),
-                    "explicit",
-                    "{}",
-                    t.id
-                );
-            }
-        }
-    }
-    let mut bad = opts.clone();
-    bad.only = vec!["fig7".into()];
-    assert!(microcolony_sweep::reproduce::plan(&bad)
-        .unwrap_err()
-        .to_string()
-        .contains("fig4"));
-}
-
-#[test]
-fn paper_figures_are_drawn_for_fig3_and_fig2() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut fig3 = builtin("fig3").unwrap();
-    fig3.replicates = 2;
-    fig3.base.run.max_minutes = 60.0;
-    fig3.base.run.max_cells = 16;
-    let out3 = dir.path().join("fig3");
-    let s = run_sweep(&fig3, &out3, 2, false).unwrap();
-    assert!(s.failed.is_empty(), "{:?}", s.failed);
-    assert!(out3.join("figures/fig3.png").exists());
-    assert!(out3.join("figures/fig3.svg").exists());
-    for t in fig3.tasks() {
-        let r = record::read_record(&record::record_path(&out3, &t.id)).unwrap();
-        if r.invaded {
-            assert!(r.distance_from_contact_um.is_some());
-        }
-    }
-    let rows = points_csv(&out3);
-    assert!(rows
-        .iter()
-        .any(|r| r["measure"] == "distance_from_contact_um"));
-
-    let mut fig2 = builtin("fig2").unwrap();
-    fig2.replicates = 1;
-    fig2.axes[0].1.truncate(2);
-    fig2.base.run.max_cells = 6;
-    fig2.base.run.max_minutes = 90.0;
-    let out2 = dir.path().join("fig2");
-    let s = run_sweep(&fig2, &out2, 2, false).unwrap();
-    assert!(s.failed.is_empty(), "{:?}", s.failed);
-    assert!(out2.join("figures/fig2.png").exists());
-    for t in fig2.tasks() {
-        let r = record::read_record(&record::record_path(&out2, &t.id)).unwrap();
-        // Continued past invasion: the series runs beyond t_inv.
-        if let Some(ti) = r.t_inv_min {
-            assert!(r.series.time_min.last().unwrap() > &ti);
-        }
-        assert!(r.doubling_time_min.is_some(), "{:?}", r.fit);
-    }
-}
-
-#[test]
 fn sweep_files_with_variants() {
     let text = r#"
 name = "zip"
@@ -525,42 +307,6 @@ label = "stiff"
     );
     let e = SweepSpec::from_toml_str(&bad).unwrap_err().to_string();
     assert!(e.contains("both an axis"), "{e}");
-}
-
-#[test]
-fn cli_errors_tell_the_user_what_to_do() {
-    use microcolony_sweep::cli::load_spec;
-    let e = load_spec("no-such-file.toml", None, &[], None, None)
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("built-in") && e.contains("fig4"), "{e}");
-    let e = load_spec("fig4", None, &["seed=3".into()], None, None)
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("--seed"), "{e}");
-    let e = load_spec("fig4", None, &["cell.nonsense=3".into()], None, None)
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("cell.nonsense"), "{e}");
-    let s = load_spec(
-        "FIGA1",
-        None,
-        &["surface_friction.scheme=explicit".into()],
-        Some(3),
-        Some(9),
-    )
-    .unwrap();
-    assert_eq!(s.name, "figA1");
-    assert_eq!(s.replicates, 3);
-    assert_eq!(s.seed, 9);
-    let dir = tempfile::tempdir().unwrap();
-    let e = microcolony_sweep::run_aggregate_cmd(&microcolony_sweep::AggregateArgs {
-        out: dir.path().join("nothing"),
-        no_figures: true,
-    })
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("does not exist"), "{e}");
 }
 
 /// A sweep file may start from the literal preset; it survives the round trip and `--preset`

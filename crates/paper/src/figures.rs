@@ -1,11 +1,13 @@
 //! The figures of a sweep, `<out>/figures/*.png|svg`: the paper's figures for the built-in sets
 //! (chosen by the sweep's `figures` field) and a generic figure for any sweep.
 
-use crate::aggregate::{collect, stored_spec, PointStats};
-use crate::plot::{gradient, Bars, Dash, Figure, Line, Mark, MarkKind, Panel, PALETTE};
-use crate::record::{RunRecord, Status};
-use crate::spec::FigureKind;
 use anyhow::{Context, Result};
+use microcolony_analysis::plot::{
+    gradient, Bars, Dash, Figure, Line, Mark, MarkKind, Panel, RGBColor, PALETTE,
+};
+use microcolony_sweep::aggregate::{collect, stored_spec, PointStats};
+use microcolony_sweep::record::{RunRecord, Status};
+use microcolony_sweep::spec::FigureKind;
 use std::path::{Path, PathBuf};
 
 pub const CA: &str = "agarose.concentration";
@@ -141,7 +143,7 @@ fn style_of(kind: FigureKind, members: &[&PointStats]) -> (Dash, String) {
 
 fn measure_line(
     label: String,
-    colour: plotters::style::RGBColor,
+    colour: RGBColor,
     dash: Dash,
     members: &[&PointStats],
     x_key: &str,
@@ -170,7 +172,7 @@ fn ca_label() -> String {
 fn fig4_form(kind: FigureKind, title: &str, points: &[PointStats]) -> Figure {
     let gs = groups(points, CA);
     let mut colour_keys: Vec<String> = Vec::new();
-    let styled: Vec<(String, Dash, plotters::style::RGBColor, Vec<&PointStats>)> = gs
+    let styled: Vec<(String, Dash, RGBColor, Vec<&PointStats>)> = gs
         .into_iter()
         .map(|(label, members)| {
             let (dash, ck) = style_of(kind, &members);
@@ -240,11 +242,7 @@ fn fig4_form(kind: FigureKind, title: &str, points: &[PointStats]) -> Figure {
             c.lines.push(l);
         }
         if styled.len() > 1 {
-            let mut key = Line::new(
-                glabel.clone(),
-                plotters::style::RGBColor(60, 60, 60),
-                dashes[gi],
-            );
+            let mut key = Line::new(glabel.clone(), RGBColor(60, 60, 60), dashes[gi]);
             key.markers = false;
             c.lines.push(key);
         }
@@ -307,21 +305,21 @@ fn fig3(title: &str, points: &[PointStats], recs: &[RunRecord]) -> Figure {
                     x: -0.5 * s,
                     y: 0.0,
                     label: Some("founders (±s/2, 0)".into()),
-                    color: plotters::style::RGBColor(20, 20, 20),
+                    color: RGBColor(20, 20, 20),
                     kind: MarkKind::Triangle,
                 },
                 Mark {
                     x: 0.5 * s,
                     y: 0.0,
                     label: None,
-                    color: plotters::style::RGBColor(20, 20, 20),
+                    color: RGBColor(20, 20, 20),
                     kind: MarkKind::Triangle,
                 },
                 Mark {
                     x: 0.0,
                     y: 0.0,
                     label: Some("contact point (0, 0)".into()),
-                    color: plotters::style::RGBColor(220, 30, 30),
+                    color: RGBColor(220, 30, 30),
                     kind: MarkKind::Cross,
                 },
             ],
@@ -418,11 +416,7 @@ fn fig2(title: &str, points: &[PointStats], recs: &[RunRecord], tau: Option<f64>
                     let b = if t <= tc { f.pre_rate_per_min } else { b2 };
                     (la + b * (t - tc)).exp()
                 };
-                let mut l = Line::new(
-                    String::new(),
-                    plotters::style::RGBColor(0, 0, 0),
-                    Dash::Dashed,
-                );
+                let mut l = Line::new(String::new(), RGBColor(0, 0, 0), Dash::Dashed);
                 l.label =
                     (!fit_labelled).then(|| "two-segment fit (first run per C_a)".to_string());
                 fit_labelled = true;
@@ -451,7 +445,7 @@ fn fig2(title: &str, points: &[PointStats], recs: &[RunRecord], tau: Option<f64>
     if let (Some(tau), true) = (tau, lo.is_finite()) {
         let mut l = Line::new(
             format!("cell doubling time τ = {tau} min"),
-            plotters::style::RGBColor(120, 120, 120),
+            RGBColor(120, 120, 120),
             Dash::Dotted,
         );
         l.markers = false;

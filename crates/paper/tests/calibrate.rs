@@ -2,7 +2,7 @@
 //! files appear, the best point is one of the evaluated ones, and its uncertainty range
 //! contains it.
 
-use microcolony_sweep::calibrate::{calibrate, parse_param, parse_target};
+use microcolony_paper::calibrate::{calibrate, parse_param, parse_target};
 
 #[test]
 fn calibration_writes_its_outputs_and_a_consistent_best() {

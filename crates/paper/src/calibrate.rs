@@ -10,12 +10,12 @@
 //! Uncertainty of the best values: the range of each parameter over all points whose J is within
 //! 2·√(σ_best² + σ_point²) of the best J.
 
-use crate::plot::{Dash, Figure, Line, Mark, MarkKind, Panel, PALETTE};
-use crate::record::{read_all, RunRecord, Status};
-use crate::runner::run_sweep;
-use crate::spec::SweepSpec;
 use anyhow::{anyhow, bail, Context, Result};
 use microcolony::Config;
+use microcolony_analysis::plot::{Dash, Figure, Line, Mark, MarkKind, Panel, PALETTE};
+use microcolony_sweep::record::{read_all, RunRecord, Status};
+use microcolony_sweep::runner::{run_sweep_with, SweepOptions};
+use microcolony_sweep::spec::SweepSpec;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -262,8 +262,13 @@ pub fn calibrate(
             grid,
             replicates,
         );
-        run_sweep(&spec, &dir, jobs, progress)
-            .with_context(|| format!("the {name} sweep failed"))?;
+        let opts = SweepOptions {
+            jobs,
+            progress,
+            figures: Some(crate::figures::draw_all),
+            ..SweepOptions::default()
+        };
+        run_sweep_with(&spec, &dir, &opts).with_context(|| format!("the {name} sweep failed"))?;
         let ev = evaluate(&dir, &name, params, targets)?;
         all.extend(ev);
         let best = all
@@ -309,7 +314,7 @@ pub fn calibrate(
         uncertainty,
         points: all,
         wall_time_s: started.elapsed().as_secs_f64(),
-        base_variant: crate::record::model_variant(base),
+        base_variant: microcolony_sweep::record::model_variant(base),
     };
     std::fs::create_dir_all(out)?;
     std::fs::write(

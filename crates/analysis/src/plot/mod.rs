@@ -1,6 +1,17 @@
-//! A small multi-panel figure layer over plotters: lines with SEM error bars (solid, dashed or
+//! The project's one plotting layer (every chart of the workspace is drawn here, over
+//! plotters): a small multi-panel figure layer — lines with SEM error bars (solid, dashed or
 //! dotted), scatter markers, marked points, histograms, vertical reference lines, a legend in
-//! every panel, optional log-scaled y. Written as PNG (via `image`) and SVG.
+//! every panel, optional log-scaled y, written as PNG (via `image`) and SVG — used by the
+//! paper's figures and the calibration landscape (microcolony-paper); and [`fit`], the figure
+//! of the two-segment fit (paper Fig. 2E style) written by `analyze`.
+//!
+//! The run's `colony.png` is not drawn here: it is a top view of the model's cells (core types),
+//! drawn by the CLI beside the run that owns them, and this crate does not depend on the model.
+
+pub mod fit;
+
+pub use fit::{plot_fit_png, plot_fit_svg, PlotLabels, FIGURE_SIZE};
+pub use plotters::style::RGBColor;
 
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;

@@ -1,17 +1,36 @@
-//! Command-line front end, mounted by the `microcolony` program as
-//! `microcolony analyze curve ...` and `microcolony analyze images ...`.
-//! The argument structs are clap derives so the CLI crate only has to nest
-//! [`AnalyzeCommand`] in its own command enum and call [`run`].
+//! `microcolony analyze curve ...` and `microcolony analyze images ...`: the argument structs
+//! and the glue that calls microcolony-analysis and prints its results.
 
 use std::path::{Path, PathBuf};
 
-use crate::curve::{
+use microcolony_analysis::curve::{
     fit_curve, read_curve_csv, CurveFit, FitOptions, DEFAULT_BOOTSTRAP, MIN_POINTS,
 };
-use crate::error::AnalysisError;
-use crate::images::{analyze_to_dir, ImageOptions, ImagesReport};
-use crate::report::write_fit_outputs;
-use crate::threshold::{Polarity, ThresholdMethod};
+use microcolony_analysis::images::{analyze_to_dir, ImageOptions, ImagesReport};
+use microcolony_analysis::report::write_fit_outputs;
+use microcolony_analysis::{AnalysisError, Polarity, ThresholdMethod};
+
+/// Which side of the threshold is colony ([`Polarity`] as a command-line value).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PolarityArg {
+    /// Colony is darker than the background (bright-field default).
+    Dark,
+    /// Colony is brighter than the background.
+    Bright,
+    /// Decide per series: the background is the class that touches the
+    /// image border more, so the colony is the class that touches it less.
+    Auto,
+}
+
+impl From<PolarityArg> for Polarity {
+    fn from(p: PolarityArg) -> Self {
+        match p {
+            PolarityArg::Dark => Polarity::Dark,
+            PolarityArg::Bright => Polarity::Bright,
+            PolarityArg::Auto => Polarity::Auto,
+        }
+    }
+}
 
 /// Fit a growth curve from a CSV file of (time, area).
 #[derive(Debug, Clone, PartialEq, clap::Args)]
@@ -53,8 +72,8 @@ pub struct ImagesArgs {
     #[arg(long, value_name = "LEVEL")]
     pub threshold: Option<u16>,
     /// Which side of the threshold is colony; auto: the class touching the border less is colony.
-    #[arg(long, value_enum, default_value_t = Polarity::Auto)]
-    pub polarity: Polarity,
+    #[arg(long, value_enum, default_value_t = PolarityArg::Auto)]
+    pub polarity: PolarityArg,
     /// Output folder.
     #[arg(long, default_value = "analysis-out")]
     pub out: PathBuf,
@@ -155,7 +174,7 @@ pub fn run_images(args: &ImagesArgs) -> Result<ImagesReport, AnalysisError> {
         threshold: args
             .threshold
             .map_or(ThresholdMethod::Otsu, ThresholdMethod::Fixed),
-        polarity: args.polarity,
+        polarity: args.polarity.into(),
     };
     let fit_opts = FitOptions {
         bootstrap: args.bootstrap,
@@ -223,6 +242,11 @@ pub fn run(cmd: &AnalyzeCommand) -> Result<(), AnalysisError> {
     }
 }
 
+/// The analysis crate's test fixture (synthetic frames of a known growth curve).
+#[cfg(test)]
+#[path = "../../analysis/tests/common/mod.rs"]
+mod fixture;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -268,12 +292,96 @@ mod tests {
         .unwrap();
         match t.cmd {
             AnalyzeCommand::Images(i) => {
-                assert_eq!(i.polarity, Polarity::Dark);
+                assert_eq!(i.polarity, PolarityArg::Dark);
                 assert_eq!(i.out, PathBuf::from("analysis-out"));
                 assert!(!i.overlays);
             }
             _ => panic!("wrong subcommand"),
         }
         assert!(Top::try_parse_from(["x", "images", "dir", "--interval", "1"]).is_err());
+    }
+
+    // The entry points end to end (moved here with the argument structs from
+    // crates/analysis/tests/cli.rs); the frames come from the analysis crate's test fixture.
+    use super::fixture as common;
+
+    use microcolony_analysis::report::FitReport;
+    use std::fs;
+
+    fn curve_args(file: std::path::PathBuf, out: Option<std::path::PathBuf>) -> CurveArgs {
+        CurveArgs {
+            file,
+            time_col: None,
+            area_col: None,
+            time_unit: "h".into(),
+            out,
+            bootstrap: 50,
+            seed: 3,
+        }
+    }
+
+    #[test]
+    fn curve_command_writes_fit_files() {
+        let d = tempfile::tempdir().unwrap();
+        let csv = d.path().join("growth.csv");
+        let mut s = String::from("t,area\n");
+        for i in 0..30 {
+            let t = i as f64 * 0.1; // hours
+            let ln = if t <= 1.55 {
+                2.1 * t
+            } else {
+                2.1 * 1.55 + 0.7 * (t - 1.55)
+            };
+            s += &format!("{t},{}\n", 50.0 * ln.exp());
+        }
+        fs::write(&csv, s).unwrap();
+        let out = d.path().join("fit-out");
+        let fit = run_curve(&curve_args(csv.clone(), Some(out.clone()))).unwrap();
+        assert!((fit.invasion_time - 1.55).abs() < 1e-6);
+        assert!((fit.doubling_time - std::f64::consts::LN_2 / 2.1).abs() < 1e-6);
+        let rep: FitReport =
+            serde_json::from_str(&fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
+        assert_eq!(rep.time_unit, "h");
+        assert_eq!(rep.fit, fit);
+        assert!(out.join("fit.png").exists() && out.join("fit.svg").exists());
+        // Without --out nothing is written; errors name the file.
+        run(&AnalyzeCommand::Curve(curve_args(csv, None))).unwrap();
+        let missing = d.path().join("missing.csv");
+        let e = run(&AnalyzeCommand::Curve(curve_args(missing, None)))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("missing.csv"), "{e}");
+    }
+
+    #[test]
+    fn images_command_end_to_end() {
+        let d = tempfile::tempdir().unwrap();
+        let frames = d.path().join("frames");
+        fs::create_dir(&frames).unwrap();
+        for i in 0..common::FRAMES {
+            common::frame(i, false, 8)
+                .save_png(&frames.join(format!("img_{i:02}.png")))
+                .unwrap();
+        }
+        let out = d.path().join("res");
+        let args = ImagesArgs {
+            input: frames,
+            pixel_size: common::PIXEL,
+            interval: 1.0,
+            threshold: None,
+            polarity: PolarityArg::Dark,
+            out: out.clone(),
+            overlays: false,
+            bootstrap: 20,
+            seed: 1,
+        };
+        run(&AnalyzeCommand::Images(args)).unwrap();
+        for f in ["areas.csv", "fit.json", "fit.png", "fit.svg"] {
+            assert!(out.join(f).exists(), "{f} missing");
+        }
+        let rep: FitReport =
+            serde_json::from_str(&fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
+        assert!((rep.fit.invasion_time - common::TC).abs() <= 2.0);
+        assert_eq!(rep.area_unit, "µm²");
     }
 }

@@ -1,8 +1,9 @@
 //! The run sets of the paper (MODEL.md M11), selectable by name and printable as sweep files.
 
-use crate::spec::{FigureKind, SweepSpec, Variant};
-use anyhow::{anyhow, Result};
-use microcolony::Config;
+use anyhow::{anyhow, bail, Result};
+use microcolony::{Config, Preset};
+use microcolony_sweep::spec::{FigureKind, SweepSpec, Variant};
+use std::path::PathBuf;
 use toml::Value;
 
 /// Names of the built-in sets, in the order `reproduce` runs them.
@@ -27,7 +28,8 @@ fn s(x: &str) -> Value {
 
 fn with(mut config: Config, settings: &[(&str, Value)]) -> Config {
     for (k, v) in settings {
-        config = crate::spec::apply(&config, k, v).expect("built-in settings are valid keys");
+        config = microcolony_sweep::spec::apply(&config, k, v)
+            .expect("built-in settings are valid keys");
     }
     config
 }
@@ -156,4 +158,43 @@ pub fn builtin_name(name: &str) -> Option<&'static str> {
         .iter()
         .copied()
         .find(|n| n.eq_ignore_ascii_case(name))
+}
+
+/// The sweep `what` names, a sweep file or a built-in set (on `preset`, by
+/// [`Config::layered`]), then --set on its base, --replicates and --seed.
+pub fn load_spec(
+    what: &str,
+    preset: Option<Preset>,
+    set: &[String],
+    replicates: Option<usize>,
+    seed: Option<u64>,
+) -> Result<SweepSpec> {
+    let path = PathBuf::from(what);
+    let mut spec = if path.exists() {
+        SweepSpec::from_file_on(preset, &path)?
+    } else if let Some(name) = builtin_name(what) {
+        let base = Config::layered(preset, None, &[]).map_err(anyhow::Error::msg)?;
+        builtin_on(name, &base, &CONCENTRATIONS)?
+    } else {
+        bail!(
+            "`{what}` is neither a sweep file nor a built-in set; give the path of a TOML sweep file or one of {} (`microcolony sweep --list`)",
+            BUILTIN_NAMES.join(", ")
+        );
+    };
+    // A sweep's --set changes the base of every point after the set's own settings (axes and
+    // variants still override it): a layer of the sweep, not of one configuration.
+    for s in set {
+        if s.split('=').next().map(str::trim) == Some("seed") {
+            bail!("--set seed=... is not used by sweeps: run seeds are derived from the sweep seed; use --seed N");
+        }
+        spec.base = spec.base.with_override(s).map_err(anyhow::Error::msg)?;
+    }
+    if let Some(r) = replicates {
+        spec.replicates = r;
+    }
+    if let Some(s) = seed {
+        spec.seed = s;
+    }
+    spec.check()?;
+    Ok(spec)
 }

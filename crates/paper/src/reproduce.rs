@@ -2,13 +2,14 @@
 //! the figures and, for each claim of the paper, what was measured and a verdict computed from the
 //! data by a criterion stated beside it.
 
-use crate::aggregate::{collect, PointStats};
 use crate::builtin::{builtin_name, builtin_on, BUILTIN_NAMES, CONCENTRATIONS};
 use crate::figures::{ALPHA, CA, LAW, SEPARATION};
-use crate::record::{self, RunRecord, Status};
-use crate::runner::{effective_jobs, run_sweep_with, SweepOptions};
-use crate::spec::SweepSpec;
 use anyhow::{bail, Context, Result};
+use microcolony::Config;
+use microcolony_sweep::aggregate::{collect, PointStats};
+use microcolony_sweep::record::{self, RunRecord, Status};
+use microcolony_sweep::runner::{effective_jobs, run_sweep_with, SweepOptions};
+use microcolony_sweep::spec::SweepSpec;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -43,17 +44,22 @@ pub struct ReproduceOptions {
 
 /// The sets `reproduce` runs with these options.
 pub fn plan(opts: &ReproduceOptions) -> Result<Vec<SweepSpec>> {
-    let mut base = opts.preset.config();
-    if opts.quick {
-        base.run.max_cells = QUICK_MAX_CELLS;
-        base.run.max_minutes = QUICK_MAX_MINUTES;
+    if opts
+        .set
+        .iter()
+        .any(|s| s.split('=').next().map(str::trim) == Some("seed"))
+    {
+        bail!("--set seed=... is not used: run seeds are derived per run from the sweep seed");
     }
-    for s in &opts.set {
-        if s.split('=').next().map(str::trim) == Some("seed") {
-            bail!("--set seed=... is not used: run seeds are derived per run from the sweep seed");
-        }
-        base = base.with_override(s).map_err(anyhow::Error::msg)?;
-    }
+    // preset → the --quick limits → --set, the one layering of microcolony::Config.
+    let quick =
+        format!("[run]\nmax_cells = {QUICK_MAX_CELLS}\nmax_minutes = {QUICK_MAX_MINUTES:?}\n");
+    let base = Config::layered(
+        Some(opts.preset),
+        opts.quick.then_some(("--quick", quick.as_str())),
+        &opts.set,
+    )
+    .map_err(anyhow::Error::msg)?;
     let names: Vec<&str> = if opts.only.is_empty() {
         BUILTIN_NAMES.to_vec()
     } else {
@@ -127,7 +133,7 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<PathBuf> {
                 retry_failed: opts.retry_failed,
                 rerun_changed: opts.rerun_changed,
                 aggregate: true,
-                figures: true,
+                figures: Some(crate::figures::draw_all),
             },
         )?;
         let (points, recs, warnings) = collect(&dir)?;

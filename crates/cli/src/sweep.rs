@@ -1,13 +1,11 @@
-//! Command-line glue: `microcolony sweep`, `microcolony aggregate`, `microcolony reproduce`.
-//! The CLI crate mounts these argument structs as subcommands and calls the `run_*_cmd`
-//! functions.
+//! `microcolony sweep`, `aggregate`, `reproduce` and `calibrate`: the argument structs and the
+//! glue that drives the sweep engine (microcolony-sweep) and the paper's experiments
+//! (microcolony-paper).
 
-use crate::builtin::{builtin, builtin_name, builtin_on, BUILTIN_NAMES, CONCENTRATIONS};
-use crate::reproduce::{reproduce, ReproduceOptions};
-use crate::runner::{effective_jobs, run_sweep_with, SweepOptions};
-use crate::spec::SweepSpec;
 use anyhow::{bail, Result};
 use microcolony::{Config, Preset};
+use microcolony_paper::{builtin, load_spec, reproduce, ReproduceOptions, BUILTIN_NAMES};
+use microcolony_sweep::runner::{effective_jobs, run_sweep_with, SweepOptions};
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -103,45 +101,6 @@ pub struct ReproduceArgs {
     pub quiet: bool,
 }
 
-/// Loads a sweep by built-in name or file, then applies --set, --replicates and --seed.
-pub fn load_spec(
-    what: &str,
-    preset: Option<Preset>,
-    set: &[String],
-    replicates: Option<usize>,
-    seed: Option<u64>,
-) -> Result<SweepSpec> {
-    let path = PathBuf::from(what);
-    let mut spec = if path.exists() {
-        SweepSpec::from_file_on(preset, &path)?
-    } else if let Some(name) = builtin_name(what) {
-        builtin_on(
-            name,
-            &preset.unwrap_or(Preset::Regularized).config(),
-            &CONCENTRATIONS,
-        )?
-    } else {
-        bail!(
-            "`{what}` is neither a sweep file nor a built-in set; give the path of a TOML sweep file or one of {} (`microcolony sweep --list`)",
-            BUILTIN_NAMES.join(", ")
-        );
-    };
-    for s in set {
-        if s.split('=').next().map(str::trim) == Some("seed") {
-            bail!("--set seed=... is not used by sweeps: run seeds are derived from the sweep seed; use --seed N");
-        }
-        spec.base = spec.base.with_override(s).map_err(anyhow::Error::msg)?;
-    }
-    if let Some(r) = replicates {
-        spec.replicates = r;
-    }
-    if let Some(s) = seed {
-        spec.seed = s;
-    }
-    spec.check()?;
-    Ok(spec)
-}
-
 /// `microcolony sweep`.
 pub fn run_sweep_cmd(args: &SweepArgs) -> Result<()> {
     if args.list {
@@ -191,7 +150,11 @@ pub fn run_sweep_cmd(args: &SweepArgs) -> Result<()> {
             retry_failed: args.retry_failed,
             rerun_changed: args.rerun_changed,
             aggregate: true,
-            figures: !args.no_figures,
+            figures: if args.no_figures {
+                None
+            } else {
+                Some(microcolony_paper::figures::draw_all)
+            },
         },
     )?;
     println!(
@@ -215,7 +178,7 @@ pub fn run_sweep_cmd(args: &SweepArgs) -> Result<()> {
 
 /// `microcolony aggregate`.
 pub fn run_aggregate_cmd(args: &AggregateArgs) -> Result<()> {
-    let points = crate::aggregate::aggregate(&args.out)?;
+    let points = microcolony_sweep::aggregate(&args.out)?;
     if points.is_empty() {
         bail!(
             "{} holds no run results; run a sweep into it first (`microcolony sweep FILE --out {}`)",
@@ -230,7 +193,7 @@ pub fn run_aggregate_cmd(args: &AggregateArgs) -> Result<()> {
         args.out.join("points.csv").display()
     );
     if !args.no_figures {
-        let files = crate::figures::draw_all(&args.out)?;
+        let files = microcolony_paper::figures::draw_all(&args.out)?;
         for f in files {
             println!("  {}", f.display());
         }
@@ -304,29 +267,25 @@ pub struct CalibrateArgs {
 /// `microcolony calibrate`.
 pub fn run_calibrate_cmd(args: &CalibrateArgs) -> Result<()> {
     let concentration = format!("[agarose]\nconcentration = {:?}\n", args.agarose);
-    let base = Config::layered(
-        args.preset,
-        Some(("--agarose", &concentration)),
-        &args.set,
-    )
-    .map_err(anyhow::Error::msg)?;
+    let base = Config::layered(args.preset, Some(("--agarose", &concentration)), &args.set)
+        .map_err(anyhow::Error::msg)?;
     base.validate()?;
     let targets = args
         .targets
         .iter()
-        .map(|t| crate::calibrate::parse_target(t))
+        .map(|t| microcolony_paper::calibrate::parse_target(t))
         .collect::<Result<Vec<_>>>()?;
     let params = args
         .params
         .iter()
-        .map(|p| crate::calibrate::parse_param(p))
+        .map(|p| microcolony_paper::calibrate::parse_param(p))
         .collect::<Result<Vec<_>>>()?;
     let jobs = args.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(1)
     });
-    let cal = crate::calibrate::calibrate(
+    let cal = microcolony_paper::calibrate::calibrate(
         &base,
         &targets,
         &params,
