@@ -170,10 +170,15 @@ fn de<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> anyhow:
     anyhow!("{e}")
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<()>
-where
-    DB::ErrorType: 'static,
-{
+/// The chart of one panel: x and y as f64 (y already log10 for a log axis).
+type Chart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// The data ranges of a panel's x and y (y transformed for a log axis), padded.
+fn data_ranges(p: &Panel) -> (Option<(f64, f64)>, Option<(f64, f64)>) {
     let log = p.log_y;
     let xs = p
         .lines
@@ -203,16 +208,17 @@ where
         );
     let xr = range(xs, false);
     let yr = range(ys, p.y_from_zero && !log);
-    let (Some((mut x0, mut x1)), Some((mut y0, mut y1))) = (xr, yr) else {
-        area.fill(&WHITE).map_err(de)?;
-        area.draw(&Text::new(
-            format!("{}: no data", p.title),
-            (20, 30),
-            ("sans-serif", 18).into_font(),
-        ))
-        .map_err(de)?;
-        return Ok(());
-    };
+    (xr, yr)
+}
+
+/// The axes' box from the data ranges: categories span their slots, an equal-aspect panel
+/// widens the shorter side.
+fn axes_box<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    (mut x0, mut x1): (f64, f64),
+    (mut y0, mut y1): (f64, f64),
+) -> (f64, f64, f64, f64) {
     if let Some(c) = &p.x_categories {
         x0 = -0.5;
         x1 = c.len() as f64 - 0.5;
@@ -227,13 +233,15 @@ where
         y0 = cy - 0.5 * scale * h;
         y1 = cy + 0.5 * scale * h;
     }
-    let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(42)
-        .y_label_area_size(62)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(de)?;
+    (x0, x1, y0, y1)
+}
+
+/// Axis labels and their number formats (category names; powers of ten on a log axis).
+fn draw_mesh<DB: DrawingBackend>(chart: &mut Chart<'_, DB>, p: &Panel) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let log = p.log_y;
     let cats = p.x_categories.clone();
     let xfmt = move |v: &f64| match &cats {
         Some(c) => {
@@ -273,6 +281,14 @@ where
         mesh.x_labels(c.len() * 2 + 1);
     }
     mesh.draw().map_err(de)?;
+    Ok(())
+}
+
+/// Histograms; true when something was labelled.
+fn draw_bars<DB: DrawingBackend>(chart: &mut Chart<'_, DB>, p: &Panel) -> Result<bool>
+where
+    DB::ErrorType: 'static,
+{
     let mut labelled = false;
     for b in &p.bars {
         let fill = b.color.mix(0.35).filled();
@@ -294,6 +310,19 @@ where
             .map_err(de)?;
         labelled = true;
     }
+    Ok(labelled)
+}
+
+/// Vertical reference lines over the whole height; true when something was labelled.
+fn draw_vlines<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    p: &Panel,
+    (y0, y1): (f64, f64),
+) -> Result<bool>
+where
+    DB::ErrorType: 'static,
+{
+    let mut labelled = false;
     for (x, label) in &p.vlines {
         let style = RGBColor(110, 110, 110).stroke_width(1);
         chart
@@ -303,6 +332,16 @@ where
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], style));
         labelled = true;
     }
+    Ok(labelled)
+}
+
+/// Lines (or scatter) with their error bars; true when something was labelled.
+fn draw_lines<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>, p: &Panel) -> Result<bool>
+where
+    DB::ErrorType: 'static,
+{
+    let log = p.log_y;
+    let mut labelled = false;
     for l in &p.lines {
         let style = l.color.stroke_width(l.width);
         let pts: Vec<(f64, f64)> = l
@@ -373,6 +412,16 @@ where
                 .map_err(de)?;
         }
     }
+    Ok(labelled)
+}
+
+/// Marked points; true when something was labelled.
+fn draw_marks<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>, p: &Panel) -> Result<bool>
+where
+    DB::ErrorType: 'static,
+{
+    let log = p.log_y;
+    let mut labelled = false;
     for m in &p.marks {
         let style = m.color.stroke_width(3);
         let pos = (m.x, tr(log, m.y));
@@ -396,6 +445,37 @@ where
             labelled = true;
         }
     }
+    Ok(labelled)
+}
+
+fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let (Some(xr), Some(yr)) = data_ranges(p) else {
+        area.fill(&WHITE).map_err(de)?;
+        area.draw(&Text::new(
+            format!("{}: no data", p.title),
+            (20, 30),
+            ("sans-serif", 18).into_font(),
+        ))
+        .map_err(de)?;
+        return Ok(());
+    };
+    let (x0, x1, y0, y1) = axes_box(area, p, xr, yr);
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(42)
+        .y_label_area_size(62)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(de)?;
+    draw_mesh(&mut chart, p)?;
+    // In this order: bars under reference lines under lines under marks.
+    let mut labelled = draw_bars(&mut chart, p)?;
+    labelled |= draw_vlines(&mut chart, p, (y0, y1))?;
+    labelled |= draw_lines(&mut chart, p)?;
+    labelled |= draw_marks(&mut chart, p)?;
     if labelled {
         chart
             .configure_series_labels()
