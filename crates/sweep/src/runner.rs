@@ -130,10 +130,69 @@ pub(crate) fn run_sweep_using(
 
     let points = spec.points();
     let tasks = spec.tasks();
+    let (mut pending, skipped) = pending_tasks(&tasks, out, opts)?;
+    // Replicate-major order: an interrupted sweep has covered every point a few times.
+    pending.sort_by_key(|t| (t.replicate, t.point));
+
+    let jobs = effective_jobs(opts.jobs).min(pending.len().max(1));
+    if opts.progress && skipped > 0 {
+        eprintln!(
+            "{}: {skipped} of {} runs already done in {}, {} to run on {jobs} job(s)",
+            spec.name,
+            tasks.len(),
+            out.display(),
+            pending.len()
+        );
+    }
+    let bar = progress_bar(&spec.name, pending.len(), opts);
+    let workers = Workers {
+        pending: &pending,
+        points: &points,
+        sweep: &spec.name,
+        out,
+        exec,
+        bar: &bar,
+    };
+    let done = workers.run(jobs);
+    bar.finish();
+    let (ran, failed) = done?;
+    let points_stats = if opts.aggregate {
+        let stats = aggregate::aggregate(out)?;
+        if let Some(draw) = opts.figures {
+            if let Err(e) = draw(out) {
+                eprintln!("warning: the figures could not be drawn: {e:#}");
+            }
+        }
+        stats
+    } else {
+        Vec::new()
+    };
+    Ok(SweepSummary {
+        name: spec.name.clone(),
+        out: out.to_path_buf(),
+        total: tasks.len(),
+        skipped,
+        ran,
+        failed,
+        stray_temporaries: stray,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        points: points_stats,
+    })
+}
+
+/// The tasks still to run (no record, a failed one with `retry_failed`, an unreadable one, a
+/// changed configuration with `rerun_changed`) and the number already done. A changed
+/// configuration without `rerun_changed` is an error: the folder would mix both.
+fn pending_tasks<'t>(
+    tasks: &'t [RunTask],
+    out: &Path,
+    opts: &SweepOptions,
+) -> Result<(Vec<&'t RunTask>, usize)> {
+    let runs = record::runs_dir(out);
     let mut pending: Vec<&RunTask> = Vec::new();
     let mut changed: Vec<&str> = Vec::new();
     let mut skipped = 0;
-    for t in &tasks {
+    for t in tasks {
         let path = record::record_path(out, &t.id);
         if !path.exists() {
             pending.push(t);
@@ -163,22 +222,13 @@ pub(crate) fn run_sweep_using(
             changed[0]
         );
     }
-    // Replicate-major order: an interrupted sweep has covered every point a few times.
-    pending.sort_by_key(|t| (t.replicate, t.point));
+    Ok((pending, skipped))
+}
 
-    let jobs = effective_jobs(opts.jobs).min(pending.len().max(1));
-    if opts.progress && skipped > 0 {
-        eprintln!(
-            "{}: {skipped} of {} runs already done in {}, {} to run on {jobs} job(s)",
-            spec.name,
-            tasks.len(),
-            out.display(),
-            pending.len()
-        );
-    }
-    let bar = if opts.progress && !pending.is_empty() {
-        let b =
-            ProgressBar::with_draw_target(Some(pending.len() as u64), ProgressDrawTarget::stderr());
+/// The progress bar over `pending` runs (hidden without progress or with nothing to run).
+fn progress_bar(name: &str, pending: usize, opts: &SweepOptions) -> ProgressBar {
+    if opts.progress && pending > 0 {
+        let b = ProgressBar::with_draw_target(Some(pending as u64), ProgressDrawTarget::stderr());
         b.set_style(
             ProgressStyle::with_template(
                 "{prefix} [{bar:30}] {pos}/{len} runs, {msg}, {elapsed_precise} elapsed, ETA {eta}",
@@ -186,94 +236,99 @@ pub(crate) fn run_sweep_using(
             .expect("valid template")
             .progress_chars("=> "),
         );
-        b.set_prefix(spec.name.clone());
+        b.set_prefix(name.to_string());
         b.set_message("0 failed");
         b
     } else {
         ProgressBar::hidden()
-    };
-
-    let next = AtomicUsize::new(0);
-    let ran: Mutex<Vec<String>> = Mutex::new(Vec::new());
-    let failed: Mutex<Vec<(String, String)>> = Mutex::new(Vec::new());
-    let fatal: Mutex<Option<anyhow::Error>> = Mutex::new(None);
-    std::thread::scope(|scope| {
-        for _ in 0..jobs {
-            scope.spawn(|| {
-                let pool = match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
-                    Ok(p) => p,
-                    Err(e) => {
-                        *fatal.lock().unwrap() = Some(anyhow!("could not start a worker: {e}"));
-                        return;
-                    }
-                };
-                loop {
-                    if fatal.lock().unwrap().is_some() {
-                        return;
-                    }
-                    let i = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(task) = pending.get(i) else {
-                        return;
-                    };
-                    let point = &points[task.point];
-                    let t0 = Instant::now();
-                    let rec = match catch_unwind(AssertUnwindSafe(|| {
-                        pool.install(|| exec(task, point, &spec.name))
-                    })) {
-                        Ok(r) => r,
-                        Err(payload) => {
-                            let msg = panic_message(&payload);
-                            let mut r = failed_record(
-                                task,
-                                point,
-                                &spec.name,
-                                format!("the simulation panicked: {msg}"),
-                            );
-                            r.wall_time_s = t0.elapsed().as_secs_f64();
-                            r
-                        }
-                    };
-                    if let Err(e) = record::write_record(out, &rec) {
-                        *fatal.lock().unwrap() = Some(e);
-                        return;
-                    }
-                    if rec.status == Status::Failed {
-                        let mut f = failed.lock().unwrap();
-                        f.push((rec.id.clone(), rec.message.clone().unwrap_or_default()));
-                        bar.set_message(format!("{} failed", f.len()));
-                    }
-                    ran.lock().unwrap().push(rec.id.clone());
-                    bar.inc(1);
-                }
-            });
-        }
-    });
-    bar.finish();
-    if let Some(e) = fatal.into_inner().unwrap() {
-        return Err(e.context("the sweep stopped; rerun the same command to continue"));
     }
-    let points_stats = if opts.aggregate {
-        let stats = aggregate::aggregate(out)?;
-        if let Some(draw) = opts.figures {
-            if let Err(e) = draw(out) {
-                eprintln!("warning: the figures could not be drawn: {e:#}");
+}
+
+/// What the worker threads share: the tasks, where to write, how to run one.
+struct Workers<'a> {
+    pending: &'a [&'a RunTask],
+    points: &'a [Point],
+    sweep: &'a str,
+    out: &'a Path,
+    exec: &'a (dyn Fn(&RunTask, &Point, &str) -> RunRecord + Sync),
+    bar: &'a ProgressBar,
+}
+
+impl Workers<'_> {
+    /// Runs the pending tasks on `jobs` threads, each with a one-thread rayon pool, writing each
+    /// record as it finishes. Returns the ids run and (id, message) of the failed ones; an
+    /// error (a record that could not be written) stops every worker.
+    fn run(&self, jobs: usize) -> Result<(Vec<String>, Vec<(String, String)>)> {
+        let next = AtomicUsize::new(0);
+        let ran: Mutex<Vec<String>> = Mutex::new(Vec::new());
+        let failed: Mutex<Vec<(String, String)>> = Mutex::new(Vec::new());
+        let fatal: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+        std::thread::scope(|scope| {
+            for _ in 0..jobs {
+                scope.spawn(|| self.work(&next, &ran, &failed, &fatal));
             }
+        });
+        if let Some(e) = fatal.into_inner().unwrap() {
+            return Err(e.context("the sweep stopped; rerun the same command to continue"));
         }
-        stats
-    } else {
-        Vec::new()
-    };
-    Ok(SweepSummary {
-        name: spec.name.clone(),
-        out: out.to_path_buf(),
-        total: tasks.len(),
-        skipped,
-        ran: ran.into_inner().unwrap(),
-        failed: failed.into_inner().unwrap(),
-        stray_temporaries: stray,
-        wall_time_s: start.elapsed().as_secs_f64(),
-        points: points_stats,
-    })
+        Ok((ran.into_inner().unwrap(), failed.into_inner().unwrap()))
+    }
+
+    /// One worker: takes the next task until none is left or another worker failed.
+    fn work(
+        &self,
+        next: &AtomicUsize,
+        ran: &Mutex<Vec<String>>,
+        failed: &Mutex<Vec<(String, String)>>,
+        fatal: &Mutex<Option<anyhow::Error>>,
+    ) {
+        let (pending, points, exec, bar) = (self.pending, self.points, self.exec, self.bar);
+        let pool = match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
+            Ok(p) => p,
+            Err(e) => {
+                *fatal.lock().unwrap() = Some(anyhow!("could not start a worker: {e}"));
+                return;
+            }
+        };
+        loop {
+            if fatal.lock().unwrap().is_some() {
+                return;
+            }
+            let i = next.fetch_add(1, Ordering::SeqCst);
+            let Some(task) = pending.get(i) else {
+                return;
+            };
+            let point = &points[task.point];
+            let t0 = Instant::now();
+            let rec = match catch_unwind(AssertUnwindSafe(|| {
+                pool.install(|| exec(task, point, self.sweep))
+            })) {
+                Ok(r) => r,
+                Err(payload) => {
+                    let msg = panic_message(&payload);
+                    let mut r = failed_record(
+                        task,
+                        point,
+                        self.sweep,
+                        format!("the simulation panicked: {msg}"),
+                    );
+                    r.wall_time_s = t0.elapsed().as_secs_f64();
+                    r
+                }
+            };
+            if let Err(e) = record::write_record(self.out, &rec) {
+                *fatal.lock().unwrap() = Some(e);
+                return;
+            }
+            if rec.status == Status::Failed {
+                let mut f = failed.lock().unwrap();
+                f.push((rec.id.clone(), rec.message.clone().unwrap_or_default()));
+                bar.set_message(format!("{} failed", f.len()));
+            }
+            ran.lock().unwrap().push(rec.id.clone());
+            bar.inc(1);
+        }
+    }
 }
 
 fn panic_message(payload: &Box<dyn std::any::Any + Send>) -> String {
