@@ -216,7 +216,17 @@ pub fn collect(out: &Path) -> Result<(Vec<PointStats>, Vec<RunRecord>, Vec<Strin
         .iter()
         .map(|(p, e)| format!("skipped {}: {e}", p.display()))
         .collect();
-    let with_contact = recs.iter().any(|r| r.distance_from_contact_um.is_some())
+    let with_contact = has_contact(&recs);
+    let points = match stored_spec(out)? {
+        Some(spec) => points_of_spec(&spec, out, &recs, with_contact, &mut warnings),
+        None => points_of_records(&recs, with_contact),
+    };
+    Ok((points, recs, warnings))
+}
+
+/// Whether the runs have a contact point (two founders): then the distance from it is a measure.
+fn has_contact(recs: &[RunRecord]) -> bool {
+    recs.iter().any(|r| r.distance_from_contact_um.is_some())
         || recs.iter().any(|r| {
             r.config
                 .as_ref()
@@ -227,110 +237,121 @@ pub fn collect(out: &Path) -> Result<(Vec<PointStats>, Vec<RunRecord>, Vec<Strin
                         .map(|s| s == "two")
                 })
                 .unwrap_or(false)
-        });
+        })
+}
+
+/// The points of the stored sweep in its order, each from the records of its tasks whose
+/// configuration is still the sweep's; warns of stale and foreign records.
+fn points_of_spec(
+    spec: &SweepSpec,
+    out: &Path,
+    recs: &[RunRecord],
+    with_contact: bool,
+    warnings: &mut Vec<String>,
+) -> Vec<PointStats> {
     let by_id: BTreeMap<&str, &RunRecord> = recs.iter().map(|r| (r.id.as_str(), r)).collect();
     let mut points = Vec::new();
-    match stored_spec(out)? {
-        Some(spec) => {
-            let keys = spec.varied_keys();
-            let pts = spec.points();
-            let tasks = spec.tasks();
-            let mut used = 0usize;
-            for (pi, p) in pts.iter().enumerate() {
-                let mut mine = Vec::new();
-                let mut stale = 0;
-                for t in tasks.iter().filter(|t| t.point == pi) {
-                    if let Some(r) = by_id.get(t.id.as_str()) {
-                        if r.config_fingerprint == t.fingerprint {
-                            mine.push(*r);
-                        } else {
-                            stale += 1;
-                        }
-                    }
+    let keys = spec.varied_keys();
+    let pts = spec.points();
+    let tasks = spec.tasks();
+    let mut used = 0usize;
+    for (pi, p) in pts.iter().enumerate() {
+        let mut mine = Vec::new();
+        let mut stale = 0;
+        for t in tasks.iter().filter(|t| t.point == pi) {
+            if let Some(r) = by_id.get(t.id.as_str()) {
+                if r.config_fingerprint == t.fingerprint {
+                    mine.push(*r);
+                } else {
+                    stale += 1;
                 }
-                used += mine.len() + stale;
-                if stale > 0 {
-                    warnings.push(format!(
-                        "{stale} result(s) of point {} came from another configuration and were not counted (rerun the sweep with --rerun-changed)",
-                        if p.key.is_empty() { "base" } else { &p.key }
-                    ));
-                }
-                let params = keys
-                    .iter()
-                    .map(|k| {
-                        let v = p
-                            .params
-                            .iter()
-                            .find(|(pk, _)| pk == k)
-                            .map(|(_, v)| plain(v))
-                            .or_else(|| {
-                                p.config
-                                    .as_ref()
-                                    .ok()
-                                    .and_then(|c| config_value(c, k))
-                                    .map(|v| plain(&v))
-                            })
-                            .unwrap_or_default();
-                        (k.clone(), v)
-                    })
-                    .collect();
-                points.push(point_stats(
-                    &p.key,
-                    p.variant.clone(),
-                    params,
-                    spec.replicates,
-                    &mine,
-                    with_contact,
-                ));
-            }
-            let extra = recs.len() - used;
-            if extra > 0 {
-                warnings.push(format!(
-                    "{extra} run file(s) in {} belong to no run of the current sweep.toml (other points, replicates or configurations) and were not counted",
-                    record::runs_dir(out).display()
-                ));
             }
         }
-        None => {
-            let mut keys: Vec<String> = Vec::new();
-            let mut groups: Vec<(String, Vec<&RunRecord>)> = Vec::new();
-            for r in &recs {
-                for (k, _) in &r.params {
-                    if !keys.contains(k) {
-                        keys.push(k.clone());
-                    }
-                }
-                match groups.iter_mut().find(|(k, _)| *k == r.point_key) {
-                    Some(g) => g.1.push(r),
-                    None => groups.push((r.point_key.clone(), vec![r])),
-                }
-            }
-            for (key, rs) in groups {
-                let params = keys
+        used += mine.len() + stale;
+        if stale > 0 {
+            warnings.push(format!(
+                "{stale} result(s) of point {} came from another configuration and were not counted (rerun the sweep with --rerun-changed)",
+                if p.key.is_empty() { "base" } else { &p.key }
+            ));
+        }
+        let params = keys
+            .iter()
+            .map(|k| {
+                let v = p
+                    .params
                     .iter()
-                    .map(|k| {
-                        let v = rs[0]
-                            .params
-                            .iter()
-                            .find(|(pk, _)| pk == k)
-                            .map(|(_, v)| v.trim_matches('"').to_string())
-                            .unwrap_or_default();
-                        (k.clone(), v)
+                    .find(|(pk, _)| pk == k)
+                    .map(|(_, v)| plain(v))
+                    .or_else(|| {
+                        p.config
+                            .as_ref()
+                            .ok()
+                            .and_then(|c| config_value(c, k))
+                            .map(|v| plain(&v))
                     })
-                    .collect();
-                let n = rs.len();
-                points.push(point_stats(
-                    &key,
-                    rs[0].variant.clone(),
-                    params,
-                    n,
-                    &rs,
-                    with_contact,
-                ));
+                    .unwrap_or_default();
+                (k.clone(), v)
+            })
+            .collect();
+        points.push(point_stats(
+            &p.key,
+            p.variant.clone(),
+            params,
+            spec.replicates,
+            &mine,
+            with_contact,
+        ));
+    }
+    let extra = recs.len() - used;
+    if extra > 0 {
+        warnings.push(format!(
+            "{extra} run file(s) in {} belong to no run of the current sweep.toml (other points, replicates or configurations) and were not counted",
+            record::runs_dir(out).display()
+        ));
+    }
+    points
+}
+
+/// Without sweep.toml: the records grouped by point key, in the order first seen.
+fn points_of_records(recs: &[RunRecord], with_contact: bool) -> Vec<PointStats> {
+    let mut points = Vec::new();
+    let mut keys: Vec<String> = Vec::new();
+    let mut groups: Vec<(String, Vec<&RunRecord>)> = Vec::new();
+    for r in recs {
+        for (k, _) in &r.params {
+            if !keys.contains(k) {
+                keys.push(k.clone());
             }
+        }
+        match groups.iter_mut().find(|(k, _)| *k == r.point_key) {
+            Some(g) => g.1.push(r),
+            None => groups.push((r.point_key.clone(), vec![r])),
         }
     }
-    Ok((points, recs, warnings))
+    for (key, rs) in groups {
+        let params = keys
+            .iter()
+            .map(|k| {
+                let v = rs[0]
+                    .params
+                    .iter()
+                    .find(|(pk, _)| pk == k)
+                    .map(|(_, v)| v.trim_matches('"').to_string())
+                    .unwrap_or_default();
+                (k.clone(), v)
+            })
+            .collect();
+        let n = rs.len();
+        points.push(point_stats(
+            &key,
+            rs[0].variant.clone(),
+            params,
+            n,
+            &rs,
+            with_contact,
+        ));
+    }
+    points
 }
 
 fn num(x: Option<f64>) -> String {
