@@ -212,42 +212,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         microcolony::parallel::set_granularity(n, 8);
     }
     let mut sim = Simulation::new(config.clone())?;
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::new(config.run.max_minutes.ceil() as u64);
-        b.set_style(
-            ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} simulated min (limit) · {msg} · ETA to the limit {eta}",
-            )
-            .expect("valid template"),
-        );
-        b
-    };
-    let brightfield = match args.brightfield_every {
-        Some(0) => {
-            bail!("--brightfield-every must be at least 1 (simulated minutes between frames)")
-        }
-        Some(n) => {
-            let (cx, cy) = centre_of_founders(&sim);
-            Some((
-                n,
-                RenderOptions {
-                    pixel_size_um: args.brightfield_pixel,
-                    size: ImageSize::Fixed {
-                        width: args.brightfield_size,
-                        height: args.brightfield_size,
-                    },
-                    centre_um: Some([cx, cy]),
-                    blur_sigma_px: args.brightfield_blur,
-                    noise_sigma: args.brightfield_noise,
-                    seed: config.seed,
-                    ..RenderOptions::default()
-                },
-            ))
-        }
-        None => None,
-    };
+    let bar = progress_bar(args, &config);
+    let brightfield = brightfield_options(args, &sim, config.seed)?;
     let mut obs = RunObserver {
         samples: Vec::new(),
         invasion_snapshot: None,
@@ -279,21 +245,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             )?;
         }
         if !frames.is_empty() {
-            let bf = dir.join("brightfield");
-            std::fs::create_dir_all(&bf)?;
-            let mut index = csv::Writer::from_path(bf.join("frames.csv"))?;
-            index.write_record(["frame", "file", "time_min", "pixel_size_um"])?;
-            for (k, (t, frame)) in frames.iter().enumerate() {
-                let name = format!("frame_{k:05}.png");
-                frame.save_png(&bf.join(&name))?;
-                index.write_record([
-                    k.to_string(),
-                    name,
-                    format!("{t}"),
-                    format!("{}", args.brightfield_pixel),
-                ])?;
-            }
-            index.flush()?;
+            write_frames(&dir.join("brightfield"), &frames, args.brightfield_pixel)?;
         }
         Ok(())
     })?;
@@ -306,6 +258,68 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if let Some(f) = &outcome.failure {
         return Err(NumericalFailure(f.message()).into());
     }
+    Ok(())
+}
+
+/// The progress bar over simulated minutes (hidden with --quiet).
+fn progress_bar(args: &RunArgs, config: &Config) -> ProgressBar {
+    if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new(config.run.max_minutes.ceil() as u64);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} simulated min (limit) · {msg} · ETA to the limit {eta}",
+            )
+            .expect("valid template"),
+        );
+        b
+    }
+}
+
+/// The bright-field frames' interval and rendering, centred on the founders (--brightfield-*).
+fn brightfield_options(
+    args: &RunArgs,
+    sim: &Simulation,
+    seed: u64,
+) -> Result<Option<(u64, RenderOptions)>> {
+    Ok(match args.brightfield_every {
+        Some(0) => {
+            bail!("--brightfield-every must be at least 1 (simulated minutes between frames)")
+        }
+        Some(n) => {
+            let (cx, cy) = centre_of_founders(&sim);
+            Some((
+                n,
+                RenderOptions {
+                    pixel_size_um: args.brightfield_pixel,
+                    size: ImageSize::Fixed {
+                        width: args.brightfield_size,
+                        height: args.brightfield_size,
+                    },
+                    centre_um: Some([cx, cy]),
+                    blur_sigma_px: args.brightfield_blur,
+                    noise_sigma: args.brightfield_noise,
+                    seed,
+                    ..RenderOptions::default()
+                },
+            ))
+        }
+        None => None,
+    })
+}
+
+/// The bright-field frames and their index, brightfield/frames.csv.
+fn write_frames(bf: &std::path::Path, frames: &[(f64, GrayFrame)], pixel: f64) -> Result<()> {
+    std::fs::create_dir_all(bf)?;
+    let mut index = csv::Writer::from_path(bf.join("frames.csv"))?;
+    index.write_record(["frame", "file", "time_min", "pixel_size_um"])?;
+    for (k, (t, frame)) in frames.iter().enumerate() {
+        let name = format!("frame_{k:05}.png");
+        frame.save_png(&bf.join(&name))?;
+        index.write_record([k.to_string(), name, format!("{t}"), format!("{pixel}")])?;
+    }
+    index.flush()?;
     Ok(())
 }
 
