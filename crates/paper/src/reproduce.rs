@@ -295,315 +295,345 @@ fn sig_sign(b: f64, se: f64) -> i32 {
 }
 
 fn claims(sets: &[SetResult]) -> Vec<Claim> {
-    let mut out = Vec::new();
     let fig4 = find(sets, "fig4");
-    if let Some(s) = fig4 {
-        for (a, dash) in [(1.0, "solid"), (0.4, "dashed")] {
-            let pick = |p: &PointStats| alpha_is(p, a);
-            // d_inv ≈ 0.2 everywhere.
-            let d = series(&s.points, "d_inv", pick);
-            let verdict = if d.is_empty() {
-                Verdict::CannotTell
-            } else {
-                let mean = d.iter().map(|p| p.1).sum::<f64>() / d.len() as f64;
-                if (0.1..=0.3).contains(&mean) && d.iter().all(|p| p.1 < 0.5) {
-                    Verdict::Agree
-                } else {
-                    Verdict::Disagree
-                }
-            };
-            out.push(Claim {
-                claim: format!(
-                    "Invasion near the centre, d_inv ≈ 0.2 at every C_a (Fig. 4A, α = {a}, {dash})"
-                ),
-                measured: format!("d_inv by C_a: {}", fmt_series(&d, 3)),
-                criterion: "mean over C_a in [0.1, 0.3] and every point below 0.5".into(),
-                verdict,
-                set: "fig4".into(),
-            });
-            // Area peaks near 2.5 %.
-            let ar = series(&s.points, "area_at_invasion_um2", pick);
-            let verdict = peak_verdict(&ar);
-            out.push(Claim {
-                claim: format!("Area at invasion peaks near C_a = 2.5 % with the piecewise law (Fig. 4B, α = {a})"),
-                measured: format!("area (µm²) by C_a: {}", fmt_series(&ar, 0)),
-                criterion: "the largest mean lies at C_a in [2, 3] % and exceeds the means at the lowest and the highest C_a by more than 2 combined SEM".into(),
-                verdict,
-                set: "fig4".into(),
-            });
-            // Density rises.
-            let de = series(&s.points, "density_per_um2", pick);
-            let (verdict, m) = match slope(&de) {
-                Some((b, se)) => (
-                    if sig_sign(b, se) > 0 {
-                        Verdict::Agree
-                    } else {
-                        Verdict::Disagree
-                    },
-                    format!(
-                        "slope {b:.4} ± {se:.4} cells/µm² per %; {}",
-                        fmt_series(&de, 3)
-                    ),
-                ),
-                None => (
-                    Verdict::CannotTell,
-                    "fewer than two concentrations with invasions".into(),
-                ),
-            };
-            out.push(Claim {
-                claim: format!("Cell density at invasion rises with C_a (Fig. 4D, α = {a})"),
-                measured: m,
-                criterion: "least-squares slope of the means against C_a above zero by more than 2 standard errors".into(),
-                verdict,
-                set: "fig4".into(),
-            });
-        }
-        // Cell counts 250 at 1.5 %, 500 at 3 %.
-        let c = series(&s.points, "cells_at_invasion", |p| alpha_is(p, 1.0));
-        let at = |x: f64| c.iter().find(|p| (p.0 - x).abs() < 1e-9).map(|p| p.1);
-        let (c15, c30) = (at(1.5), at(3.0));
-        let verdict = match (c15, c30) {
-            (Some(a), Some(b)) => {
-                if (175.0..=325.0).contains(&a) && (350.0..=650.0).contains(&b) {
-                    Verdict::Agree
-                } else {
-                    Verdict::Disagree
-                }
-            }
-            _ => Verdict::CannotTell,
-        };
-        out.push(Claim {
-            claim: "About 250 cells at invasion at 1.5 % and about 500 at 3 % (Fig. 4 caption)"
-                .into(),
-            measured: format!(
-                "mean cells at invasion (α = 1): {} at 1.5 %, {} at 3 %",
-                f(c15, 0),
-                f(c30, 0)
-            ),
-            criterion: "within ±30 % of 250 and of 500".into(),
-            verdict,
-            set: "fig4".into(),
-        });
-        // α = 1 and 0.4 almost identical.
-        let a1 = series(&s.points, "area_at_invasion_um2", |p| alpha_is(p, 1.0));
-        let a4 = series(&s.points, "area_at_invasion_um2", |p| alpha_is(p, 0.4));
-        let (verdict, m) = ratio_verdict(&a4, &a1, 0.25);
-        out.push(Claim {
-            claim: "α = 1 and α = 0.4 give almost identical results (Fig. 4)".into(),
-            measured: format!("area at invasion, α = 0.4 over α = 1: {m}"),
-            criterion: "mean over C_a of the ratio of mean areas within 1 ± 0.25".into(),
-            verdict,
-            set: "fig4".into(),
-        });
-    }
-    if let Some(s) = find(sets, "figA1") {
-        for a in [1.0, 0.4] {
-            let constant = series(&s.points, "area_at_invasion_um2", |p| {
-                p.param(LAW) == Some("constant") && alpha_is(p, a)
-            });
-            let (verdict, m) = match slope(&constant) {
-                Some((b, se)) => (
-                    if sig_sign(b, se) < 0 {
-                        Verdict::Agree
-                    } else {
-                        Verdict::Disagree
-                    },
-                    format!(
-                        "slope {b:.1} ± {se:.1} µm² per %; {}",
-                        fmt_series(&constant, 0)
-                    ),
-                ),
-                None => (
-                    Verdict::CannotTell,
-                    "fewer than two concentrations with invasions".into(),
-                ),
-            };
-            out.push(Claim {
-                claim: format!("With constant k = 0.7 the area at invasion falls with C_a (Fig. A1 A, α = {a})"),
-                measured: m,
-                criterion: "least-squares slope below zero by more than 2 standard errors".into(),
-                verdict,
-                set: "figA1".into(),
-            });
-            let inverse = series(&s.points, "area_at_invasion_um2", |p| {
-                p.param(LAW) == Some("inverse") && alpha_is(p, a)
-            });
-            let high: Vec<(f64, f64, f64)> = inverse
-                .iter()
-                .copied()
-                .filter(|p| p.0 >= 2.5 - 1e-9)
-                .collect();
-            let low: Vec<(f64, f64, f64)> = inverse
-                .iter()
-                .copied()
-                .filter(|p| p.0 <= 2.5 + 1e-9)
-                .collect();
-            let (verdict, m) = match (slope(&low), slope(&high)) {
-                (Some((bl, sl)), Some((bh, sh))) => (
-                    if sig_sign(bl, sl) > 0 && sig_sign(bh, sh) >= 0 {
-                        Verdict::Agree
-                    } else {
-                        Verdict::Disagree
-                    },
-                    format!(
-                        "slope up to 2.5 %: {bl:.1} ± {sl:.1}, from 2.5 %: {bh:.1} ± {sh:.1} µm² per %; {}",
-                        fmt_series(&inverse, 0)
-                    ),
-                ),
-                _ => (Verdict::CannotTell, "too few concentrations with invasions".into()),
-            };
-            out.push(Claim {
-                claim: format!("With inverse k the area rises up to 2.5 % like the data but does not fall above it, so it matches only up to 2.5 % (Fig. A1 B, α = {a})"),
-                measured: m,
-                criterion: "slope up to 2.5 % above zero (2 SE) and slope from 2.5 % not below zero (2 SE)".into(),
-                verdict,
-                set: "figA1".into(),
-            });
-        }
-    }
-    if let Some(s) = find(sets, "figA2") {
-        let rad = series(&s.points, "d_inv", |p| {
-            p.variant.as_deref() == Some("radial-dominant, E_b = 375 kPa")
-        });
-        let reference = fig4
-            .map(|f4| series(&f4.points, "d_inv", |p| alpha_is(p, 1.0)))
-            .unwrap_or_default();
-        let mean = |v: &[(f64, f64, f64)]| {
-            (!v.is_empty()).then(|| v.iter().map(|p| p.1).sum::<f64>() / v.len() as f64)
-        };
-        let (mr, ms) = (mean(&rad), mean(&reference));
-        let verdict = match (mr, ms) {
-            (Some(r), Some(s0)) if s0 > 0.0 => {
-                if (1.5..=3.0).contains(&(r / s0)) {
-                    Verdict::Agree
-                } else {
-                    Verdict::Disagree
-                }
-            }
-            _ => Verdict::CannotTell,
-        };
-        out.push(Claim {
-            claim: "Radial-dominant compression (k = 0.1, λ_rad = 10) moves invasion about twice as far from the centre (Fig. A2 A–C)".into(),
-            measured: format!(
-                "mean d_inv over C_a: radial-dominant (E_b = 375 kPa) {}, standard (fig4, α = 1) {}, ratio {}",
-                f(mr, 3),
-                f(ms, 3),
-                match (mr, ms) {
-                    (Some(r), Some(s0)) if s0 > 0.0 => format!("{:.2}", r / s0),
-                    _ => "–".into(),
-                }
-            ),
-            criterion: "ratio of the mean d_inv in [1.5, 3]".into(),
-            verdict,
-            set: "figA2 + fig4".into(),
-        });
-        if let Some(f4) = fig4 {
-            let mut parts = Vec::new();
-            let mut verdicts = Vec::new();
-            for (measure, name) in [
-                ("area_at_invasion_um2", "area"),
-                ("d_inv", "d_inv"),
-                ("density_per_um2", "density"),
-            ] {
-                let st = series(&s.points, measure, |p| {
-                    p.variant.as_deref() == Some("Stokes, kappa piecewise")
-                });
-                let stat = series(&f4.points, measure, |p| alpha_is(p, 1.0));
-                let (v, m) = ratio_verdict(&st, &stat, 0.25);
-                verdicts.push(v);
-                parts.push(format!("{name} {m}"));
-            }
-            let verdict = if verdicts.contains(&Verdict::CannotTell) {
-                Verdict::CannotTell
-            } else if verdicts.iter().all(|v| *v == Verdict::Agree) {
+    let mut out = Vec::new();
+    out.extend(fig4.map(claims_fig4).unwrap_or_default());
+    out.extend(find(sets, "figA1").map(claims_figa1).unwrap_or_default());
+    out.extend(
+        find(sets, "figA2")
+            .map(|s| claims_figa2(s, fig4))
+            .unwrap_or_default(),
+    );
+    out.extend(find(sets, "fig3").map(claims_fig3).unwrap_or_default());
+    out.extend(find(sets, "fig2").map(claims_fig2).unwrap_or_default());
+    out
+}
+
+/// Fig. 4: d_inv near 0.2, the area's peak, density and the other measures, for each α.
+fn claims_fig4(s: &SetResult) -> Vec<Claim> {
+    let mut out = Vec::new();
+    for (a, dash) in [(1.0, "solid"), (0.4, "dashed")] {
+        let pick = |p: &PointStats| alpha_is(p, a);
+        // d_inv ≈ 0.2 everywhere.
+        let d = series(&s.points, "d_inv", pick);
+        let verdict = if d.is_empty() {
+            Verdict::CannotTell
+        } else {
+            let mean = d.iter().map(|p| p.1).sum::<f64>() / d.len() as f64;
+            if (0.1..=0.3).contains(&mean) && d.iter().all(|p| p.1 < 0.5) {
                 Verdict::Agree
             } else {
                 Verdict::Disagree
-            };
-            out.push(Claim {
-                claim: "Stokes friction (κ piecewise) gives results close to static friction (Fig. A2 D–F)".into(),
-                measured: format!("Stokes over static (fig4, α = 1): {}", parts.join("; ")),
-                criterion: "for area, d_inv and density, the mean over C_a of the ratio of means within 1 ± 0.25".into(),
-                verdict,
-                set: "figA2 + fig4".into(),
-            });
-        }
-    }
-    if let Some(s) = find(sets, "fig3") {
-        for p in &s.points {
-            let sep: f64 = p
-                .param(SEPARATION)
-                .and_then(|v| v.parse().ok())
-                .unwrap_or(0.0);
-            let recs: Vec<&RunRecord> = s
-                .recs
-                .iter()
-                .filter(|r| r.point_key == p.point_key && r.status == Status::Ok && r.invaded)
-                .collect();
-            let near = recs
-                .iter()
-                .filter_map(|r| r.invasion.as_ref())
-                .filter(|i| {
-                    let (x, y) = (i.invader.x, i.invader.y);
-                    let dc = (x * x + y * y).sqrt();
-                    let df = ((x - 0.5 * sep).powi(2) + y * y)
-                        .sqrt()
-                        .min(((x + 0.5 * sep).powi(2) + y * y).sqrt());
-                    dc < df
-                })
-                .count();
-            let n = recs.len();
-            let median = {
-                let mut d: Vec<f64> = recs
-                    .iter()
-                    .filter_map(|r| r.distance_from_contact_um)
-                    .collect();
-                d.sort_by(f64::total_cmp);
-                d.get(d.len() / 2).copied()
-            };
-            let frac = (n > 0).then(|| near as f64 / n as f64);
-            let verdict = match frac {
-                None => Verdict::CannotTell,
-                Some(fr) if fr >= 0.5 => Verdict::Agree,
-                Some(_) => Verdict::Disagree,
-            };
-            out.push(Claim {
-                claim: format!("Two colliding colonies often invade near the contact point (Fig. 3, founders {sep} µm apart)"),
-                measured: format!(
-                    "{near} of {n} invasions nearer the contact point than either founder ({}); median distance from the contact point {} µm",
-                    f(frac.map(|x| 100.0 * x), 0) + " %",
-                    f(median, 1)
-                ),
-                criterion: "at least half of the invasions nearer (0, 0) than to either founder".into(),
-                verdict,
-                set: "fig3".into(),
-            });
-        }
-    }
-    if let Some(s) = find(sets, "fig2") {
-        let dt = series(&s.points, "doubling_time_min", |_| true);
-        let (verdict, m) = match slope(&dt) {
+            }
+        };
+        out.push(Claim {
+            claim: format!(
+                "Invasion near the centre, d_inv ≈ 0.2 at every C_a (Fig. 4A, α = {a}, {dash})"
+            ),
+            measured: format!("d_inv by C_a: {}", fmt_series(&d, 3)),
+            criterion: "mean over C_a in [0.1, 0.3] and every point below 0.5".into(),
+            verdict,
+            set: "fig4".into(),
+        });
+        // Area peaks near 2.5 %.
+        let ar = series(&s.points, "area_at_invasion_um2", pick);
+        let verdict = peak_verdict(&ar);
+        out.push(Claim {
+            claim: format!("Area at invasion peaks near C_a = 2.5 % with the piecewise law (Fig. 4B, α = {a})"),
+            measured: format!("area (µm²) by C_a: {}", fmt_series(&ar, 0)),
+            criterion: "the largest mean lies at C_a in [2, 3] % and exceeds the means at the lowest and the highest C_a by more than 2 combined SEM".into(),
+            verdict,
+            set: "fig4".into(),
+        });
+        // Density rises.
+        let de = series(&s.points, "density_per_um2", pick);
+        let (verdict, m) = match slope(&de) {
             Some((b, se)) => (
-                if sig_sign(b, se) == 0 {
+                if sig_sign(b, se) > 0 {
                     Verdict::Agree
                 } else {
                     Verdict::Disagree
                 },
-                format!("slope {b:.2} ± {se:.2} min per %; {}", fmt_series(&dt, 1)),
+                format!(
+                    "slope {b:.4} ± {se:.4} cells/µm² per %; {}",
+                    fmt_series(&de, 3)
+                ),
             ),
             None => (
                 Verdict::CannotTell,
-                "fewer than two concentrations with a fit".into(),
+                "fewer than two concentrations with invasions".into(),
             ),
         };
         out.push(Claim {
-            claim: "The pre-invasion doubling time does not depend on C_a (Fig. 2F)".into(),
+            claim: format!("Cell density at invasion rises with C_a (Fig. 4D, α = {a})"),
             measured: m,
-            criterion: "least-squares slope against C_a within 2 standard errors of zero".into(),
+            criterion: "least-squares slope of the means against C_a above zero by more than 2 standard errors".into(),
             verdict,
-            set: "fig2".into(),
+            set: "fig4".into(),
         });
     }
+    // Cell counts 250 at 1.5 %, 500 at 3 %.
+    let c = series(&s.points, "cells_at_invasion", |p| alpha_is(p, 1.0));
+    let at = |x: f64| c.iter().find(|p| (p.0 - x).abs() < 1e-9).map(|p| p.1);
+    let (c15, c30) = (at(1.5), at(3.0));
+    let verdict = match (c15, c30) {
+        (Some(a), Some(b)) => {
+            if (175.0..=325.0).contains(&a) && (350.0..=650.0).contains(&b) {
+                Verdict::Agree
+            } else {
+                Verdict::Disagree
+            }
+        }
+        _ => Verdict::CannotTell,
+    };
+    out.push(Claim {
+        claim: "About 250 cells at invasion at 1.5 % and about 500 at 3 % (Fig. 4 caption)".into(),
+        measured: format!(
+            "mean cells at invasion (α = 1): {} at 1.5 %, {} at 3 %",
+            f(c15, 0),
+            f(c30, 0)
+        ),
+        criterion: "within ±30 % of 250 and of 500".into(),
+        verdict,
+        set: "fig4".into(),
+    });
+    // α = 1 and 0.4 almost identical.
+    let a1 = series(&s.points, "area_at_invasion_um2", |p| alpha_is(p, 1.0));
+    let a4 = series(&s.points, "area_at_invasion_um2", |p| alpha_is(p, 0.4));
+    let (verdict, m) = ratio_verdict(&a4, &a1, 0.25);
+    out.push(Claim {
+        claim: "α = 1 and α = 0.4 give almost identical results (Fig. 4)".into(),
+        measured: format!("area at invasion, α = 0.4 over α = 1: {m}"),
+        criterion: "mean over C_a of the ratio of mean areas within 1 ± 0.25".into(),
+        verdict,
+        set: "fig4".into(),
+    });
+    out
+}
+
+/// Fig. A1: the constant and the inverse friction laws against the piecewise one.
+fn claims_figa1(s: &SetResult) -> Vec<Claim> {
+    let mut out = Vec::new();
+    for a in [1.0, 0.4] {
+        let constant = series(&s.points, "area_at_invasion_um2", |p| {
+            p.param(LAW) == Some("constant") && alpha_is(p, a)
+        });
+        let (verdict, m) = match slope(&constant) {
+            Some((b, se)) => (
+                if sig_sign(b, se) < 0 {
+                    Verdict::Agree
+                } else {
+                    Verdict::Disagree
+                },
+                format!(
+                    "slope {b:.1} ± {se:.1} µm² per %; {}",
+                    fmt_series(&constant, 0)
+                ),
+            ),
+            None => (
+                Verdict::CannotTell,
+                "fewer than two concentrations with invasions".into(),
+            ),
+        };
+        out.push(Claim {
+            claim: format!(
+                "With constant k = 0.7 the area at invasion falls with C_a (Fig. A1 A, α = {a})"
+            ),
+            measured: m,
+            criterion: "least-squares slope below zero by more than 2 standard errors".into(),
+            verdict,
+            set: "figA1".into(),
+        });
+        let inverse = series(&s.points, "area_at_invasion_um2", |p| {
+            p.param(LAW) == Some("inverse") && alpha_is(p, a)
+        });
+        let high: Vec<(f64, f64, f64)> = inverse
+            .iter()
+            .copied()
+            .filter(|p| p.0 >= 2.5 - 1e-9)
+            .collect();
+        let low: Vec<(f64, f64, f64)> = inverse
+            .iter()
+            .copied()
+            .filter(|p| p.0 <= 2.5 + 1e-9)
+            .collect();
+        let (verdict, m) = match (slope(&low), slope(&high)) {
+            (Some((bl, sl)), Some((bh, sh))) => (
+                if sig_sign(bl, sl) > 0 && sig_sign(bh, sh) >= 0 {
+                    Verdict::Agree
+                } else {
+                    Verdict::Disagree
+                },
+                format!(
+                    "slope up to 2.5 %: {bl:.1} ± {sl:.1}, from 2.5 %: {bh:.1} ± {sh:.1} µm² per %; {}",
+                    fmt_series(&inverse, 0)
+                ),
+            ),
+            _ => (Verdict::CannotTell, "too few concentrations with invasions".into()),
+        };
+        out.push(Claim {
+            claim: format!("With inverse k the area rises up to 2.5 % like the data but does not fall above it, so it matches only up to 2.5 % (Fig. A1 B, α = {a})"),
+            measured: m,
+            criterion: "slope up to 2.5 % above zero (2 SE) and slope from 2.5 % not below zero (2 SE)".into(),
+            verdict,
+            set: "figA1".into(),
+        });
+    }
+    out
+}
+
+/// Fig. A2: radial-dominant friction and Stokes friction, set beside fig4 where it ran.
+fn claims_figa2(s: &SetResult, fig4: Option<&SetResult>) -> Vec<Claim> {
+    let mut out = Vec::new();
+    let rad = series(&s.points, "d_inv", |p| {
+        p.variant.as_deref() == Some("radial-dominant, E_b = 375 kPa")
+    });
+    let reference = fig4
+        .map(|f4| series(&f4.points, "d_inv", |p| alpha_is(p, 1.0)))
+        .unwrap_or_default();
+    let mean = |v: &[(f64, f64, f64)]| {
+        (!v.is_empty()).then(|| v.iter().map(|p| p.1).sum::<f64>() / v.len() as f64)
+    };
+    let (mr, ms) = (mean(&rad), mean(&reference));
+    let verdict = match (mr, ms) {
+        (Some(r), Some(s0)) if s0 > 0.0 => {
+            if (1.5..=3.0).contains(&(r / s0)) {
+                Verdict::Agree
+            } else {
+                Verdict::Disagree
+            }
+        }
+        _ => Verdict::CannotTell,
+    };
+    out.push(Claim {
+        claim: "Radial-dominant compression (k = 0.1, λ_rad = 10) moves invasion about twice as far from the centre (Fig. A2 A–C)".into(),
+        measured: format!(
+            "mean d_inv over C_a: radial-dominant (E_b = 375 kPa) {}, standard (fig4, α = 1) {}, ratio {}",
+            f(mr, 3),
+            f(ms, 3),
+            match (mr, ms) {
+                (Some(r), Some(s0)) if s0 > 0.0 => format!("{:.2}", r / s0),
+                _ => "–".into(),
+            }
+        ),
+        criterion: "ratio of the mean d_inv in [1.5, 3]".into(),
+        verdict,
+        set: "figA2 + fig4".into(),
+    });
+    if let Some(f4) = fig4 {
+        let mut parts = Vec::new();
+        let mut verdicts = Vec::new();
+        for (measure, name) in [
+            ("area_at_invasion_um2", "area"),
+            ("d_inv", "d_inv"),
+            ("density_per_um2", "density"),
+        ] {
+            let st = series(&s.points, measure, |p| {
+                p.variant.as_deref() == Some("Stokes, kappa piecewise")
+            });
+            let stat = series(&f4.points, measure, |p| alpha_is(p, 1.0));
+            let (v, m) = ratio_verdict(&st, &stat, 0.25);
+            verdicts.push(v);
+            parts.push(format!("{name} {m}"));
+        }
+        let verdict = if verdicts.contains(&Verdict::CannotTell) {
+            Verdict::CannotTell
+        } else if verdicts.iter().all(|v| *v == Verdict::Agree) {
+            Verdict::Agree
+        } else {
+            Verdict::Disagree
+        };
+        out.push(Claim {
+            claim: "Stokes friction (κ piecewise) gives results close to static friction (Fig. A2 D–F)".into(),
+            measured: format!("Stokes over static (fig4, α = 1): {}", parts.join("; ")),
+            criterion: "for area, d_inv and density, the mean over C_a of the ratio of means within 1 ± 0.25".into(),
+            verdict,
+            set: "figA2 + fig4".into(),
+        });
+    }
+    out
+}
+
+/// Fig. 3: two founders; where the invasions happen relative to the contact point.
+fn claims_fig3(s: &SetResult) -> Vec<Claim> {
+    let mut out = Vec::new();
+    for p in &s.points {
+        let sep: f64 = p
+            .param(SEPARATION)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0.0);
+        let recs: Vec<&RunRecord> = s
+            .recs
+            .iter()
+            .filter(|r| r.point_key == p.point_key && r.status == Status::Ok && r.invaded)
+            .collect();
+        let near = recs
+            .iter()
+            .filter_map(|r| r.invasion.as_ref())
+            .filter(|i| {
+                let (x, y) = (i.invader.x, i.invader.y);
+                let dc = (x * x + y * y).sqrt();
+                let df = ((x - 0.5 * sep).powi(2) + y * y)
+                    .sqrt()
+                    .min(((x + 0.5 * sep).powi(2) + y * y).sqrt());
+                dc < df
+            })
+            .count();
+        let n = recs.len();
+        let median = {
+            let mut d: Vec<f64> = recs
+                .iter()
+                .filter_map(|r| r.distance_from_contact_um)
+                .collect();
+            d.sort_by(f64::total_cmp);
+            d.get(d.len() / 2).copied()
+        };
+        let frac = (n > 0).then(|| near as f64 / n as f64);
+        let verdict = match frac {
+            None => Verdict::CannotTell,
+            Some(fr) if fr >= 0.5 => Verdict::Agree,
+            Some(_) => Verdict::Disagree,
+        };
+        out.push(Claim {
+            claim: format!("Two colliding colonies often invade near the contact point (Fig. 3, founders {sep} µm apart)"),
+            measured: format!(
+                "{near} of {n} invasions nearer the contact point than either founder ({}); median distance from the contact point {} µm",
+                f(frac.map(|x| 100.0 * x), 0) + " %",
+                f(median, 1)
+            ),
+            criterion: "at least half of the invasions nearer (0, 0) than to either founder".into(),
+            verdict,
+            set: "fig3".into(),
+        });
+    }
+    out
+}
+
+/// Fig. 2 E, F: the pre-invasion doubling time against C_a.
+fn claims_fig2(s: &SetResult) -> Vec<Claim> {
+    let mut out = Vec::new();
+    let dt = series(&s.points, "doubling_time_min", |_| true);
+    let (verdict, m) = match slope(&dt) {
+        Some((b, se)) => (
+            if sig_sign(b, se) == 0 {
+                Verdict::Agree
+            } else {
+                Verdict::Disagree
+            },
+            format!("slope {b:.2} ± {se:.2} min per %; {}", fmt_series(&dt, 1)),
+        ),
+        None => (
+            Verdict::CannotTell,
+            "fewer than two concentrations with a fit".into(),
+        ),
+    };
+    out.push(Claim {
+        claim: "The pre-invasion doubling time does not depend on C_a (Fig. 2F)".into(),
+        measured: m,
+        criterion: "least-squares slope against C_a within 2 standard errors of zero".into(),
+        verdict,
+        set: "fig2".into(),
+    });
     out
 }
 
@@ -737,6 +767,28 @@ fn write_report(
     start: Instant,
 ) -> String {
     let mut r = String::new();
+    report_header(&mut r, opts, jobs, sets, start);
+    claims_table(&mut r, sets);
+    for s in sets {
+        set_section(&mut r, opts, s);
+    }
+    let _ = writeln!(
+        r,
+        "---\nReport written after {:.1} s of wall time.",
+        start.elapsed().as_secs_f64()
+    );
+    r
+}
+
+/// The report's title, the command that made it, the wall time, the model variant, the quick
+/// mode's caveat and the range of cells at invasion over all sets.
+fn report_header(
+    r: &mut String,
+    opts: &ReproduceOptions,
+    jobs: usize,
+    sets: &[SetResult],
+    start: Instant,
+) {
     let base = plan(opts)
         .ok()
         .and_then(|s| s.first().map(|x| x.base.clone()))
@@ -816,6 +868,10 @@ fn write_report(
             c[c.len() / 2]
         );
     }
+}
+
+/// The claims of the paper, each with what was measured, the criterion and the verdict.
+fn claims_table(r: &mut String, sets: &[SetResult]) {
     let _ = writeln!(r, "## Claims of the paper and what was measured\n");
     let _ = writeln!(r, "Each verdict is computed from the data by the criterion shown; \"cannot tell\" means too few data (e.g. no invasions).\n");
     let _ = writeln!(
@@ -835,68 +891,64 @@ fn write_report(
         );
     }
     let _ = writeln!(r);
-    for s in sets {
-        let _ = writeln!(r, "## {}: {}\n", s.spec.name, s.spec.description);
-        let _ = writeln!(
-            r,
-            "{} points × {} replicates; {} run now, {} reused; {:.1} s. Results: `{}` (points.csv, runs.csv, profiles.csv, runs/). Sweep file: `{}`.\n",
-            s.points.len(),
-            s.spec.replicates,
-            s.ran,
-            s.skipped,
-            s.wall_s,
-            s.dir.display(),
-            s.dir.join("sweep.toml").display()
-        );
-        let variants: Vec<String> = {
-            let mut v: Vec<String> = s
-                .points
-                .iter()
-                .map(|p| p.model_variant.clone())
-                .filter(|m| !m.is_empty())
-                .collect();
-            v.sort();
-            v.dedup();
-            v
-        };
-        for v in &variants {
-            let _ = writeln!(r, "- variant: `{v}`");
-        }
-        let _ = writeln!(r);
-        let _ = writeln!(r, "Cells: mean ± SEM (n). Invasion measures average the runs that invaded; the doubling time averages every successful run with a fit.\n");
-        r += &table(s);
-        let _ = writeln!(r);
-        let failures: Vec<&String> = s
-            .points
-            .iter()
-            .flat_map(|p| p.failures.iter())
-            .take(5)
-            .collect();
-        if !failures.is_empty() {
-            let _ = writeln!(r, "Failed runs (first few):\n");
-            for f in failures {
-                let _ = writeln!(r, "- {f}");
-            }
-            let _ = writeln!(r);
-        }
-        for w in &s.warnings {
-            let _ = writeln!(r, "- warning: {w}");
-        }
-        let stem = s.spec.name.clone();
-        for fig in [stem.clone(), format!("{stem}-measures")] {
-            if Path::new(&opts.out)
-                .join("report/figures")
-                .join(format!("{fig}.png"))
-                .exists()
-            {
-                let _ = writeln!(r, "![{fig}](figures/{fig}.png)\n");
-            }
-        }
-    }
+}
+
+/// One set's section: what ran, its variants, its table, failures, warnings and figures.
+fn set_section(r: &mut String, opts: &ReproduceOptions, s: &SetResult) {
+    let _ = writeln!(r, "## {}: {}\n", s.spec.name, s.spec.description);
     let _ = writeln!(
         r,
-        "---\nReport written after {:.1} s of wall time.",
-        start.elapsed().as_secs_f64()
+        "{} points × {} replicates; {} run now, {} reused; {:.1} s. Results: `{}` (points.csv, runs.csv, profiles.csv, runs/). Sweep file: `{}`.\n",
+        s.points.len(),
+        s.spec.replicates,
+        s.ran,
+        s.skipped,
+        s.wall_s,
+        s.dir.display(),
+        s.dir.join("sweep.toml").display()
     );
-    r
+    let variants: Vec<String> = {
+        let mut v: Vec<String> = s
+            .points
+            .iter()
+            .map(|p| p.model_variant.clone())
+            .filter(|m| !m.is_empty())
+            .collect();
+        v.sort();
+        v.dedup();
+        v
+    };
+    for v in &variants {
+        let _ = writeln!(r, "- variant: `{v}`");
+    }
+    let _ = writeln!(r);
+    let _ = writeln!(r, "Cells: mean ± SEM (n). Invasion measures average the runs that invaded; the doubling time averages every successful run with a fit.\n");
+    *r += &table(s);
+    let _ = writeln!(r);
+    let failures: Vec<&String> = s
+        .points
+        .iter()
+        .flat_map(|p| p.failures.iter())
+        .take(5)
+        .collect();
+    if !failures.is_empty() {
+        let _ = writeln!(r, "Failed runs (first few):\n");
+        for f in failures {
+            let _ = writeln!(r, "- {f}");
+        }
+        let _ = writeln!(r);
+    }
+    for w in &s.warnings {
+        let _ = writeln!(r, "- warning: {w}");
+    }
+    let stem = s.spec.name.clone();
+    for fig in [stem.clone(), format!("{stem}-measures")] {
+        if Path::new(&opts.out)
+            .join("report/figures")
+            .join(format!("{fig}.png"))
+            .exists()
+        {
+            let _ = writeln!(r, "![{fig}](figures/{fig}.png)\n");
+        }
+    }
 }
