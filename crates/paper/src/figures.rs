@@ -6,7 +6,7 @@ use microcolony_analysis::plot::{
     gradient, Bars, Dash, Figure, Line, Mark, MarkKind, Panel, RGBColor, PALETTE,
 };
 use microcolony_sweep::aggregate::{collect, stored_spec, PointStats};
-use microcolony_sweep::record::{RunRecord, Status};
+use microcolony_sweep::record::{GrowthFit, RunRecord, Status};
 use microcolony_sweep::spec::FigureKind;
 use std::path::{Path, PathBuf};
 
@@ -401,31 +401,52 @@ fn fig2(title: &str, points: &[PointStats], recs: &[RunRecord], tau: Option<f64>
             e.lines.push(l);
         }
         // The two-segment fit of the first run that has one.
-        if let Some((r, f)) = mine.iter().find_map(|r| {
-            r.fit
-                .as_ref()
-                .filter(|f| f.method == "two_segment")
-                .map(|f| (r, f))
-        }) {
-            if let (Some(tc), Some(la), Some(b2)) =
-                (f.crossover_min, f.ln_area_at_crossover, f.post_rate_per_min)
-            {
-                let t0 = r.series.time_min.first().copied().unwrap_or(0.0);
-                let t1 = r.series.time_min.last().copied().unwrap_or(tc);
-                let a = |t: f64| {
-                    let b = if t <= tc { f.pre_rate_per_min } else { b2 };
-                    (la + b * (t - tc)).exp()
-                };
-                let mut l = Line::new(String::new(), RGBColor(0, 0, 0), Dash::Dashed);
-                l.label =
-                    (!fit_labelled).then(|| "two-segment fit (first run per C_a)".to_string());
-                fit_labelled = true;
-                l.markers = false;
-                l.points = vec![(t0, a(t0), None), (tc, a(tc), None), (t1, a(t1), None)];
-                e.lines.push(l);
-            }
+        if let Some(l) = mine
+            .iter()
+            .find_map(|r| {
+                r.fit
+                    .as_ref()
+                    .filter(|f| f.method == "two_segment")
+                    .map(|f| (r, f))
+            })
+            .and_then(|(r, f)| fit_line(r, f, !fit_labelled))
+        {
+            fit_labelled = true;
+            e.lines.push(l);
         }
     }
+    let f = fig2_doubling(points, tau, lo, hi);
+    Figure {
+        title: title.into(),
+        cols: 2,
+        panels: vec![e, f],
+        panel_size: (640, 480),
+    }
+}
+
+/// The two-segment fit of run `r` as a dashed line through its start, crossover and end
+/// (labelled when `label`); none without a crossover.
+fn fit_line(r: &RunRecord, f: &GrowthFit, label: bool) -> Option<Line> {
+    let (Some(tc), Some(la), Some(b2)) =
+        (f.crossover_min, f.ln_area_at_crossover, f.post_rate_per_min)
+    else {
+        return None;
+    };
+    let t0 = r.series.time_min.first().copied().unwrap_or(0.0);
+    let t1 = r.series.time_min.last().copied().unwrap_or(tc);
+    let a = |t: f64| {
+        let b = if t <= tc { f.pre_rate_per_min } else { b2 };
+        (la + b * (t - tc)).exp()
+    };
+    let mut l = Line::new(String::new(), RGBColor(0, 0, 0), Dash::Dashed);
+    l.label = label.then(|| "two-segment fit (first run per C_a)".to_string());
+    l.markers = false;
+    l.points = vec![(t0, a(t0), None), (tc, a(tc), None), (t1, a(t1), None)];
+    Some(l)
+}
+
+/// Fig. 2F: the doubling time against C_a, with the cell doubling time τ over [lo, hi].
+fn fig2_doubling(points: &[PointStats], tau: Option<f64>, lo: f64, hi: f64) -> Panel {
     let mut f = Panel {
         title: "F  doubling time from the pre-invasion fit".into(),
         x_label: ca_label(),
@@ -452,12 +473,7 @@ fn fig2(title: &str, points: &[PointStats], recs: &[RunRecord], tau: Option<f64>
         l.points = vec![(lo, tau, None), (hi.max(lo + 1e-9), tau, None)];
         f.lines.push(l);
     }
-    Figure {
-        title: title.into(),
-        cols: 2,
-        panels: vec![e, f],
-        panel_size: (640, 480),
-    }
+    f
 }
 
 /// Each measure against the first varied key, one line per combination of the others.
