@@ -288,7 +288,7 @@ fn brightfield_options(
             bail!("--brightfield-every must be at least 1 (simulated minutes between frames)")
         }
         Some(n) => {
-            let (cx, cy) = centre_of_founders(&sim);
+            let (cx, cy) = centre_of_founders(sim);
             Some((
                 n,
                 RenderOptions {

@@ -244,6 +244,9 @@ fn progress_bar(name: &str, pending: usize, opts: &SweepOptions) -> ProgressBar 
     }
 }
 
+/// (id, message) of the failed runs.
+type Failures = Vec<(String, String)>;
+
 /// What the worker threads share: the tasks, where to write, how to run one.
 struct Workers<'a> {
     pending: &'a [&'a RunTask],
@@ -258,10 +261,10 @@ impl Workers<'_> {
     /// Runs the pending tasks on `jobs` threads, each with a one-thread rayon pool, writing each
     /// record as it finishes. Returns the ids run and (id, message) of the failed ones; an
     /// error (a record that could not be written) stops every worker.
-    fn run(&self, jobs: usize) -> Result<(Vec<String>, Vec<(String, String)>)> {
+    fn run(&self, jobs: usize) -> Result<(Vec<String>, Failures)> {
         let next = AtomicUsize::new(0);
         let ran: Mutex<Vec<String>> = Mutex::new(Vec::new());
-        let failed: Mutex<Vec<(String, String)>> = Mutex::new(Vec::new());
+        let failed: Mutex<Failures> = Mutex::new(Vec::new());
         let fatal: Mutex<Option<anyhow::Error>> = Mutex::new(None);
         std::thread::scope(|scope| {
             for _ in 0..jobs {
@@ -279,7 +282,7 @@ impl Workers<'_> {
         &self,
         next: &AtomicUsize,
         ran: &Mutex<Vec<String>>,
-        failed: &Mutex<Vec<(String, String)>>,
+        failed: &Mutex<Failures>,
         fatal: &Mutex<Option<anyhow::Error>>,
     ) {
         let (pending, points, exec, bar) = (self.pending, self.points, self.exec, self.bar);

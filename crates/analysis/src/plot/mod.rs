@@ -177,8 +177,11 @@ type Chart<'a, DB> = ChartContext<
     Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
 >;
 
+/// A range of data, (low, high).
+type Span = (f64, f64);
+
 /// The data ranges of a panel's x and y (y transformed for a log axis), padded.
-fn data_ranges(p: &Panel) -> (Option<(f64, f64)>, Option<(f64, f64)>) {
+fn data_ranges(p: &Panel) -> (Option<Span>, Option<Span>) {
     let log = p.log_y;
     let xs = p
         .lines
