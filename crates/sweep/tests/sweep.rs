@@ -31,8 +31,8 @@ fn interrupted_sweep_resumes_with_exactly_the_missing_runs() {
         assert!(rec.config.is_some());
     }
     assert!(out.join("points.csv").exists());
-    assert!(out.join("figures/tiny-measures.png").exists());
-    assert!(out.join("figures/tiny-measures.svg").exists());
+    // The engine draws no figures unless asked (SweepOptions::figures; the paper's tests draw).
+    assert!(!out.join("figures").exists());
 
     // Interrupt: one result lost, and a killed writer's temporary file left behind.
     let lost = spec.tasks()[1].id.clone();
