@@ -1,11 +1,13 @@
 //! The figures of a sweep, `<out>/figures/*.png|svg`: the paper's figures for the built-in sets
 //! (chosen by the sweep's `figures` field) and a generic figure for any sweep.
 
-use crate::aggregate::{collect, stored_spec, PointStats};
-use crate::plot::{gradient, Bars, Dash, Figure, Line, Mark, MarkKind, Panel, PALETTE};
-use crate::record::{RunRecord, Status};
-use crate::spec::FigureKind;
 use anyhow::{Context, Result};
+use microcolony_analysis::plot::{
+    gradient, Bars, Dash, Figure, Line, Mark, MarkKind, Panel, RGBColor, PALETTE,
+};
+use microcolony_sweep::aggregate::{collect, stored_spec, PointStats};
+use microcolony_sweep::record::{GrowthFit, RunRecord, Status};
+use microcolony_sweep::spec::FigureKind;
 use std::path::{Path, PathBuf};
 
 pub const CA: &str = "agarose.concentration";
@@ -141,7 +143,7 @@ fn style_of(kind: FigureKind, members: &[&PointStats]) -> (Dash, String) {
 
 fn measure_line(
     label: String,
-    colour: plotters::style::RGBColor,
+    colour: RGBColor,
     dash: Dash,
     members: &[&PointStats],
     x_key: &str,
@@ -170,7 +172,7 @@ fn ca_label() -> String {
 fn fig4_form(kind: FigureKind, title: &str, points: &[PointStats]) -> Figure {
     let gs = groups(points, CA);
     let mut colour_keys: Vec<String> = Vec::new();
-    let styled: Vec<(String, Dash, plotters::style::RGBColor, Vec<&PointStats>)> = gs
+    let styled: Vec<(String, Dash, RGBColor, Vec<&PointStats>)> = gs
         .into_iter()
         .map(|(label, members)| {
             let (dash, ck) = style_of(kind, &members);
@@ -240,11 +242,7 @@ fn fig4_form(kind: FigureKind, title: &str, points: &[PointStats]) -> Figure {
             c.lines.push(l);
         }
         if styled.len() > 1 {
-            let mut key = Line::new(
-                glabel.clone(),
-                plotters::style::RGBColor(60, 60, 60),
-                dashes[gi],
-            );
+            let mut key = Line::new(glabel.clone(), RGBColor(60, 60, 60), dashes[gi]);
             key.markers = false;
             c.lines.push(key);
         }
@@ -307,21 +305,21 @@ fn fig3(title: &str, points: &[PointStats], recs: &[RunRecord]) -> Figure {
                     x: -0.5 * s,
                     y: 0.0,
                     label: Some("founders (±s/2, 0)".into()),
-                    color: plotters::style::RGBColor(20, 20, 20),
+                    color: RGBColor(20, 20, 20),
                     kind: MarkKind::Triangle,
                 },
                 Mark {
                     x: 0.5 * s,
                     y: 0.0,
                     label: None,
-                    color: plotters::style::RGBColor(20, 20, 20),
+                    color: RGBColor(20, 20, 20),
                     kind: MarkKind::Triangle,
                 },
                 Mark {
                     x: 0.0,
                     y: 0.0,
                     label: Some("contact point (0, 0)".into()),
-                    color: plotters::style::RGBColor(220, 30, 30),
+                    color: RGBColor(220, 30, 30),
                     kind: MarkKind::Cross,
                 },
             ],
@@ -403,35 +401,52 @@ fn fig2(title: &str, points: &[PointStats], recs: &[RunRecord], tau: Option<f64>
             e.lines.push(l);
         }
         // The two-segment fit of the first run that has one.
-        if let Some((r, f)) = mine.iter().find_map(|r| {
-            r.fit
-                .as_ref()
-                .filter(|f| f.method == "two_segment")
-                .map(|f| (r, f))
-        }) {
-            if let (Some(tc), Some(la), Some(b2)) =
-                (f.crossover_min, f.ln_area_at_crossover, f.post_rate_per_min)
-            {
-                let t0 = r.series.time_min.first().copied().unwrap_or(0.0);
-                let t1 = r.series.time_min.last().copied().unwrap_or(tc);
-                let a = |t: f64| {
-                    let b = if t <= tc { f.pre_rate_per_min } else { b2 };
-                    (la + b * (t - tc)).exp()
-                };
-                let mut l = Line::new(
-                    String::new(),
-                    plotters::style::RGBColor(0, 0, 0),
-                    Dash::Dashed,
-                );
-                l.label =
-                    (!fit_labelled).then(|| "two-segment fit (first run per C_a)".to_string());
-                fit_labelled = true;
-                l.markers = false;
-                l.points = vec![(t0, a(t0), None), (tc, a(tc), None), (t1, a(t1), None)];
-                e.lines.push(l);
-            }
+        if let Some(l) = mine
+            .iter()
+            .find_map(|r| {
+                r.fit
+                    .as_ref()
+                    .filter(|f| f.method == "two_segment")
+                    .map(|f| (r, f))
+            })
+            .and_then(|(r, f)| fit_line(r, f, !fit_labelled))
+        {
+            fit_labelled = true;
+            e.lines.push(l);
         }
     }
+    let f = fig2_doubling(points, tau, lo, hi);
+    Figure {
+        title: title.into(),
+        cols: 2,
+        panels: vec![e, f],
+        panel_size: (640, 480),
+    }
+}
+
+/// The two-segment fit of run `r` as a dashed line through its start, crossover and end
+/// (labelled when `label`); none without a crossover.
+fn fit_line(r: &RunRecord, f: &GrowthFit, label: bool) -> Option<Line> {
+    let (Some(tc), Some(la), Some(b2)) =
+        (f.crossover_min, f.ln_area_at_crossover, f.post_rate_per_min)
+    else {
+        return None;
+    };
+    let t0 = r.series.time_min.first().copied().unwrap_or(0.0);
+    let t1 = r.series.time_min.last().copied().unwrap_or(tc);
+    let a = |t: f64| {
+        let b = if t <= tc { f.pre_rate_per_min } else { b2 };
+        (la + b * (t - tc)).exp()
+    };
+    let mut l = Line::new(String::new(), RGBColor(0, 0, 0), Dash::Dashed);
+    l.label = label.then(|| "two-segment fit (first run per C_a)".to_string());
+    l.markers = false;
+    l.points = vec![(t0, a(t0), None), (tc, a(tc), None), (t1, a(t1), None)];
+    Some(l)
+}
+
+/// Fig. 2F: the doubling time against C_a, with the cell doubling time τ over [lo, hi].
+fn fig2_doubling(points: &[PointStats], tau: Option<f64>, lo: f64, hi: f64) -> Panel {
     let mut f = Panel {
         title: "F  doubling time from the pre-invasion fit".into(),
         x_label: ca_label(),
@@ -451,19 +466,14 @@ fn fig2(title: &str, points: &[PointStats], recs: &[RunRecord], tau: Option<f64>
     if let (Some(tau), true) = (tau, lo.is_finite()) {
         let mut l = Line::new(
             format!("cell doubling time τ = {tau} min"),
-            plotters::style::RGBColor(120, 120, 120),
+            RGBColor(120, 120, 120),
             Dash::Dotted,
         );
         l.markers = false;
         l.points = vec![(lo, tau, None), (hi.max(lo + 1e-9), tau, None)];
         f.lines.push(l);
     }
-    Figure {
-        title: title.into(),
-        cols: 2,
-        panels: vec![e, f],
-        panel_size: (640, 480),
-    }
+    f
 }
 
 /// Each measure against the first varied key, one line per combination of the others.
