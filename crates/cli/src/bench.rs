@@ -7,7 +7,7 @@
 use anyhow::{bail, Result};
 use clap::Args;
 use microcolony::simulation::{PHASES, PHASE_NEIGHBOURS};
-use microcolony::{builders, Config, Preset, Simulation};
+use microcolony::{builders, Config, Execution, Preset, Simulation};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -114,16 +114,24 @@ fn peak_rss_mib() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-fn dense_sim(base: &Config, cells: usize) -> Result<Simulation> {
+fn dense_sim(base: &Config, cells: usize, ex: Execution) -> Result<Simulation> {
     let mut c = base.clone();
     c.run.stop_at_invasion = false;
     let mut sim = Simulation::new(c.clone())?;
+    sim.set_execution(ex);
     sim.set_state(builders::dense_colony(&c, cells));
     Ok(sim)
 }
 
-fn dense(base: &Config, name: &str, cells: usize, steps: u64, threads: usize) -> Result<Row> {
-    let mut sim = dense_sim(base, cells)?;
+fn dense(
+    base: &Config,
+    name: &str,
+    cells: usize,
+    steps: u64,
+    threads: usize,
+    ex: Execution,
+) -> Result<Row> {
+    let mut sim = dense_sim(base, cells, ex)?;
     sim.enable_profile();
     let start = Instant::now();
     for _ in 0..steps {
@@ -144,8 +152,9 @@ fn scaling(
     steps: u64,
     repeats: u64,
     threads: usize,
+    ex: Execution,
 ) -> Result<Row> {
-    let mut sim = dense_sim(base, cells)?;
+    let mut sim = dense_sim(base, cells, ex)?;
     sim.enable_profile();
     sim.step();
     let first_build = sim
@@ -224,11 +233,12 @@ fn row(name: &str, sim: &Simulation, since: Mark, wall: f64, threads: usize) -> 
     }
 }
 
-fn w1(base: &Config, cells: usize, threads: usize) -> Result<Row> {
+fn w1(base: &Config, cells: usize, threads: usize, ex: Execution) -> Result<Row> {
     let mut c = base.clone();
     c.run.stop_at_invasion = false;
     c.run.max_cells = cells;
     let mut sim = Simulation::new(c)?;
+    sim.set_execution(ex);
     sim.enable_profile();
     let start = Instant::now();
     sim.run(&mut ());
@@ -252,15 +262,26 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         }
     }
     let base = base_config(args)?;
-    microcolony::parallel::set_granularity(args.serial_below, args.chunk);
+    let ex = Execution {
+        serial_below: args.serial_below,
+        chunk: args.chunk,
+        ..Execution::default()
+    };
     let wants = |w: &str| which.as_deref().is_none_or(|x| x == w);
     let rows = pool.install(|| -> Result<Vec<Row>> {
         let mut rows = Vec::new();
         if wants("W1") {
-            rows.push(w1(&base, args.w1_cells, threads)?);
+            rows.push(w1(&base, args.w1_cells, threads, ex)?);
         }
         if wants("W2") {
-            rows.push(dense(&base, "W2", args.w2_cells, args.w2_steps, threads)?);
+            rows.push(dense(
+                &base,
+                "W2",
+                args.w2_cells,
+                args.w2_steps,
+                threads,
+                ex,
+            )?);
         }
         if wants("W3") {
             for &cells in &args.w3_cells {
@@ -271,6 +292,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                     args.w3_steps,
                     args.w3_repeats,
                     threads,
+                    ex,
                 )?);
             }
         }

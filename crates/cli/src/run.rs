@@ -73,6 +73,10 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Loops over fewer spheres than this run on one thread (a test hook that forces the
+    /// parallel paths on small systems; results never depend on it).
+    #[arg(long, hide = true, value_name = "SPHERES")]
+    pub serial_below: Option<usize>,
 }
 
 impl Default for RunArgs {
@@ -96,6 +100,7 @@ impl Default for RunArgs {
             brightfield_blur: 1.0,
             brightfield_noise: 0.01,
             quiet: false,
+            serial_below: None,
         }
     }
 }
@@ -204,14 +209,15 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .num_threads(threads)
         .build()
         .context("could not start the worker threads")?;
-    // Test hook: force the parallel code paths on small systems (results never depend on it).
-    if let Some(n) = std::env::var("MICROCOLONY_SERIAL_BELOW")
-        .ok()
-        .and_then(|v| v.parse().ok())
-    {
-        microcolony::parallel::set_granularity(n, 8);
-    }
     let mut sim = Simulation::new(config.clone())?;
+    // Test hook: force the parallel code paths on small systems (results never depend on it).
+    if let Some(n) = args.serial_below {
+        sim.set_execution(microcolony::Execution {
+            serial_below: n,
+            chunk: 8,
+            ..Default::default()
+        });
+    }
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {

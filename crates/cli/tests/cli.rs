@@ -20,7 +20,7 @@ fn default_run_writes_every_output_and_is_thread_independent() {
             .arg(threads.to_string())
             .arg("--out")
             .arg(&out)
-            .env("MICROCOLONY_SERIAL_BELOW", "0")
+            .args(["--serial-below", "0"])
             .output()
             .unwrap();
         assert!(

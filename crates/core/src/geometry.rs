@@ -5,7 +5,7 @@
 //! footprint is split between two disks centred at the founders' initial positions.
 
 use crate::config::RadiusDefinition;
-use crate::parallel;
+use crate::parallel::{self, Execution};
 use crate::state::State;
 
 /// One disk of the agarose model.
@@ -90,8 +90,13 @@ impl Geometry {
         (self.nx, self.ny, self.x0, self.y0, self.pixel)
     }
 
-    /// Recomputes everything from the sphere positions.
+    /// Recomputes everything from the sphere positions (default [`Execution`]).
     pub fn refresh(&mut self, s: &State, p: &GeometryParams) {
+        self.refresh_with(s, p, &Execution::default());
+    }
+
+    /// Recomputes everything from the sphere positions, run as `ex` says.
+    pub fn refresh_with(&mut self, s: &State, p: &GeometryParams, ex: &Execution) {
         let n = s.spheres();
         let a = p.sphere_radius;
         let px = p.pixel;
@@ -122,7 +127,7 @@ impl Geometry {
         boxes.resize(n, [0; 4]);
         {
             let this = &*self;
-            parallel::map(&mut boxes, |i| {
+            parallel::map(ex, &mut boxes, |i| {
                 let (lo_x, hi_x, lo_y, hi_y) = this.disc_box(s.x[i], s.y[i], a);
                 [lo_x as u32, hi_x as u32, lo_y as u32, hi_y as u32]
             });
@@ -147,8 +152,8 @@ impl Geometry {
             nx,
             rows,
         };
-        let avx2 = crate::simd::avx2();
-        parallel::fold_bands(
+        let avx2 = ex.avx2();
+        parallel::fold_bands(ex, 
             &mut self.raster,
             rows * nx,
             n,
@@ -172,7 +177,7 @@ impl Geometry {
         // (Every pixel of the mask is written below.)
         self.boundary.resize(nx * ny, 0);
         let (raster, pixel_x, pixel_y) = (&self.raster, &self.pixel_x, &self.pixel_y);
-        let pix = parallel::fold_bands(
+        let pix = parallel::fold_bands(ex, 
             &mut self.boundary,
             rows * nx,
             n,
@@ -201,7 +206,7 @@ impl Geometry {
         self.tiles_x = nx.div_ceil(TILE);
         let (tiles_x, boundary) = (self.tiles_x, &self.boundary);
         self.tiles.resize(tiles_x * ny.div_ceil(TILE), 0);
-        parallel::map(&mut self.tiles, |t| {
+        parallel::map(ex, &mut self.tiles, |t| {
             let (tx, ty) = (t % tiles_x * TILE, t / tiles_x * TILE);
             let (wx, wy) = (TILE.min(nx - tx), TILE.min(ny - ty));
             (ty..ty + wy).fold(0, |acc, iy| {
@@ -229,7 +234,7 @@ impl Geometry {
         let extent_radius = p.radius_definition == Some(RadiusDefinition::Extent);
         {
             let this = &*self;
-            parallel::map_weighted(&mut per_cell, n / cells.max(1), |c| {
+            parallel::map_weighted(ex, &mut per_cell, n / cells.max(1), |c| {
                 let (cx, cy) = s.cell_centre(c);
                 let k = nearest(centres, cx, cy);
                 let mut edge = false;

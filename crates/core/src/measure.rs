@@ -1,105 +1,13 @@
 //! Observers' measurements (MODEL.md M9): the diagnostics sampled during a run and the record of
-//! the first invasion. Measurements use a fresh raster of the footprint, never the one the
+//! the first invasion, read from a simulation (`&`, never changing it). Measurements use a fresh raster of the footprint, never the one the
 //! dynamics uses, so measuring does not change the run.
 
 use crate::geometry::Geometry;
+use crate::laws::{agarose, bending, stretching};
 use crate::parallel;
 use crate::simulation::Simulation;
-use serde::{Deserialize, Serialize};
 
-/// One row of `timeseries.csv`.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct Sample {
-    pub time_min: f64,
-    pub cells: usize,
-    pub spheres: usize,
-    /// Filled footprint area (µm²).
-    pub area_um2: f64,
-    /// √(A/π) (µm).
-    pub radius_um: f64,
-    /// Largest overlap 2a − r of two spheres of different cells (µm).
-    pub max_overlap_um: f64,
-    /// Largest |b − s₀|/s₀ over all bonds.
-    pub max_axial_strain: f64,
-    /// Largest compressive bond force k_s·(s₀ − b) (nN; 0 if no bond is compressed).
-    pub max_compressive_force_nn: f64,
-    /// Largest sphere speed since the previous sample (µm/h).
-    pub max_speed_um_per_h: f64,
-    /// Largest gap of a sphere surface to the glass now (µm).
-    pub max_gap_um: f64,
-    /// Euler load π²·E_b·I/ℓ² of the shortest cell (nN), to compare with the compressive force.
-    pub min_euler_load_nn: f64,
-    /// Lowest sphere centre above the glass surface, z − h(x, y) (µm; a sphere resting on the
-    /// glass has a, less its indentation; below 0 the state is unphysical).
-    pub min_centre_height_um: f64,
-    /// The friction solves since the previous sample: mean and largest number of sweeps, the
-    /// largest final residual (µm/h), the steps that did not converge, and the share of the
-    /// touching cell–cell contacts that stuck.
-    pub friction_sweeps_mean: f64,
-    pub friction_sweeps_max: u32,
-    pub friction_residual_max: f64,
-    pub friction_unconverged_steps: u64,
-    pub stuck_contact_fraction: f64,
-}
-
-/// The invading sphere.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct Invader {
-    pub cell_id: u64,
-    pub cell_index: usize,
-    pub sphere_index: usize,
-    pub x: f64,
-    pub y: f64,
-    pub z: f64,
-    pub gap: f64,
-    pub peripheral: bool,
-}
-
-/// One annulus of the radial density profile.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct ProfileBin {
-    /// Inner and outer radius as fractions of √(A/π).
-    pub r_lo: f64,
-    pub r_hi: f64,
-    pub cells: usize,
-    /// Cells (by centre of mass) per µm² of the annulus.
-    pub density_per_um2: f64,
-}
-
-/// Everything recorded at the first invasion (M9).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct Invasion {
-    pub t_inv_min: f64,
-    pub step: u64,
-    pub cells: usize,
-    pub spheres: usize,
-    pub area_um2: f64,
-    pub radius_um: f64,
-    pub centre: (f64, f64),
-    /// |x_inv − x_C| / √(A/π).
-    pub d_inv: f64,
-    pub density_per_um2: f64,
-    /// Mean projected capsule area of the cells (µm²).
-    pub mean_cell_area_um2: f64,
-    /// Footprint per cell A/N (µm²).
-    pub area_per_cell_um2: f64,
-    pub invader: Invader,
-    /// Two founders: distance of the invader from the midpoint of the founders (µm).
-    pub distance_from_contact_um: Option<f64>,
-    pub radial_profile: Vec<ProfileBin>,
-}
-
-/// One sphere of the snapshot (`cells.csv`).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct SphereRow {
-    pub cell_id: u64,
-    pub sphere: usize,
-    pub x: f64,
-    pub y: f64,
-    pub z: f64,
-    pub gap: f64,
-    pub peripheral: bool,
-}
+pub use crate::record::{Invader, Invasion, ProfileBin, Sample, SphereRow};
 
 /// Width of the radial profile's annuli, as a fraction of √(A/π); bins run to 1.2.
 pub const PROFILE_BIN: f64 = 0.1;
@@ -107,7 +15,7 @@ pub const PROFILE_EXTENT: f64 = 1.2;
 
 fn fresh_geometry(sim: &Simulation) -> Geometry {
     let mut g = Geometry::default();
-    g.refresh(&sim.state, sim.geometry_params());
+    g.refresh_with(&sim.state, sim.geometry_params(), sim.execution());
     g
 }
 
@@ -119,7 +27,7 @@ pub fn sample(sim: &Simulation) -> Sample {
     let nl = &sim.neighbours;
     // The neighbour list may be stale right after events: search it only when it matches.
     let max_overlap = if nl.of_len() == s.spheres() {
-        parallel::max(s.spheres(), |i| {
+        parallel::max(sim.execution(), s.spheres(), |i| {
             let p = s.position(i);
             nl.of(i)
                 .map(|j| two_a - (p - s.position(j as usize)).length())
@@ -132,12 +40,12 @@ pub fn sample(sim: &Simulation) -> Sample {
     let mut max_comp: f64 = 0.0;
     let mut min_euler = f64::INFINITY;
     let a = sim.config.sphere_radius();
-    let ei = sim.config.cell.youngs_modulus_kpa * crate::forces::bending::second_moment(a);
+    let ei = sim.config.cell.youngs_modulus_kpa * bending::second_moment(a);
     let d = sim.config.cell.diameter;
     for c in 0..s.cells() {
         let r = s.range(c);
         let s0 = (s.rest_length[c] - d) / (r.len() - 1) as f64;
-        let ks = crate::forces::stretching::stiffness(sim.config.cell.youngs_modulus_kpa, a, s0);
+        let ks = stretching::stiffness(sim.config.cell.youngs_modulus_kpa, a, s0);
         for i in r.start..r.end - 1 {
             let b = (s.position(i + 1) - s.position(i)).length();
             max_strain = max_strain.max(((b - s0) / s0).abs());
@@ -146,7 +54,7 @@ pub fn sample(sim: &Simulation) -> Sample {
         min_euler = min_euler
             .min(std::f64::consts::PI.powi(2) * ei / (s.rest_length[c] * s.rest_length[c]));
     }
-    let fs = &sim.friction_stats;
+    let fs = sim.friction_stats();
     Sample {
         time_min: sim.minutes(),
         cells: s.cells(),
@@ -183,7 +91,7 @@ pub fn invasion(sim: &Simulation) -> Invasion {
     let d_inv = ((s.x[i] - cx).powi(2) + (s.y[i] - cy).powi(2)).sqrt() / r_a;
     let d = sim.config.cell.diameter;
     let cell_area: f64 = (0..s.cells())
-        .map(|cell| crate::forces::agarose::capsule_area(d + s.projected_centreline(cell), d))
+        .map(|cell| agarose::capsule_area(d + s.projected_centreline(cell), d))
         .sum();
     let bins = (PROFILE_EXTENT / PROFILE_BIN).round() as usize;
     let mut counts = vec![0usize; bins];

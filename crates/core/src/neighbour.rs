@@ -14,7 +14,7 @@
 //! thread-independent (decision 0005). The order is that of the indices, so the sums do not
 //! depend on the skin or the grid either (decision 0011).
 
-use crate::parallel;
+use crate::parallel::{self, Execution};
 use crate::state::State;
 
 #[derive(Clone, Debug)]
@@ -150,10 +150,10 @@ impl NeighbourList {
     }
 
     /// Rebuilds the grid and the lists from the current positions.
-    pub fn build(&mut self, s: &State) {
+    pub fn build(&mut self, s: &State, ex: &Execution) {
         let n = s.spheres();
         let range = self.contact + self.skin;
-        let [mut x_min, mut x_max, mut y_min, mut y_max] = parallel::bounds_xy(&s.x, &s.y);
+        let [mut x_min, mut x_max, mut y_min, mut y_max] = parallel::bounds_xy(ex, &s.x, &s.y);
         if n == 0 {
             (x_min, x_max, y_min, y_max) = (0.0, 0.0, 0.0, 0.0);
         }
@@ -168,7 +168,7 @@ impl NeighbourList {
         let (nx, ny) = (self.nx, self.ny);
         let bins = nx * ny;
         self.bin_of.resize(n, 0);
-        parallel::map(&mut self.bin_of, |i| {
+        parallel::map(ex, &mut self.bin_of, |i| {
             let bx = (((s.x[i] - x_min) * inv) as usize).min(nx - 1);
             let by = (((s.y[i] - y_min) * inv) as usize).min(ny - 1);
             (bx + nx * by) as u32
@@ -191,7 +191,7 @@ impl NeighbourList {
         {
             let sorted = &self.sorted;
             let [sx, sy, sz] = &mut self.sorted_xyz;
-            parallel::map4(
+            parallel::map4(ex, 
                 [&mut sx[..n], &mut sy[..n], &mut sz[..n]],
                 &mut self.sorted_owner[..n],
                 |k| {
@@ -221,8 +221,8 @@ impl NeighbourList {
                 sorted_owner: &self.sorted_owner,
                 bin_of: &self.bin_of,
             };
-            let avx2 = crate::simd::avx2();
-            let overflow = parallel::fill_rows(&mut self.list, &mut self.counts, cap, |i, row| {
+            let avx2 = ex.avx2();
+            let overflow = parallel::fill_rows(ex, &mut self.list, &mut self.counts, cap, |i, row| {
                 grid.row_on(avx2, i, row)
             });
             if !overflow {
@@ -230,7 +230,7 @@ impl NeighbourList {
             }
             self.capacity *= 2;
         }
-        self.build_half(n);
+        self.build_half(n, ex);
         self.x0.clear();
         self.x0.extend_from_slice(&s.x);
         self.y0.clear();
@@ -242,7 +242,7 @@ impl NeighbourList {
 
     /// The half list (CSR) from the scan's rows, and the lower lists by a transpose: pairs are
     /// visited in order, so each sphere's lower list comes out ordered by pair (that is, by i).
-    fn build_half(&mut self, n: usize) {
+    fn build_half(&mut self, n: usize, ex: &Execution) {
         let cap = self.capacity;
         let (list, counts) = (&self.list, &self.counts);
         self.half_start.clear();
@@ -258,7 +258,7 @@ impl NeighbourList {
         self.pair_i.resize(pairs, 0);
         // One loop per row writing both arrays (rows hold about three pairs: a copy call per
         // row cost more than the copy).
-        parallel::for_rows(
+        parallel::for_rows(ex, 
             &self.half_start,
             &mut self.half_j,
             &mut self.pair_i,
@@ -390,7 +390,7 @@ impl RowScan<'_> {
 }
 
 /// Entries past the end of the sorted arrays, and past every run of candidates in them.
-const PAD: usize = 3;
+pub(crate) const PAD: usize = 3;
 
 /// How much wider than the range a bin is, relatively: a bin coordinate's rounding (about
 /// 1e-16 times the coordinate, far fewer than 1e6 bins a side) can then never put two spheres
@@ -400,20 +400,20 @@ const BIN_MARGIN: f64 = 1e-9;
 
 /// A contiguous range of `len` candidates in the sorted order: positions, owning cells,
 /// indices; each slice runs on for at least [`PAD`] entries more, which are not candidates.
-struct Candidates<'a> {
-    xyz: [&'a [f64]; 3],
-    owner: &'a [u32],
-    index: &'a [u32],
-    len: usize,
+pub(crate) struct Candidates<'a> {
+    pub(crate) xyz: [&'a [f64]; 3],
+    pub(crate) owner: &'a [u32],
+    pub(crate) index: &'a [u32],
+    pub(crate) len: usize,
 }
 
 /// The sphere i whose row a scan fills: its position, its cell, and the squared range.
 #[derive(Clone, Copy)]
-struct Probe {
-    p: [f64; 3],
-    own: u32,
-    i: usize,
-    range2: f64,
+pub(crate) struct Probe {
+    pub(crate) p: [f64; 3],
+    pub(crate) own: u32,
+    pub(crate) i: usize,
+    pub(crate) range2: f64,
 }
 
 /// Appends to `row` (from `count` on) every candidate j within the probe's range of its
@@ -426,8 +426,8 @@ fn scan(avx2: bool, c: &Candidates, probe: &Probe, row: &mut [u32], count: usize
     #[cfg(target_arch = "x86_64")]
     {
         if avx2 {
-            // SAFETY: `avx2` comes from `simd::avx2()`, which detected the feature.
-            return unsafe { scan_avx2(c, probe, row, count) };
+            // SAFETY: `avx2` comes from `Execution::avx2()`, which detected the feature.
+            return unsafe { crate::simd::neighbour::scan(c, probe, row, count) };
         }
     }
     let _ = avx2;
@@ -449,106 +449,6 @@ fn scan_scalar(c: &Candidates, probe: &Probe, row: &mut [u32], mut count: usize)
     count
 }
 
-/// For each mask of four kept lanes, the byte shuffle that moves those 32-bit lanes, in order,
-/// to the front.
-#[cfg(target_arch = "x86_64")]
-const COMPRESS: [[u8; 16]; 16] = {
-    let mut t = [[0x80u8; 16]; 16];
-    let mut m = 0;
-    while m < 16 {
-        let mut out = 0;
-        let mut l = 0;
-        while l < 4 {
-            if m >> l & 1 == 1 {
-                let mut b = 0;
-                while b < 4 {
-                    t[m][4 * out + b] = (4 * l + b) as u8;
-                    b += 1;
-                }
-                out += 1;
-            }
-            l += 1;
-        }
-        m += 1;
-    }
-    t
-};
-
-/// [`scan_scalar`], four candidates at a time.
-///
-/// # Safety
-/// The CPU must have AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-unsafe fn scan_avx2(c: &Candidates, probe: &Probe, row: &mut [u32], mut count: usize) -> usize {
-    use std::arch::x86_64::*;
-    let Probe { p, own, i, range2 } = *probe;
-    let n = c.len;
-    let [x, y, z] = c.xyz;
-    let padded = n + PAD;
-    assert!(
-        x.len() >= padded
-            && y.len() >= padded
-            && z.len() >= padded
-            && c.owner.len() >= padded
-            && c.index.len() >= padded
-    );
-    let last = row.len() - 1;
-    let (px, py, pz) = (
-        _mm256_set1_pd(p[0]),
-        _mm256_set1_pd(p[1]),
-        _mm256_set1_pd(p[2]),
-    );
-    let r2 = _mm256_set1_pd(range2);
-    let own_v = _mm_set1_epi32(own as i32);
-    // j > i as signed 32-bit lanes after flipping the sign bit (an unsigned comparison).
-    let flip = _mm_set1_epi32(i32::MIN);
-    let i_v = _mm_xor_si128(_mm_set1_epi32(i.min(u32::MAX as usize) as u32 as i32), flip);
-    let mut q = 0;
-    while q < n {
-        // SAFETY: q < n, so q + 4 ≤ n + PAD, the length of every candidate slice.
-        let (keep, js) = unsafe {
-            let ld = |a: &[f64]| _mm256_loadu_pd(a.as_ptr().add(q));
-            let dx = _mm256_sub_pd(px, ld(x));
-            let dy = _mm256_sub_pd(py, ld(y));
-            let dz = _mm256_sub_pd(pz, ld(z));
-            let d2 = _mm256_add_pd(
-                _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-                _mm256_mul_pd(dz, dz),
-            );
-            let near = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d2, r2));
-            let o = _mm_loadu_si128(c.owner.as_ptr().add(q) as *const __m128i);
-            let js = _mm_loadu_si128(c.index.as_ptr().add(q) as *const __m128i);
-            let other = _mm_xor_si128(_mm_cmpeq_epi32(o, own_v), _mm_set1_epi32(-1));
-            let after = _mm_cmpgt_epi32(_mm_xor_si128(js, flip), i_v);
-            let ok = _mm_movemask_ps(_mm_castsi128_ps(_mm_and_si128(other, after)));
-            // The last group's lanes past the run are not candidates.
-            let valid = 0xf >> (4 - (n - q).min(4));
-            ((near & ok & valid) as usize, js)
-        };
-        if count + 4 <= row.len() {
-            // The kept lanes moved to the front and stored at once; the slots after them are
-            // scratch, as in the scalar scan.
-            // SAFETY: count + 4 ≤ row.len(); COMPRESS has 16 entries and keep < 16.
-            unsafe {
-                let packed = _mm_shuffle_epi8(js, _mm_loadu_si128(COMPRESS[keep].as_ptr() as _));
-                _mm_storeu_si128(row.as_mut_ptr().add(count) as *mut __m128i, packed);
-            }
-            count += keep.count_ones() as usize;
-        } else {
-            let mut lanes = [0u32; 4];
-            // SAFETY: lanes holds four u32.
-            unsafe { _mm_storeu_si128(lanes.as_mut_ptr() as *mut __m128i, js) };
-            for (l, &j) in lanes.iter().enumerate() {
-                row[count.min(last)] = j;
-                count += (keep >> l) & 1;
-            }
-        }
-        q += 4;
-    }
-    count
-}
 
 #[cfg(test)]
 mod tests {
@@ -576,7 +476,7 @@ mod tests {
         ) {
             let s = random_state(&pts, per_cell);
             let mut nl = NeighbourList::new(1.4, skin);
-            nl.build(&s);
+            nl.build(&s, &Execution::default());
             let n = s.spheres();
             for i in 0..n {
                 let mut found: Vec<u32> = nl.of(i)
@@ -636,7 +536,7 @@ mod tests {
                     i: 150,
                     range2: 1.7 * 1.7,
                 };
-                let na = scan(crate::simd::avx2(), &c, &probe, &mut a, 1);
+                let na = scan(crate::simd::detected(), &c, &probe, &mut a, 1);
                 let nb = scan_scalar(&c, &probe, &mut b, 1);
                 assert_eq!(na, nb, "len {len}, cap {cap}");
                 // The last slot is scratch (what it holds after an overflow is not kept).
@@ -658,7 +558,7 @@ mod tests {
             .collect();
         let s = random_state(&pts, 1);
         let mut nl = NeighbourList::new(1.4, 0.3);
-        nl.build(&s);
+        nl.build(&s, &Execution::default());
         let i = 210;
         let brute = (0..400)
             .filter(|&j| j != i && (s.position(i) - s.position(j)).length() < 1.7)

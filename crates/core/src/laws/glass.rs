@@ -4,7 +4,8 @@
 //! or the combined modulus (the earlier misreading), along +z (`glass.force = "vertical"`) or
 //! along ∇g = (−∂h/∂x, −∂h/∂y, 1) (`"normal"`: the force of the potential (2/5)·C·(−g)^(5/2)).
 
-use super::{ForceContext, ForceTerm};
+use super::reference::{ForceContext, ForceTerm};
+use super::hertz;
 use crate::config::{Config, GlassForce};
 use glam::DVec3;
 use std::f64::consts::PI;
@@ -28,7 +29,7 @@ impl Glass {
         let e_star = c.glass_contact_modulus();
         let radius = c.sphere_radius();
         Self {
-            prefactor: 4.0 / 3.0 * e_star * radius.sqrt(),
+            prefactor: hertz::prefactor_of(e_star, radius),
             amplitude: c.glass.amplitude,
             wavenumber: 2.0 * PI / c.glass.wavelength,
             inv_wavelength: 1.0 / c.glass.wavelength,
@@ -76,14 +77,12 @@ impl Glass {
     /// Upward force (nN) for a given gap.
     #[inline]
     pub fn force(&self, gap: f64) -> f64 {
-        // hertz::force with its constant (4/3)·E*·√a folded in, without a branch (whether a
-        // sphere touches the glass is not predictable).
-        let overlap = (-gap).max(0.0);
-        self.prefactor * overlap * overlap.sqrt()
+        // Without a branch: whether a sphere touches the glass is not predictable.
+        hertz::magnitude(self.prefactor, (-gap).max(0.0))
     }
 }
 
-/// sin(2π·t), for the glass height, inlined: libm's `sin` was ≈ 9 % of a step's instructions.
+/// sin(2π·t), for the glass height, inlined (libm's `sin` is a call, and a large part of a step).
 /// The turn count is reduced exactly (t − round(t), then the reflection sin(π − u) = sin u) to
 /// u = 2π·r with |u| ≤ π/2, where the Taylor series to u²¹ is exact to below 1e-18; what is left
 /// is the rounding of the Horner sum and of 2π·r, a few units in the last place (the test
@@ -130,10 +129,6 @@ pub fn sin_turns(t: f64) -> f64 {
 }
 
 impl ForceTerm for Glass {
-    fn name(&self) -> &'static str {
-        "glass"
-    }
-
     #[inline]
     fn on_sphere(&self, i: usize, ctx: &ForceContext) -> DVec3 {
         let s = ctx.state;

@@ -3,7 +3,7 @@
 //! N = (a_cell/n)·E_a·d / (π·√(R² − r²)) towards the glass (r clamped to R − d/2), and spheres of
 //! peripheral cells an inward radial load (a_cell/n)·E_a·d/(2πR)·λ_rad.
 
-use super::{ForceContext, ForceTerm};
+use super::reference::{ForceContext, ForceTerm};
 use crate::geometry::Disk;
 use glam::DVec3;
 use std::f64::consts::PI;
@@ -42,6 +42,17 @@ pub fn friction_force(area_per_sphere: f64, k: f64, f_z: f64, e_a: f64, alpha: f
         area_per_sphere * k * f_z
     } else {
         area_per_sphere * k * f_z.powf(alpha) * e_a.powf(1.0 - alpha)
+    }
+}
+
+/// The surface friction cap of a sphere with vertical load `load` (nN): [`friction_force`],
+/// and for α = 1 its k·N directly (the area cancels; equal to rounding, without the division).
+#[inline(always)]
+pub fn friction_cap(area_per_sphere: f64, k: f64, load: f64, e_a: f64, alpha: f64) -> f64 {
+    if alpha == 1.0 {
+        k * load
+    } else {
+        friction_force(area_per_sphere, k, load / area_per_sphere, e_a, alpha)
     }
 }
 
@@ -89,10 +100,6 @@ pub fn force_at(x: f64, y: f64, load: f64, disk: &Disk, edge_load: Option<f64>) 
 pub struct Agarose;
 
 impl ForceTerm for Agarose {
-    fn name(&self) -> &'static str {
-        "agarose"
-    }
-
     #[inline]
     fn on_sphere(&self, i: usize, ctx: &ForceContext) -> DVec3 {
         on_sphere_with_load(i, ctx, sphere_load(i, ctx))

@@ -5,12 +5,11 @@
 //! v_new = v* + dt·F/m_eff obeys the law at v_new. m_eff is the mass that v* belongs to (the
 //! sphere's for the surface, the pair's reduced mass m/2 for a contact). None of the laws can
 //! reverse v* within a step. The step solves all of them together by Gauss–Seidel sweeps over
-//! these single-constraint updates ([`solve`], decision 0012).
+//! these single-constraint updates (`integrator::inertial::friction_solve`, decision 0012).
 
 use crate::config::FrictionScheme;
 use glam::DVec3;
 
-pub mod solve;
 
 /// The parameters of one friction law, fixed for a run.
 #[derive(Clone, Copy, Debug, PartialEq)]

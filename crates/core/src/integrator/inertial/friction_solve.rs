@@ -7,7 +7,7 @@
 //! −f_c on j) such that every law holds at the new velocities
 //! w_i = u_i + (dt/m)·(g_i + Σ_c ±f_c): Coulomb contacts whose relative tangential velocity
 //! can be stopped by less than μ_cc·F_n stick exactly, the others slide at μ_cc·F_n against
-//! it, and so on for each law of [`super::Prepared`]. Projected Gauss–Seidel: each update
+//! it, and so on for each law of [`Prepared`]. Projected Gauss–Seidel: each update
 //! solves one constraint exactly with the others held (a contact with the reduced mass m/2,
 //! a sphere's surface law with its mass m), sweeping the spheres in index order (each sphere's
 //! contacts of its half row, then its surface law), alternately forwards and backwards, until
@@ -21,7 +21,7 @@
 //! (spheres ascending, each row by ascending partner), so the result depends neither on the
 //! number of threads nor on the neighbour skin.
 
-use super::{LawParams, Prepared};
+use crate::laws::friction::{LawParams, Prepared};
 use crate::neighbour::NeighbourList;
 use glam::DVec3;
 

@@ -1,5 +1,6 @@
-//! Semi-implicit (symplectic) Euler, MODEL.md M7: v ← v + dt·F/m, then the velocity filters
-//! (friction laws, applied by the caller), then x ← x + dt·v. Knows nothing about cells.
+//! The motion of one sphere under semi-implicit (symplectic) Euler, MODEL.md M7: the kick
+//! v ← v + dt·F/m, then the friction (applied by the integrator), then the drift x ← x + dt·v.
+//! Knows nothing about cells.
 
 use glam::DVec3;
 

@@ -1,7 +1,7 @@
 //! Axial stretching of a rod: each bond between consecutive spheres is a linear spring of
 //! stiffness k_s = E_b·πa²/s₀ (EA/L of one segment) and rest length s₀ (MODEL.md M4).
 
-use super::{ForceContext, ForceTerm};
+use super::reference::{ForceContext, ForceTerm};
 use glam::DVec3;
 
 /// Bond stiffness k_s = E_b·π·a²/s₀ (nN/µm).
@@ -49,10 +49,6 @@ pub fn pull(bond: [f64; 4], k: f64, rest: f64) -> DVec3 {
 pub struct Stretching;
 
 impl ForceTerm for Stretching {
-    fn name(&self) -> &'static str {
-        "stretching"
-    }
-
     #[inline]
     fn on_sphere(&self, i: usize, ctx: &ForceContext) -> DVec3 {
         let s = ctx.state;

@@ -3,7 +3,7 @@
 //! (j, j+1). Forces are −∇U, derived analytically.
 
 use super::stretching::bond;
-use super::{ForceContext, ForceTerm};
+use super::reference::{ForceContext, ForceTerm};
 use glam::DVec3;
 
 /// Second moment of area of a circular section, I = πa⁴/4.
@@ -59,10 +59,6 @@ pub fn triplet_forces_from_bonds(u: [f64; 4], w: [f64; 4], kappa: f64) -> [DVec3
 pub struct Bending;
 
 impl ForceTerm for Bending {
-    fn name(&self) -> &'static str {
-        "bending"
-    }
-
     #[inline]
     fn on_sphere(&self, i: usize, ctx: &ForceContext) -> DVec3 {
         let s = ctx.state;

@@ -1,0 +1,344 @@
+//! Today's scheme (MODEL.md M7, decision 0012): symplectic Euler with the friction solved
+//! implicitly. One step is
+//! 1. the Hertz pair pass over the half list (`passes::pairs`),
+//! 2. the per-cell force pass (`passes::cells`), which takes the kick u = v + (dt/m)·F and the
+//!    surface-friction caps while F is at hand,
+//! 3. the friction of the step (surface, cell–cell, vertical drag) solved to convergence from u
+//!    ([`friction_solve`]) into the new velocities,
+//! 4. the drift x ← x + dt·v (`passes::drift`).
+
+pub mod friction_solve;
+
+use super::{Colony, FrictionStats, Integrator, Model, Motion};
+use crate::config::{Config, FrictionDirection};
+use crate::laws::cell::{CellLoad, CellLoadParams};
+use crate::laws::friction::LawParams;
+use crate::laws::{hertz, ForceContext};
+use crate::neighbour::NeighbourList;
+use crate::passes::{self, cells};
+use crate::profile::Clock;
+use crate::state::State;
+use friction_solve::{FrictionSolver, Inputs, Report, Settings};
+
+/// The inertial integrator and the buffers of its passes.
+#[derive(Clone, Debug, Default)]
+pub struct Inertial {
+    /// Per cell: the loads of the last force pass.
+    cell_loads: Vec<CellLoad>,
+    /// Per sphere: the surface-friction cap.
+    friction_cap: Vec<f64>,
+    /// Per pair of the half list: [unit normal from j to i, Hertz force] (force 0: no contact).
+    pair_nf: Vec<[f64; 4]>,
+    /// All contacts of each sphere this step (own half row and lower list).
+    contact_count: Vec<u32>,
+    /// Kicked velocities u = v + (dt/m)·F (force pass), read by the friction solve.
+    ux: Vec<f64>,
+    uy: Vec<f64>,
+    uz: Vec<f64>,
+    /// The friction solve's output velocities (swapped into the state).
+    wx: Vec<f64>,
+    wy: Vec<f64>,
+    wz: Vec<f64>,
+    /// The friction solve, with the forces it carries from step to step.
+    friction: FrictionSolver,
+    /// Its reports summed since the last reset, and the last one.
+    friction_stats: FrictionStats,
+    last_friction: Report,
+}
+
+/// The friction solve's laws and numerics of a run (decision 0012).
+pub fn settings(c: &Config) -> Settings {
+    let (sf, cf) = (&c.surface_friction, &c.cell_friction);
+    Settings {
+        surface: LawParams {
+            scheme: sf.scheme,
+            drag: sf.drag,
+            stokes_speed: sf.stokes_reference_speed,
+            creep_speed: sf.creep_speed,
+        },
+        full: sf.direction == FrictionDirection::Full,
+        contact: LawParams {
+            scheme: cf.scheme,
+            drag: cf.drag,
+            stokes_speed: cf.stokes_reference_speed,
+            creep_speed: cf.creep_speed,
+        },
+        mu: cf.mu,
+        vertical_drag: c.dynamics.vertical_drag,
+        mass: c.cell.sphere_mass,
+        dt: c.dynamics.dt,
+        tolerance: c.dynamics.friction_tolerance,
+        relative_tolerance: c.dynamics.friction_relative_tolerance,
+        max_sweeps: c.dynamics.friction_max_sweeps,
+        relaxation: c.dynamics.friction_relaxation,
+    }
+}
+
+impl Inertial {
+    /// Solves the step's friction (surface, cell–cell, vertical drag) from the kicked
+    /// velocities of the last evaluation into the state's velocities (the first half of
+    /// [`Integrator::advance`]; public for benchmarks).
+    pub fn solve_friction(&mut self, m: &Model, c: &Colony, s: &mut State) {
+        let settings = settings(m.config);
+        let n = s.spheres();
+        for w in [&mut self.wx, &mut self.wy, &mut self.wz] {
+            w.resize(n, 0.0);
+        }
+        let inputs = Inputs {
+            neighbours: c.neighbours,
+            pair_nf: &self.pair_nf,
+            u: [&self.ux, &self.uy, &self.uz],
+            v_old: [&s.vx, &s.vy, &s.vz],
+            caps: &self.friction_cap,
+        };
+        let r = self.friction.solve(
+            &settings,
+            &inputs,
+            [&mut self.wx, &mut self.wy, &mut self.wz],
+        );
+        std::mem::swap(&mut s.vx, &mut self.wx);
+        std::mem::swap(&mut s.vy, &mut self.wy);
+        std::mem::swap(&mut s.vz, &mut self.wz);
+        self.friction_stats.add(&r);
+        self.last_friction = r;
+    }
+}
+
+impl Integrator for Inertial {
+    fn evaluate(&mut self, m: &Model, c: &Colony, s: &mut State, clock: &mut Clock) -> f64 {
+        let ex = m.execution;
+        let a = m.config.sphere_radius();
+        let pre = hertz::prefactor(m.cell_e_star, a);
+        passes::pairs::hertz(ex, &mut self.pair_nf, c.neighbours, [&s.x, &s.y, &s.z], 2.0 * a, pre);
+        clock.lap(1);
+        let mut fx = std::mem::take(&mut s.fx);
+        let mut fy = std::mem::take(&mut s.fy);
+        let mut fz = std::mem::take(&mut s.fz);
+        let summary = {
+            let kernel = cells::ForceKernel {
+                // The kernel computes each cell's loads and writes them to `cell_loads`; the
+                // context's `cells` is not read.
+                ctx: ForceContext {
+                    state: s,
+                    neighbours: c.neighbours,
+                    geometry: c.geometry,
+                    cells: &[],
+                    radius: a,
+                    depth: m.config.cell.diameter,
+                    agarose_modulus: m.loading_modulus,
+                    cell_e_star: m.cell_e_star,
+                },
+                load_params: CellLoadParams::new(m.config, m.loading_modulus),
+                glass: *m.glass,
+                ext: m.external,
+                pair_nf: &self.pair_nf,
+                alpha: m.config.surface_friction.alpha,
+                k: m.friction_coefficient,
+                dtm: m.dt / m.mass,
+                avx2: ex.avx2(),
+            };
+            let out = cells::SphereOut {
+                fx: &mut fx,
+                fy: &mut fy,
+                fz: &mut fz,
+                caps: &mut self.friction_cap,
+                ux: &mut self.ux,
+                uy: &mut self.uy,
+                uz: &mut self.uz,
+                counts: &mut self.contact_count,
+            };
+            cells::force_pass(ex, &kernel, &mut self.cell_loads, out)
+        };
+        (s.fx, s.fy, s.fz) = (fx, fy, fz);
+        clock.lap(2);
+        summary.gap
+    }
+
+    fn advance(&mut self, m: &Model, c: &Colony, s: &mut State, clock: &mut Clock) -> Motion {
+        self.solve_friction(m, c, s);
+        clock.lap(3);
+        let refs = c.neighbours.reference_positions();
+        let (speed2, displacement2) = passes::drift::drift(m.execution, s, refs, m.dt);
+        clock.lap(4);
+        Motion {
+            speed2,
+            displacement2,
+        }
+    }
+
+    fn resize(&mut self, spheres: usize, cells: usize) {
+        for v in [
+            &mut self.friction_cap,
+            &mut self.ux,
+            &mut self.uy,
+            &mut self.uz,
+        ] {
+            v.resize(spheres, 0.0);
+        }
+        self.contact_count.resize(spheres, 0);
+        self.cell_loads.resize(cells, CellLoad::default());
+    }
+
+    fn reset(&mut self) {
+        self.friction.reset();
+    }
+
+    fn before_rebuild(&mut self, nl: &NeighbourList) {
+        self.friction.before_rebuild(nl);
+    }
+
+    fn after_rebuild(&mut self, nl: &NeighbourList) {
+        self.friction.after_rebuild(nl);
+        // The pair arrays follow the list (resize keeps the capacity: it allocates only when
+        // the list outgrows every earlier one).
+        self.pair_nf.resize(nl.pairs(), [0.0; 4]);
+    }
+
+    fn remap_spheres(&mut self, map: &[u32]) {
+        // The friction forces follow the spheres (the warm start of the next solve).
+        self.friction.remap_spheres(map);
+    }
+
+    fn pair_contacts(&self) -> &[[f64; 4]] {
+        &self.pair_nf
+    }
+
+    fn cell_loads(&self) -> &[CellLoad] {
+        &self.cell_loads
+    }
+
+    fn friction_cap(&self) -> &[f64] {
+        &self.friction_cap
+    }
+
+    fn friction_stats(&self) -> &FrictionStats {
+        &self.friction_stats
+    }
+
+    fn reset_friction_stats(&mut self) {
+        self.friction_stats = FrictionStats::default();
+    }
+
+    fn last_friction(&self) -> Report {
+        self.last_friction
+    }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::builders;
+    use crate::config::FrictionScheme;
+    use crate::laws::friction;
+    use crate::simulation::Simulation;
+    use glam::DVec3;
+
+    fn inertial_of(sim: &Simulation) -> &Inertial {
+        sim.integrator().as_any().downcast_ref().expect("the inertial integrator")
+    }
+
+    /// Uniform numbers in [−1/2, 1/2) from a xorshift stream (independent of the run's RNG).
+    fn xorshift(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }
+    }
+
+    /// The friction solve's oracle in the many-body case: in a dense jittered colony (every
+    /// sphere with several contacts, sliding and sticking ones), after one solve every contact
+    /// and every sphere satisfies its own law to the stated bound: a further exact update of
+    /// any one constraint would change a velocity by at most twice the tolerance (each
+    /// update is a proximal map; its inputs moved by at most the two spheres' staleness).
+    #[test]
+    fn friction_solve_satisfies_every_law_in_a_dense_colony() {
+        for scheme in [FrictionScheme::Coulomb, FrictionScheme::RegularizedAmontons] {
+            let mut c = Config::default();
+            c.surface_friction.scheme = scheme;
+            c.dynamics.friction_tolerance = 1e-3;
+            c.dynamics.friction_relative_tolerance = 0.0;
+            c.dynamics.friction_max_sweeps = 100_000;
+            // The dense colony a little jittered (a few nN of elastic force per sphere, of the
+            // order of the contacts' caps), moving slowly: some contacts stick, others slide.
+            c.run.stop_at_invasion = false;
+            let mut sim = Simulation::new(c.clone()).unwrap();
+            let mut st = builders::dense_colony(&c, 300);
+            let mut rnd = xorshift(0x2545_f491_4f6c_dd1d);
+            for i in 0..st.spheres() {
+                st.x[i] += 0.002 * rnd();
+                st.y[i] += 0.002 * rnd();
+                st.vx[i] = 4.0 * rnd();
+                st.vy[i] = 4.0 * rnd();
+            }
+            sim.set_state(st);
+            sim.compute_forces();
+            let v_old = [
+                sim.state.vx.clone(),
+                sim.state.vy.clone(),
+                sim.state.vz.clone(),
+            ];
+            sim.solve_friction();
+            let r = sim.integrator().last_friction();
+            let inertial = inertial_of(&sim);
+            assert!(r.converged, "{r:?}");
+            assert!(r.contacts > sim.state.spheres(), "{r:?}");
+            assert!(
+                r.stuck > 0 && r.stuck < r.contacts,
+                "stick and slide both present: {r:?}"
+            );
+            let settings = settings(&sim.config);
+            let (dt, m) = (sim.dt(), sim.config.cell.sphere_mass);
+            let dtm = dt / m;
+            let tol = 2.0 * settings.tolerance * (1.0 + 1e-9);
+            let contact = friction::Prepared::new(&settings.contact, 0.5 * m, dt);
+            let surface = friction::Prepared::new(&settings.surface, m, dt);
+            let w = |k: usize| sim.state.velocity(k);
+            let vo = |k: usize| DVec3::new(v_old[0][k], v_old[1][k], v_old[2][k]);
+            let nl = &sim.neighbours;
+            let forces = inertial.friction.pair_forces();
+            let mut checked = 0;
+            for (p, &f) in forces.iter().enumerate().take(nl.pairs()) {
+                let [nx, ny, nz, fnm] = inertial.pair_nf[p];
+                if fnm <= 0.0 {
+                    assert_eq!(f, DVec3::ZERO);
+                    continue;
+                }
+                let (i, j) = nl.pair(p);
+                let (i, j) = (i as usize, j as usize);
+                let n = DVec3::new(nx, ny, nz);
+                let cap = settings.mu * fnm;
+                assert!(f.dot(n).abs() < 1e-9 * cap.max(1.0), "tangential");
+                assert!(f.length() <= cap * (1.0 + 1e-9), "within its cone");
+                let d = w(i) - w(j);
+                let vt = d - d.dot(n) * n;
+                let again = contact.force(cap, vt - 2.0 * dtm * f, || {
+                    let dv = vo(i) - vo(j);
+                    dv - dv.dot(n) * n
+                });
+                let change = 2.0 * dtm * (again - f).length();
+                assert!(change <= tol, "contact {i}-{j}: {change} µm/h");
+                checked += 1;
+            }
+            assert_eq!(checked, r.contacts);
+            let g = inertial.friction.surface_forces();
+            for (i, &gi) in g.iter().enumerate().take(sim.state.spheres()) {
+                let wo = w(i) - dtm * gi;
+                let h = surface.force(inertial.friction_cap[i], DVec3::new(wo.x, wo.y, 0.0), || vo(i));
+                let wz = wo.z / (1.0 + dtm * settings.vertical_drag);
+                let again = DVec3::new(wo.x + dtm * h.x, wo.y + dtm * h.y, wz);
+                let change = (again - w(i)).length();
+                assert!(change <= tol, "sphere {i}: {change} µm/h");
+            }
+        }
+    }
+}

@@ -1,0 +1,126 @@
+//! How a step advances the colony: the boundary between the model and a time-stepping scheme
+//! (in the spirit of OpenMM's System / Integrator / Context). The simulation owns the state,
+//! the neighbour list and the geometry; an [`Integrator`] owns its passes' buffers and sees
+//! the model through the laws' constants ([`Model`]), the state and a read-only view of the
+//! colony ([`Colony`]). Today's scheme is [`inertial`]: symplectic Euler, the kick taken in the
+//! force pass, the friction solved to convergence, then the drift. Another scheme (say a
+//! mass-free implicit one) goes in a folder of its own beside it, implementing [`Integrator`];
+//! `Simulation::with_integrator` runs it.
+
+pub mod inertial;
+
+use crate::config::Config;
+use crate::geometry::Geometry;
+use crate::laws::cell::CellLoad;
+use crate::laws::glass::Glass;
+use crate::neighbour::NeighbourList;
+use crate::parallel::Execution;
+use crate::profile::Clock;
+use crate::state::State;
+
+/// The fastest mode estimate of M7 (used by the configuration's step guard).
+pub use crate::laws::motion::omega_chain;
+/// The friction solve's report.
+pub use inertial::friction_solve::Report;
+
+/// The model an integrator sees for one step: the run's laws and their constants now.
+pub struct Model<'a> {
+    pub config: &'a Config,
+    pub glass: &'a Glass,
+    /// E* of two cells' spheres (kPa).
+    pub cell_e_star: f64,
+    /// E_a the agarose loads use now (ramped from 0 over `start.load_ramp_min`).
+    pub loading_modulus: f64,
+    /// k of the surface friction law.
+    pub friction_coefficient: f64,
+    pub dt: f64,
+    pub mass: f64,
+    /// The externally applied load per sphere (nN), if any.
+    pub external: Option<&'a [[f64; 3]]>,
+    pub execution: &'a Execution,
+}
+
+/// What an integrator reads of the colony besides the state.
+pub struct Colony<'a> {
+    pub neighbours: &'a NeighbourList,
+    pub geometry: &'a Geometry,
+}
+
+/// What a step's motion measured: the largest speed² and the largest displacement² since the
+/// neighbour list was built (infinite for a sphere added since).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Motion {
+    pub speed2: f64,
+    pub displacement2: f64,
+}
+
+/// A time-stepping scheme. The simulation calls, each step, [`Integrator::evaluate`] (forces at
+/// the current positions; the neighbour list is fresh) and then [`Integrator::advance`]; and
+/// around them the hooks that keep the integrator's per-sphere and per-pair buffers in step
+/// with the colony.
+pub trait Integrator: Send + Sync {
+    /// Forces at the current positions into the state's `f`, the per-cell loads, and what the
+    /// scheme takes from them. Returns the largest gap to the glass.
+    fn evaluate(&mut self, m: &Model, c: &Colony, s: &mut State, clock: &mut Clock) -> f64;
+    /// Velocities and positions advanced by dt from the last [`Integrator::evaluate`].
+    fn advance(&mut self, m: &Model, c: &Colony, s: &mut State, clock: &mut Clock) -> Motion;
+    /// The colony now has `spheres` spheres in `cells` cells.
+    fn resize(&mut self, spheres: usize, cells: usize);
+    /// The state was replaced: forget what was carried from step to step.
+    fn reset(&mut self);
+    /// The neighbour list is about to be rebuilt, and has been.
+    fn before_rebuild(&mut self, nl: &NeighbourList);
+    fn after_rebuild(&mut self, nl: &NeighbourList);
+    /// Growth events renumbered the spheres: new sphere → old sphere.
+    fn remap_spheres(&mut self, map: &[u32]);
+    /// Per pair of the half list at the last evaluation: [unit normal from j to i, Hertz force].
+    fn pair_contacts(&self) -> &[[f64; 4]];
+    /// Per-cell loads of the last evaluation.
+    fn cell_loads(&self) -> &[CellLoad];
+    /// Surface-friction cap per sphere of the last evaluation (nN).
+    fn friction_cap(&self) -> &[f64];
+    /// The friction solves since the last [`Integrator::reset_friction_stats`].
+    fn friction_stats(&self) -> &FrictionStats;
+    fn reset_friction_stats(&mut self);
+    /// The last friction solve's report.
+    fn last_friction(&self) -> Report;
+    /// For tests and benchmarks that reach into one scheme.
+    fn as_any(&self) -> &dyn std::any::Any;
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
+}
+
+/// The friction solves of a stretch of steps, summed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrictionStats {
+    pub steps: u64,
+    pub sweeps: u64,
+    pub most_sweeps: u32,
+    /// The largest final residual (µm/h).
+    pub largest_residual: f64,
+    /// Steps that stopped at `dynamics.friction_max_sweeps` above the tolerance.
+    pub unconverged: u64,
+    /// Touching contacts and those that stuck, summed over the steps.
+    pub contacts: u64,
+    pub stuck: u64,
+}
+
+impl FrictionStats {
+    pub fn add(&mut self, r: &Report) {
+        self.steps += 1;
+        self.sweeps += r.sweeps as u64;
+        self.most_sweeps = self.most_sweeps.max(r.sweeps);
+        self.largest_residual = self.largest_residual.max(r.residual);
+        self.unconverged += (!r.converged) as u64;
+        self.contacts += r.contacts as u64;
+        self.stuck += r.stuck as u64;
+    }
+
+    /// Mean sweeps per step (0 without steps).
+    pub fn mean_sweeps(&self) -> f64 {
+        if self.steps == 0 {
+            0.0
+        } else {
+            self.sweeps as f64 / self.steps as f64
+        }
+    }
+}
