@@ -11,8 +11,9 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::DVec3;
-use microcolony::forces::{agarose::Agarose, bending::Bending, hertz, stretching::Stretching};
-use microcolony::forces::{ForceContext, ForceTerm};
+use microcolony::laws::{agarose::Agarose, bending::Bending, hertz, stretching::Stretching};
+use microcolony::laws::{ForceContext, ForceTerm};
+use microcolony::passes::pairs::pairs;
 use microcolony::{builders, Config, Simulation};
 use std::hint::black_box;
 
@@ -66,12 +67,13 @@ fn vector_kernels(cr: &mut Criterion) {
     let (pi, pj) = (nl.pair_i(), nl.half_j());
     let a = sim.config.sphere_radius();
     let pre = hertz::prefactor(sim.context().cell_e_star, a);
+    let avx2 = sim.execution().avx2();
     let mut nf = vec![[0.0f64; 4]; pi.len()];
-    hertz::pairs(&mut nf, pi, pj, [&s.x, &s.y, &s.z], 2.0 * a, pre);
+    pairs(avx2, &mut nf, pi, pj, [&s.x, &s.y, &s.z], 2.0 * a, pre);
     let mut g = cr.benchmark_group("kernel");
     g.throughput(Throughput::Elements(n as u64));
     g.bench_function("hertz_pairs", |b| {
-        b.iter(|| hertz::pairs(&mut nf, pi, pj, [&s.x, &s.y, &s.z], 2.0 * a, pre))
+        b.iter(|| pairs(avx2, &mut nf, pi, pj, [&s.x, &s.y, &s.z], 2.0 * a, pre))
     });
     g.finish();
 }
@@ -82,7 +84,7 @@ fn passes(cr: &mut Criterion) {
     let mut g = cr.benchmark_group("pass");
     g.throughput(Throughput::Elements(n));
     g.bench_function("neighbour_build", |b| {
-        b.iter(|| sim.neighbours.build(&sim.state))
+        b.iter(|| sim.neighbours.build(&sim.state, &microcolony::Execution::default()))
     });
     let mut sim = setup();
     g.bench_function("forces", |b| b.iter(|| sim.compute_forces()));

@@ -222,8 +222,8 @@ fn n_contacts_slip(n: usize, factor: f64, mass: f64, dt: f64, steps: usize) -> (
         cells.push(vec![p + e * r, p + e * (r + s0)]);
     }
     let mut sim = sim_with_cells(c.clone(), &cells, DVec3::ZERO);
-    let f0 = microcolony::forces::hertz::force(
-        microcolony::forces::hertz::contact_modulus(
+    let f0 = microcolony::laws::hertz::force(
+        microcolony::laws::hertz::contact_modulus(
             c.cell.youngs_modulus_kpa,
             c.cell.poisson_ratio,
         ),

@@ -3,9 +3,9 @@
 mod common;
 use common::*;
 use glam::DVec3;
-use microcolony::forces::bending::Bending;
-use microcolony::forces::stretching::Stretching;
-use microcolony::forces::ForceTerm;
+use microcolony::laws::bending::Bending;
+use microcolony::laws::stretching::Stretching;
+use microcolony::laws::ForceTerm;
 use microcolony::growth::{apply_events, grow, EventScratch, GrowthParams};
 use microcolony::state::State;
 use rand::SeedableRng;

@@ -4,10 +4,10 @@
 mod common;
 use common::*;
 use glam::DVec3;
-use microcolony::forces::bending::Bending;
-use microcolony::forces::hertz::Hertz;
-use microcolony::forces::stretching::Stretching;
-use microcolony::forces::ForceTerm;
+use microcolony::laws::bending::Bending;
+use microcolony::laws::hertz::Hertz;
+use microcolony::laws::stretching::Stretching;
+use microcolony::laws::ForceTerm;
 use proptest::prelude::*;
 
 fn random_cells(seeds: &[(f64, f64, f64, f64)], jitter: &[f64]) -> Vec<Vec<DVec3>> {

@@ -1,10 +1,9 @@
 //! Reproducibility: the same seed gives the same colony with 1 and with 2 threads, with the
 //! parallel code paths forced on for this small system.
 
-use microcolony::{Config, Simulation};
+use microcolony::{Config, Execution, Simulation};
 
 fn grow(threads: usize, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<f64>, usize, Option<f64>) {
-    microcolony::parallel::set_granularity(0, 8);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -17,6 +16,11 @@ fn grow(threads: usize, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<f64>, usize, Opti
     c.run.max_minutes = 70.0;
     c.run.stop_at_invasion = false;
     let mut sim = Simulation::new(c).unwrap();
+    sim.set_execution(Execution {
+        serial_below: 0,
+        chunk: 8,
+        ..Default::default()
+    });
     let out = pool.install(|| sim.run(&mut ()));
     let s = &sim.state;
     (

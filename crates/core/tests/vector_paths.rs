@@ -1,12 +1,10 @@
 //! Decision 0010: the vector paths chosen at run time (AVX2 kernels, and the passes compiled
-//! for AVX2) give the scalar code's bits. A colony grown both ways must be the same bits in
-//! every position and velocity. (Its own test binary: the switch is global to the process.)
+//! for AVX2) give the scalar code's bits. A colony grown both ways, side by side in one
+//! process (`Execution::vector`), must be the same bits in every position and velocity.
 
-use microcolony::{simd, Config, Simulation};
+use microcolony::{Config, Execution, Simulation};
 
-fn grow(scalar_only: bool) -> (Vec<[u64; 6]>, usize, u64) {
-    simd::set_scalar_only(scalar_only);
-    microcolony::parallel::set_granularity(0, 8);
+fn grow(vector: bool) -> (Vec<[u64; 6]>, usize, u64) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(2)
         .build()
@@ -18,6 +16,11 @@ fn grow(scalar_only: bool) -> (Vec<[u64; 6]>, usize, u64) {
     c.run.max_minutes = 60.0;
     c.run.stop_at_invasion = false;
     let mut sim = Simulation::new(c).unwrap();
+    sim.set_execution(Execution {
+        vector,
+        serial_below: 0,
+        chunk: 8,
+    });
     let out = pool.install(|| sim.run(&mut ()));
     let s = &sim.state;
     let bits = (0..s.spheres())
@@ -28,10 +31,10 @@ fn grow(scalar_only: bool) -> (Vec<[u64; 6]>, usize, u64) {
 
 #[test]
 fn vector_and_scalar_paths_grow_the_same_bits() {
-    let vector = grow(false);
-    let scalar = grow(true);
+    let vector = grow(true);
+    let scalar = grow(false);
     #[cfg(target_arch = "x86_64")]
-    if !std::is_x86_feature_detected!("avx2") {
+    if !microcolony::simd::detected() {
         eprintln!("this CPU has no AVX2: both runs took the scalar paths");
     }
     assert!(vector.1 >= 4, "grew to {} cells", vector.1);
