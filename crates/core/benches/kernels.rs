@@ -84,7 +84,10 @@ fn passes(cr: &mut Criterion) {
     let mut g = cr.benchmark_group("pass");
     g.throughput(Throughput::Elements(n));
     g.bench_function("neighbour_build", |b| {
-        b.iter(|| sim.neighbours.build(&sim.state, &microcolony::Execution::default()))
+        b.iter(|| {
+            sim.neighbours
+                .build(&sim.state, &microcolony::Execution::default())
+        })
     });
     let mut sim = setup();
     g.bench_function("forces", |b| b.iter(|| sim.compute_forces()));

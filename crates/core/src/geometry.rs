@@ -153,7 +153,8 @@ impl Geometry {
             rows,
         };
         let avx2 = ex.avx2();
-        parallel::fold_bands(ex, 
+        parallel::fold_bands(
+            ex,
             &mut self.raster,
             rows * nx,
             n,
@@ -177,7 +178,8 @@ impl Geometry {
         // (Every pixel of the mask is written below.)
         self.boundary.resize(nx * ny, 0);
         let (raster, pixel_x, pixel_y) = (&self.raster, &self.pixel_x, &self.pixel_y);
-        let pix = parallel::fold_bands(ex, 
+        let pix = parallel::fold_bands(
+            ex,
             &mut self.boundary,
             rows * nx,
             n,

@@ -191,7 +191,8 @@ impl NeighbourList {
         {
             let sorted = &self.sorted;
             let [sx, sy, sz] = &mut self.sorted_xyz;
-            parallel::map4(ex, 
+            parallel::map4(
+                ex,
                 [&mut sx[..n], &mut sy[..n], &mut sz[..n]],
                 &mut self.sorted_owner[..n],
                 |k| {
@@ -222,9 +223,10 @@ impl NeighbourList {
                 bin_of: &self.bin_of,
             };
             let avx2 = ex.avx2();
-            let overflow = parallel::fill_rows(ex, &mut self.list, &mut self.counts, cap, |i, row| {
-                grid.row_on(avx2, i, row)
-            });
+            let overflow =
+                parallel::fill_rows(ex, &mut self.list, &mut self.counts, cap, |i, row| {
+                    grid.row_on(avx2, i, row)
+                });
             if !overflow {
                 break;
             }
@@ -258,7 +260,8 @@ impl NeighbourList {
         self.pair_i.resize(pairs, 0);
         // One loop per row writing both arrays (rows hold about three pairs: a copy call per
         // row cost more than the copy).
-        parallel::for_rows(ex, 
+        parallel::for_rows(
+            ex,
             &self.half_start,
             &mut self.half_j,
             &mut self.pair_i,
@@ -448,7 +451,6 @@ fn scan_scalar(c: &Candidates, probe: &Probe, row: &mut [u32], mut count: usize)
     }
     count
 }
-
 
 #[cfg(test)]
 mod tests {

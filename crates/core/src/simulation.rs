@@ -90,7 +90,16 @@ fn founders(c: &Config, growth: &GrowthParams, rng: &mut ChaCha8Rng) -> (State, 
         let rate = growth.draw_rate(rng);
         let (id, founder) = (k as u64, k as u8);
         let v = vec![DVec3::ZERO; nb];
-        state.push_cell(&pts, &v, c.cell.birth_length, rate, id, u64::MAX, founder, 0.0);
+        state.push_cell(
+            &pts,
+            &v,
+            c.cell.birth_length,
+            rate,
+            id,
+            u64::MAX,
+            founder,
+            0.0,
+        );
     }
     state.next_id = at.len() as u64;
     (state, at)

@@ -223,10 +223,7 @@ fn n_contacts_slip(n: usize, factor: f64, mass: f64, dt: f64, steps: usize) -> (
     }
     let mut sim = sim_with_cells(c.clone(), &cells, DVec3::ZERO);
     let f0 = microcolony::laws::hertz::force(
-        microcolony::laws::hertz::contact_modulus(
-            c.cell.youngs_modulus_kpa,
-            c.cell.poisson_ratio,
-        ),
+        microcolony::laws::hertz::contact_modulus(c.cell.youngs_modulus_kpa, c.cell.poisson_ratio),
         0.5 * a,
         overlap,
     );

@@ -3,10 +3,10 @@
 mod common;
 use common::*;
 use glam::DVec3;
+use microcolony::growth::{apply_events, grow, EventScratch, GrowthParams};
 use microcolony::laws::bending::Bending;
 use microcolony::laws::stretching::Stretching;
 use microcolony::laws::ForceTerm;
-use microcolony::growth::{apply_events, grow, EventScratch, GrowthParams};
 use microcolony::state::State;
 use rand::SeedableRng;
 

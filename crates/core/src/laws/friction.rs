@@ -10,7 +10,6 @@
 use crate::config::FrictionScheme;
 use glam::DVec3;
 
-
 /// The parameters of one friction law, fixed for a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LawParams {

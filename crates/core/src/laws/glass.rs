@@ -4,8 +4,8 @@
 //! or the combined modulus (the earlier misreading), along +z (`glass.force = "vertical"`) or
 //! along ∇g = (−∂h/∂x, −∂h/∂y, 1) (`"normal"`: the force of the potential (2/5)·C·(−g)^(5/2)).
 
-use super::reference::{ForceContext, ForceTerm};
 use super::hertz;
+use super::reference::{ForceContext, ForceTerm};
 use crate::config::{Config, GlassForce};
 use glam::DVec3;
 use std::f64::consts::PI;

@@ -483,4 +483,3 @@ where
     };
     rec(0, cells, first, count, cells_out, out, grain, &scratch, &f)
 }
-

@@ -103,7 +103,15 @@ mod tests {
                 (i[0], j[0], i[1], j[1], i[2], j[2]) = (0, 1, 2, 3, 5, 5);
             }
             let mut out = vec![[7.0; 4]; len];
-            pairs(crate::simd::detected(), &mut out, &i, &j, [&x, &y, &z], two_a, pre);
+            pairs(
+                crate::simd::detected(),
+                &mut out,
+                &i,
+                &j,
+                [&x, &y, &z],
+                two_a,
+                pre,
+            );
             let touching = out.iter().filter(|o| o[3] > 0.0).count();
             for k in 0..len {
                 let (a, b) = (i[k] as usize, j[k] as usize);
@@ -129,6 +137,14 @@ mod tests {
         let i: Vec<u32> = (0..8).collect();
         let mut j: Vec<u32> = (0..8).rev().collect();
         j[2] = 8;
-        pairs(crate::simd::detected(), &mut out, &i, &j, [&x, &x, &x], 1.4, 1.0);
+        pairs(
+            crate::simd::detected(),
+            &mut out,
+            &i,
+            &j,
+            [&x, &x, &x],
+            1.4,
+            1.0,
+        );
     }
 }

@@ -87,4 +87,3 @@ pub unsafe fn pairs(
     }
     k
 }
-

@@ -35,7 +35,12 @@ const COMPRESS: [[u8; 16]; 16] = {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-pub(crate) unsafe fn scan(c: &Candidates, probe: &Probe, row: &mut [u32], mut count: usize) -> usize {
+pub(crate) unsafe fn scan(
+    c: &Candidates,
+    probe: &Probe,
+    row: &mut [u32],
+    mut count: usize,
+) -> usize {
     use std::arch::x86_64::*;
     let Probe { p, own, i, range2 } = *probe;
     let n = c.len;

@@ -109,7 +109,14 @@ impl Integrator for Inertial {
         let ex = m.execution;
         let a = m.config.sphere_radius();
         let pre = hertz::prefactor(m.cell_e_star, a);
-        passes::pairs::hertz(ex, &mut self.pair_nf, c.neighbours, [&s.x, &s.y, &s.z], 2.0 * a, pre);
+        passes::pairs::hertz(
+            ex,
+            &mut self.pair_nf,
+            c.neighbours,
+            [&s.x, &s.y, &s.z],
+            2.0 * a,
+            pre,
+        );
         clock.lap(1);
         let mut fx = std::mem::take(&mut s.fx);
         let mut fy = std::mem::take(&mut s.fy);
@@ -242,7 +249,10 @@ mod tests {
     use glam::DVec3;
 
     fn inertial_of(sim: &Simulation) -> &Inertial {
-        sim.integrator().as_any().downcast_ref().expect("the inertial integrator")
+        sim.integrator()
+            .as_any()
+            .downcast_ref()
+            .expect("the inertial integrator")
     }
 
     /// Uniform numbers in [−1/2, 1/2) from a xorshift stream (independent of the run's RNG).
@@ -333,7 +343,11 @@ mod tests {
             let g = inertial.friction.surface_forces();
             for (i, &gi) in g.iter().enumerate().take(sim.state.spheres()) {
                 let wo = w(i) - dtm * gi;
-                let h = surface.force(inertial.friction_cap[i], DVec3::new(wo.x, wo.y, 0.0), || vo(i));
+                let h = surface.force(
+                    inertial.friction_cap[i],
+                    DVec3::new(wo.x, wo.y, 0.0),
+                    || vo(i),
+                );
                 let wz = wo.z / (1.0 + dtm * settings.vertical_drag);
                 let again = DVec3::new(wo.x + dtm * h.x, wo.y + dtm * h.y, wz);
                 let change = (again - w(i)).length();
