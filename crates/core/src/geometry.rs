@@ -410,7 +410,7 @@ impl Stamp<'_> {
                 let row = &mut band[(iy - r0) * nx + lo..=(iy - r0) * nx + hi];
                 // Every pixel of the box's row tested, without a branch: where a run of
                 // covered pixels starts and ends is not predictable, and finding its ends by
-                // the test from both sides cost a mispredicted branch each (session 11).
+                // the test from both sides costs a mispredicted branch each.
                 // EMPTY is 0 and COVERED 1, so a pixel ends COVERED if any disc covers it,
                 // whichever band or order stamps it.
                 for (p, &cx) in row.iter_mut().zip(&self.pixel_x[lo..=hi]) {

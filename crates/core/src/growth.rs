@@ -1,8 +1,10 @@
 //! Growth and division as events on the state (MODEL.md M3). Rest lengths grow linearly with a
 //! per-cell noisy rate; when a cell's length calls for another sphere its centres are re-sampled
-//! evenly by arc length along its centre-line; at twice the birth length it divides into two
-//! daughters placed on the two halves of the mother's centre-line with their facing end spheres
-//! just touching. Events are applied in cell order in one pass that rebuilds the arrays into a
+//! evenly by arc length along its centre-line (`cell.resampling`); at twice the birth length it
+//! divides into two daughters on the two halves of the mother's centre-line (`cell.division`:
+//! their facing end spheres just touching, or each keeping the mother's strain). The division
+//! synchrony of lineage trees ([`synchrony`]) calibrates the growth noise (decision 0014).
+//! Events are applied in cell order in one pass that rebuilds the arrays into a
 //! scratch state (no allocation once capacities have grown), so random draws happen in a fixed
 //! order and a run is reproducible from its seed.
 
@@ -339,7 +341,7 @@ pub fn apply_events<R: Rng>(
                 // Daughters are placed evenly by arc length (MODEL.md M3) whatever the
                 // insertion rule: they are new cells with their own rest length, and the
                 // material rule would concentrate the removed 2a of centre-line in the
-                // mother's most compressed middle (measured: a ×6 force spike).
+                // mother's most compressed middle (a force spike several times the load).
                 resample(pts, vels, sa, sb, out, out_v);
                 let rate = p.draw_rate(rng);
                 let id = next.next_id;

@@ -287,8 +287,8 @@ impl NeighbourList {
 
 /// Stable counting sort of the items 0..keys.len() by key (each < `buckets`): `start` gets
 /// the buckets' offsets (length `buckets + 1`) and `order[start[b]..start[b + 1]]` the items
-/// of bucket b, ascending. Serial: cut into parts for two threads, it ran slower (session 11),
-/// the second thread's wake-up costing more than half of this loop.
+/// of bucket b, ascending. Serial: the second thread's wake-up would cost more than half of
+/// this loop.
 fn counting_sort(
     keys: &[u32],
     buckets: usize,
@@ -397,8 +397,8 @@ pub(crate) const PAD: usize = 3;
 
 /// How much wider than the range a bin is, relatively: a bin coordinate's rounding (about
 /// 1e-16 times the coordinate, far fewer than 1e6 bins a side) can then never put two spheres
-/// within range two bins apart. Defensive: a test hunting such pairs at bin edges with bins of
-/// exactly the range found none (session 11), but nothing guaranteed it.
+/// within range two bins apart (defensive: with bins of exactly the range nothing would
+/// guarantee it).
 const BIN_MARGIN: f64 = 1e-9;
 
 /// A contiguous range of `len` candidates in the sorted order: positions, owning cells,

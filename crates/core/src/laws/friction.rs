@@ -22,78 +22,10 @@ pub struct LawParams {
     pub creep_speed: f64,
 }
 
-/// Parameters of one friction law at one contact.
-#[derive(Clone, Copy, Debug)]
-pub struct Law {
-    pub params: LawParams,
-    /// Coulomb force magnitude F = k·N (nN).
-    pub cap: f64,
-}
-
-/// Friction force (nN) for predicted velocity `v_star` and start-of-step velocity `v_old`: the
-/// reference form of every law, which [`Prepared::force`] must equal to rounding.
-#[inline]
-pub fn force(law: &Law, v_star: DVec3, v_old: DVec3, m_eff: f64, dt: f64) -> DVec3 {
-    let s = v_star.length();
-    let p = &law.params;
-    match p.scheme {
-        FrictionScheme::Coulomb => coulomb(law.cap, v_star, s, m_eff, dt),
-        FrictionScheme::Explicit => {
-            let so = v_old.length();
-            if so > 0.0 {
-                -law.cap / so * v_old
-            } else {
-                DVec3::ZERO
-            }
-        }
-        FrictionScheme::Regularized => capped_viscous(law.cap, p.drag, v_star, s, m_eff, dt),
-        FrictionScheme::RegularizedAmontons => {
-            // Viscous k·N·|v|/v_c below the creep speed, k·N above: γ = cap/v_c.
-            capped_viscous(law.cap, law.cap / p.creep_speed, v_star, s, m_eff, dt)
-        }
-        FrictionScheme::Stokes => {
-            if s == 0.0 {
-                return DVec3::ZERO;
-            }
-            let gamma = law.cap / p.stokes_speed;
-            let v_new = s / (1.0 + dt * gamma / m_eff);
-            -(m_eff / dt) * (s - v_new) / s * v_star
-        }
-    }
-}
-
-/// Viscous drag γ·v solved implicitly while γ·v_new ≤ cap, Coulomb `cap` above.
-#[inline]
-fn capped_viscous(cap: f64, gamma: f64, v_star: DVec3, s: f64, m_eff: f64, dt: f64) -> DVec3 {
-    if s == 0.0 {
-        return DVec3::ZERO;
-    }
-    let v_visc = s / (1.0 + dt * gamma / m_eff);
-    if gamma * v_visc <= cap {
-        -(m_eff / dt) * (s - v_visc) / s * v_star
-    } else {
-        coulomb(cap, v_star, s, m_eff, dt)
-    }
-}
-
-/// Coulomb friction with true stick: the force that stops v* if that needs less than `cap`,
-/// otherwise `cap` against v*.
-#[inline]
-fn coulomb(cap: f64, v_star: DVec3, s: f64, m_eff: f64, dt: f64) -> DVec3 {
-    if s == 0.0 {
-        return DVec3::ZERO;
-    }
-    let stop = m_eff * s / dt;
-    if stop <= cap {
-        -(m_eff / dt) * v_star
-    } else {
-        -cap / s * v_star
-    }
-}
-
-/// A friction law with its mass and time step folded in, for the time-step loops: the same laws
-/// as [`force`] (the reference the tests compare it with), with the constant divisions done
-/// once and the square root of the speed taken only where the law slides.
+/// A friction law with its mass and time step folded in: the laws as the step evaluates them,
+/// with the constant divisions done once and the square root of the speed taken only where
+/// the law slides. The tests compare it with the plain reference form of each law
+/// (`tests::reference`).
 #[derive(Clone, Copy, Debug)]
 pub struct Prepared {
     scheme: FrictionScheme,
@@ -188,8 +120,86 @@ impl Prepared {
     }
 }
 
+/// The reference form of every law, written plainly (the oracle of [`Prepared`]).
+#[cfg(test)]
+mod reference {
+    use super::LawParams;
+    use crate::config::FrictionScheme;
+    use glam::DVec3;
+
+    /// Parameters of one friction law at one contact.
+    #[derive(Clone, Copy, Debug)]
+    pub struct Law {
+        pub params: LawParams,
+        /// Coulomb force magnitude F = k·N (nN).
+        pub cap: f64,
+    }
+
+    /// Friction force (nN) for predicted velocity `v_star` and start-of-step velocity `v_old`: the
+    /// reference form of every law, which [`super::Prepared::force`] must equal to rounding.
+    #[inline]
+    pub fn force(law: &Law, v_star: DVec3, v_old: DVec3, m_eff: f64, dt: f64) -> DVec3 {
+        let s = v_star.length();
+        let p = &law.params;
+        match p.scheme {
+            FrictionScheme::Coulomb => coulomb(law.cap, v_star, s, m_eff, dt),
+            FrictionScheme::Explicit => {
+                let so = v_old.length();
+                if so > 0.0 {
+                    -law.cap / so * v_old
+                } else {
+                    DVec3::ZERO
+                }
+            }
+            FrictionScheme::Regularized => capped_viscous(law.cap, p.drag, v_star, s, m_eff, dt),
+            FrictionScheme::RegularizedAmontons => {
+                // Viscous k·N·|v|/v_c below the creep speed, k·N above: γ = cap/v_c.
+                capped_viscous(law.cap, law.cap / p.creep_speed, v_star, s, m_eff, dt)
+            }
+            FrictionScheme::Stokes => {
+                if s == 0.0 {
+                    return DVec3::ZERO;
+                }
+                let gamma = law.cap / p.stokes_speed;
+                let v_new = s / (1.0 + dt * gamma / m_eff);
+                -(m_eff / dt) * (s - v_new) / s * v_star
+            }
+        }
+    }
+
+    /// Viscous drag γ·v solved implicitly while γ·v_new ≤ cap, Coulomb `cap` above.
+    #[inline]
+    fn capped_viscous(cap: f64, gamma: f64, v_star: DVec3, s: f64, m_eff: f64, dt: f64) -> DVec3 {
+        if s == 0.0 {
+            return DVec3::ZERO;
+        }
+        let v_visc = s / (1.0 + dt * gamma / m_eff);
+        if gamma * v_visc <= cap {
+            -(m_eff / dt) * (s - v_visc) / s * v_star
+        } else {
+            coulomb(cap, v_star, s, m_eff, dt)
+        }
+    }
+
+    /// Coulomb friction with true stick: the force that stops v* if that needs less than `cap`,
+    /// otherwise `cap` against v*.
+    #[inline]
+    fn coulomb(cap: f64, v_star: DVec3, s: f64, m_eff: f64, dt: f64) -> DVec3 {
+        if s == 0.0 {
+            return DVec3::ZERO;
+        }
+        let stop = m_eff * s / dt;
+        if stop <= cap {
+            -(m_eff / dt) * v_star
+        } else {
+            -cap / s * v_star
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    use super::reference::{force, Law};
     use super::*;
 
     fn law(scheme: FrictionScheme) -> Law {

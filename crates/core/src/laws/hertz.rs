@@ -55,8 +55,8 @@ pub fn prefactor(e_star: f64, radius: f64) -> f64 {
 /// exactly and keeps the magnitude bit for bit, which lets each pair be evaluated once.
 ///
 /// Evaluated without a branch: about half the candidate pairs of a colony touch, so a branch on
-/// the overlap is mispredicted about half the time, which cost more than the square roots and
-/// the division it saved (measured).
+/// the overlap is mispredicted about half the time, which costs more than the square roots and
+/// the division it saves.
 #[inline]
 pub fn pair(pi: [f64; 3], pj: [f64; 3], two_a: f64, pre: f64) -> [f64; 4] {
     let (dx, dy, dz) = (pi[0] - pj[0], pi[1] - pj[1], pi[2] - pj[2]);

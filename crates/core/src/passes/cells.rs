@@ -101,10 +101,10 @@ impl Default for SurfaceBlock {
 /// that does not exist adds +0, which leaves the sums' bits as they are (they start at +0 and
 /// are never −0). Long chains of dependent operations (the glass height's
 /// sines, square roots, divisions); in loops of their own the spheres are independent, and with
-/// AVX2 (detected at run time) the compiler evaluates four at once. The operations are IEEE's
-/// either way, in the same order, so the bits do not depend on which. Kept out of line although
-/// the force kernel that calls it is itself compiled for AVX2: inlined there, W2 ran 50 fewer
-/// instructions per sphere-step but its force pass took 46–51 ns instead of 42–44 (alternated).
+/// AVX2 the compiler evaluates four at once. The operations are IEEE's either way, in the same
+/// order, so the bits do not depend on which. Kept out of line, in an AVX2 entry of its own,
+/// although the kernel that calls it is compiled for AVX2 too: inlined there, the force pass
+/// ran fewer instructions but took longer.
 fn surface_terms(
     avx2: bool,
     pos: [&[f64]; 3],
