@@ -2,6 +2,7 @@
 //! F = (4/3)·E*·√(a/2)·δ^(3/2), δ = 2a − r, E* = E_b / (2(1 − ν²)).
 
 use super::reference::{ForceContext, ForceTerm};
+use crate::simd::lane::Lane;
 use glam::DVec3;
 
 /// Contact modulus of two identical materials, E* = E / (2(1 − ν²)).
@@ -23,7 +24,7 @@ pub fn force(e_star: f64, r_eff: f64, overlap: f64) -> f64 {
 /// branch where contacts are unpredictable), pre = (4/3)·E*·√R_eff ([`prefactor_of`]). Every
 /// Hertz contact of the model (sphere–sphere, sphere–glass) evaluates this.
 #[inline(always)]
-pub fn magnitude(pre: f64, overlap: f64) -> f64 {
+pub fn magnitude<L: Lane>(pre: L, overlap: L) -> L {
     pre * overlap * overlap.sqrt()
 }
 
@@ -59,15 +60,24 @@ pub fn prefactor(e_star: f64, radius: f64) -> f64 {
 /// the division it saves.
 #[inline]
 pub fn pair(pi: [f64; 3], pj: [f64; 3], two_a: f64, pre: f64) -> [f64; 4] {
-    let (dx, dy, dz) = (pi[0] - pj[0], pi[1] - pj[1], pi[2] - pj[2]);
+    let d = [pi[0] - pj[0], pi[1] - pj[1], pi[2] - pj[2]];
+    pair_of(d, two_a, pre)
+}
+
+/// [`pair`] from the difference d = p_i − p_j, over any [`Lane`]: one pair (`f64`), or four
+/// at once (`simd::lane::F64x4`, the same operations lane by lane).
+#[inline(always)]
+pub fn pair_of<L: Lane>(d: [L; 3], two_a: L, pre: L) -> [L; 4] {
+    let [dx, dy, dz] = d;
     let r2 = dx * dx + dy * dy + dz * dz;
     let r = r2.sqrt();
     // Zero beyond contact; δ and so the force are the same bits as a branch on r < 2a gives.
-    let overlap = (two_a - r).max(0.0);
-    let apart = r2 > 0.0;
-    let inv = if apart { 1.0 / r } else { 0.0 };
-    let f = magnitude(pre, overlap);
-    [dx * inv, dy * inv, dz * inv, if apart { f } else { 0.0 }]
+    let zero = r2.with(0.0);
+    let overlap = (two_a - r).max(zero);
+    let apart = r2.gt(zero);
+    let inv = (r2.with(1.0) / r).or_zero(apart);
+    let f = magnitude(pre, overlap).or_zero(apart);
+    [dx * inv, dy * inv, dz * inv, f]
 }
 
 /// Calls `visit(j, unit normal from j to i, Hertz force magnitude)` for every sphere j of another

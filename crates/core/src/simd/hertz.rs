@@ -1,7 +1,11 @@
-//! The Hertz pair law over gathered pairs, four at a time (AVX2).
+//! The Hertz pair law over gathered pairs, four at a time (AVX2): the gathers and the
+//! transposes here, the law itself `laws::hertz::pair_of` over `F64x4` lanes.
+
+use crate::laws::hertz::pair_of;
+use crate::simd::lane::F64x4;
 
 /// [`crate::laws::hertz::pair`] for the pairs (i[k], j[k]) of spheres at `pos`, four at a time,
-/// with the same operations in the same order, lane by lane; returns how many pairs it did (a
+/// the law written once over lanes, so the same operations in the same order; returns how many pairs it did (a
 /// multiple of four: the caller does the rest with the scalar law).
 ///
 /// # Safety
@@ -21,8 +25,6 @@ pub unsafe fn pairs(
     let n = out.len();
     let two = _mm256_set1_pd(two_a);
     let pre_v = _mm256_set1_pd(pre);
-    let zero = _mm256_setzero_pd();
-    let one = _mm256_set1_pd(1.0);
     let len = x.len().min(y.len()).min(z.len());
     // The largest index that may be gathered (indices are compared as unsigned).
     let top = _mm_set1_epi32(len.saturating_sub(1).min(u32::MAX as usize) as u32 as i32);
@@ -53,23 +55,10 @@ pub unsafe fn pairs(
                 _mm256_i32gather_pd::<8>(z.as_ptr(), vj),
             )
         };
-        let dx = _mm256_sub_pd(xi, xj);
-        let dy = _mm256_sub_pd(yi, yj);
-        let dz = _mm256_sub_pd(zi, zj);
-        let r2 = _mm256_add_pd(
-            _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-            _mm256_mul_pd(dz, dz),
-        );
-        let r = _mm256_sqrt_pd(r2);
-        // max(2a − r, 0): maxpd returns its second operand (0) for a NaN, as f64::max does.
-        let overlap = _mm256_max_pd(_mm256_sub_pd(two, r), zero);
-        let apart = _mm256_cmp_pd::<_CMP_GT_OQ>(r2, zero);
-        let inv = _mm256_and_pd(apart, _mm256_div_pd(one, r));
-        let f = _mm256_mul_pd(_mm256_mul_pd(pre_v, overlap), _mm256_sqrt_pd(overlap));
-        let f = _mm256_and_pd(apart, f);
-        let nx = _mm256_mul_pd(dx, inv);
-        let ny = _mm256_mul_pd(dy, inv);
-        let nz = _mm256_mul_pd(dz, inv);
+        // SAFETY: the CPU has AVX2 (this function's contract).
+        let v = |x| unsafe { F64x4::new(x) };
+        let d = [v(xi) - v(xj), v(yi) - v(yj), v(zi) - v(zj)];
+        let [nx, ny, nz, f] = pair_of(d, v(two), v(pre_v)).map(F64x4::get);
         // Lanes to records: [nx, ny, nz, f] of pairs k … k + 3.
         let t0 = _mm256_unpacklo_pd(nx, ny);
         let t1 = _mm256_unpackhi_pd(nx, ny);

@@ -1,5 +1,6 @@
 //! The home of the vector code chosen at run time (decision 0010): CPU detection, the
-//! [`avx2_entry`] pattern, and the explicit AVX2 kernels ([`hertz`], [`neighbour`]). The
+//! [`avx2_entry`] pattern, the lane types a law is written over once ([`lane`]: `f64` and
+//! the AVX2 `F64x4`), and the explicit AVX2 kernels ([`hertz`], `neighbour`). The
 //! operations are IEEE's either way, in the same order and without fused multiply-adds, so the
 //! scalar and vector paths give the same bits; `tests/vector_paths.rs` grows a colony both
 //! ways ([`crate::parallel::Execution::vector`]) and compares every bit.
@@ -21,6 +22,7 @@
 
 #[cfg(target_arch = "x86_64")]
 pub mod hertz;
+pub mod lane;
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod neighbour;
 
