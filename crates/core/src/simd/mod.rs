@@ -7,11 +7,11 @@
 //!
 //! | path | vectorised | how, and why |
 //! |---|---|---|
-//! | Hertz pair pass (`passes::pairs`) | explicit, 4 pairs per lane group | gathers by index: the compiler does not vectorise gathers |
+//! | Hertz pair pass (`passes::pairs`) | explicit gathers and transposes ([`hertz`]); the law over [`lane::F64x4`] | the compiler does not vectorise gathers |
 //! | neighbour scan (`NeighbourList::build`) | explicit, 4 candidates | a compress of the kept lanes, which the compiler cannot write |
 //! | per-cell force pass (`passes::cells`) | compiler, in an AVX2 entry | the surface terms' loops (glass sines, square roots, divisions) are independent per sphere |
 //! | friction solve | no | Gauss–Seidel: each update depends on the one before |
-//! | drift pass | compiler, in an AVX2 entry | independent per sphere |
+//! | drift pass | no (baseline SSE2) | a stream through memory: nothing to gain |
 //! | geometry disc stamping | compiler, in an AVX2 entry | independent per pixel row |
 //! | measurements, growth events | no | not hot |
 //!
