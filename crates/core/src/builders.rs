@@ -1,9 +1,13 @@
-//! Ready-made states for benchmarks and tests: a dense monolayer colony built directly (rows of
-//! straight cells in a disk, neighbours just touching), deterministic for a given size.
+//! Ready-made states: the founders a run starts from (M10), and for benchmarks and tests a
+//! dense monolayer colony built directly (rows of straight cells in a disk, neighbours just
+//! touching), deterministic for a given size.
 
-use crate::config::Config;
+use crate::config::{Config, Founders};
+use crate::growth::GrowthParams;
 use crate::state::State;
 use glam::DVec3;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
 
 /// A dense single-layer colony of about `cells` cells of 12 spheres in a disk around the origin,
 /// its cells in Z-order of their centres.
@@ -61,4 +65,46 @@ pub fn dense_colony(config: &Config, cells: usize) -> State {
     let mut sorted = State::default();
     crate::growth::sort_cells_spatially(&s, &mut Vec::new(), &mut Vec::new(), &mut sorted);
     sorted
+}
+
+/// The founder cells of M10, along random directions, and where they sit.
+pub(crate) fn founders(
+    c: &Config,
+    growth: &GrowthParams,
+    rng: &mut ChaCha8Rng,
+) -> (State, Vec<(f64, f64)>) {
+    let a = c.sphere_radius();
+    let at: Vec<(f64, f64)> = match c.start.founders {
+        Founders::One => vec![(0.0, 0.0)],
+        Founders::Two => vec![
+            (-0.5 * c.start.separation, 0.0),
+            (0.5 * c.start.separation, 0.0),
+        ],
+    };
+    let mut state = State::default();
+    let nb = c.cell.spheres_at_birth;
+    let s0 = (c.cell.birth_length - c.cell.diameter) / (nb - 1) as f64;
+    for (k, &(fx, fy)) in at.iter().enumerate() {
+        let theta: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
+        let dir = DVec3::new(theta.cos(), theta.sin(), 0.0);
+        let centre = DVec3::new(fx, fy, a);
+        let pts: Vec<DVec3> = (0..nb)
+            .map(|j| centre + dir * ((j as f64 - 0.5 * (nb - 1) as f64) * s0))
+            .collect();
+        let rate = growth.draw_rate(rng);
+        let (id, founder) = (k as u64, k as u8);
+        let v = vec![DVec3::ZERO; nb];
+        state.push_cell(
+            &pts,
+            &v,
+            c.cell.birth_length,
+            rate,
+            id,
+            u64::MAX,
+            founder,
+            0.0,
+        );
+    }
+    state.next_id = at.len() as u64;
+    (state, at)
 }

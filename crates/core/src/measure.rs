@@ -9,6 +9,39 @@ use crate::simulation::Simulation;
 
 pub use crate::record::{Invader, Invasion, ProfileBin, Sample, SphereRow};
 
+/// Measurements of the glass gap that the run loop and the outputs read.
+impl Simulation {
+    /// The sphere with the largest gap to the glass: (index, gap).
+    pub fn highest_sphere(&self) -> (usize, f64) {
+        let s = &self.state;
+        let mut best = (0, f64::NEG_INFINITY);
+        for i in 0..s.spheres() {
+            let g = self.glass.gap(s.x[i], s.y[i], s.z[i]);
+            if g > best.1 {
+                best = (i, g);
+            }
+        }
+        best
+    }
+
+    /// Largest gap to the glass of any sphere (parallel, exact).
+    pub fn max_gap(&self) -> f64 {
+        let s = &self.state;
+        parallel::max(self.execution(), s.spheres(), |i| {
+            self.glass.gap(s.x[i], s.y[i], s.z[i])
+        })
+    }
+
+    /// Lowest sphere centre above the glass surface, z − h(x, y) (µm).
+    pub fn min_centre_height(&self) -> f64 {
+        let s = &self.state;
+        let a = self.config.sphere_radius();
+        -parallel::max(self.execution(), s.spheres(), |i| {
+            -(self.glass.gap(s.x[i], s.y[i], s.z[i]) + a)
+        })
+    }
+}
+
 /// Width of the radial profile's annuli, as a fraction of √(A/π); bins run to 1.2.
 pub const PROFILE_BIN: f64 = 0.1;
 pub const PROFILE_EXTENT: f64 = 1.2;

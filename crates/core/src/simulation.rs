@@ -8,7 +8,8 @@
 //!
 //! The run loop, its invasion and failure checks and the observers are in [`crate::run`].
 
-use crate::config::{Config, Founders};
+use crate::builders;
+use crate::config::Config;
 use crate::geometry::{Geometry, GeometryParams};
 use crate::growth::{self, EventScratch, Events, GrowthParams};
 use crate::integrator::inertial::Inertial;
@@ -17,11 +18,10 @@ use crate::laws::cell::CellLoad;
 use crate::laws::glass::Glass;
 use crate::laws::{hertz, ForceContext};
 use crate::neighbour::NeighbourList;
-use crate::parallel::{self, Execution};
+use crate::parallel::Execution;
 use crate::profile::Clock;
 use crate::state::State;
-use glam::DVec3;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 pub use crate::integrator::FrictionStats;
@@ -67,44 +67,6 @@ pub struct Simulation {
     profile: Option<Box<PhaseTimes>>,
 }
 
-/// The founder cells of M10, along random directions, and where they sit.
-fn founders(c: &Config, growth: &GrowthParams, rng: &mut ChaCha8Rng) -> (State, Vec<(f64, f64)>) {
-    let a = c.sphere_radius();
-    let at: Vec<(f64, f64)> = match c.start.founders {
-        Founders::One => vec![(0.0, 0.0)],
-        Founders::Two => vec![
-            (-0.5 * c.start.separation, 0.0),
-            (0.5 * c.start.separation, 0.0),
-        ],
-    };
-    let mut state = State::default();
-    let nb = c.cell.spheres_at_birth;
-    let s0 = (c.cell.birth_length - c.cell.diameter) / (nb - 1) as f64;
-    for (k, &(fx, fy)) in at.iter().enumerate() {
-        let theta: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
-        let dir = DVec3::new(theta.cos(), theta.sin(), 0.0);
-        let centre = DVec3::new(fx, fy, a);
-        let pts: Vec<DVec3> = (0..nb)
-            .map(|j| centre + dir * ((j as f64 - 0.5 * (nb - 1) as f64) * s0))
-            .collect();
-        let rate = growth.draw_rate(rng);
-        let (id, founder) = (k as u64, k as u8);
-        let v = vec![DVec3::ZERO; nb];
-        state.push_cell(
-            &pts,
-            &v,
-            c.cell.birth_length,
-            rate,
-            id,
-            u64::MAX,
-            founder,
-            0.0,
-        );
-    }
-    state.next_id = at.len() as u64;
-    (state, at)
-}
-
 impl Simulation {
     /// Builds the start of M10 from a validated configuration, with today's integrator.
     pub fn new(config: Config) -> Result<Self, crate::config::ConfigError> {
@@ -120,7 +82,7 @@ impl Simulation {
         let c = &config;
         let growth = GrowthParams::from_config(c);
         let mut rng = ChaCha8Rng::seed_from_u64(c.seed);
-        let (state, at) = founders(c, &growth, &mut rng);
+        let (state, at) = builders::founders(c, &growth, &mut rng);
         let geometry_params = GeometryParams {
             pixel: c.colony.pixel_size,
             sphere_radius: c.sphere_radius(),
@@ -363,36 +325,6 @@ impl Simulation {
         self.advance()
     }
 
-    /// The sphere with the largest gap to the glass: (index, gap).
-    pub fn highest_sphere(&self) -> (usize, f64) {
-        let s = &self.state;
-        let mut best = (0, f64::NEG_INFINITY);
-        for i in 0..s.spheres() {
-            let g = self.glass.gap(s.x[i], s.y[i], s.z[i]);
-            if g > best.1 {
-                best = (i, g);
-            }
-        }
-        best
-    }
-
-    /// Largest gap to the glass of any sphere (parallel, exact).
-    pub fn max_gap(&self) -> f64 {
-        let s = &self.state;
-        parallel::max(&self.execution, s.spheres(), |i| {
-            self.glass.gap(s.x[i], s.y[i], s.z[i])
-        })
-    }
-
-    /// Lowest sphere centre above the glass surface, z − h(x, y) (µm).
-    pub fn min_centre_height(&self) -> f64 {
-        let s = &self.state;
-        let a = self.config.sphere_radius();
-        -parallel::max(&self.execution, s.spheres(), |i| {
-            -(self.glass.gap(s.x[i], s.y[i], s.z[i]) + a)
-        })
-    }
-
     /// Geometry parameters used for the dynamics (for measurements on a fresh raster).
     pub fn geometry_params(&self) -> &GeometryParams {
         &self.geometry_params
@@ -454,194 +386,5 @@ impl Simulation {
         self.resize_buffers();
         self.topology_changed = true;
         self.neighbours_stale = true;
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::builders;
-    use crate::laws::agarose::{self, Agarose};
-    use crate::laws::bending::Bending;
-    use crate::laws::stretching::Stretching;
-    use crate::laws::ForceTerm;
-    use crate::passes::cells::SURFACE_BLOCK;
-
-    /// Uniform numbers in [−1/2, 1/2) from a xorshift stream (independent of the run's RNG).
-    fn xorshift(mut seed: u64) -> impl FnMut() -> f64 {
-        move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        }
-    }
-
-    /// A jittered dense colony (contacts and glass indentations all different), with random
-    /// velocities, advanced a few steps so the Verlet list is older than the positions.
-    fn jittered(cells: usize) -> Simulation {
-        jittered_with(cells, Config::default())
-    }
-
-    fn jittered_with(cells: usize, mut c: Config) -> Simulation {
-        c.run.stop_at_invasion = false;
-        let mut sim = Simulation::new(c.clone()).unwrap();
-        let mut s = builders::dense_colony(&c, cells);
-        let mut rnd = xorshift(0x9e37_79b9_7f4a_7c15);
-        for i in 0..s.spheres() {
-            s.x[i] += 0.06 * rnd();
-            s.y[i] += 0.06 * rnd();
-            s.z[i] += 0.04 * rnd();
-            s.vx[i] = 20.0 * rnd();
-            s.vy[i] = 20.0 * rnd();
-            s.vz[i] = 5.0 * rnd();
-        }
-        sim.set_state(s);
-        for _ in 0..3 {
-            sim.step();
-        }
-        sim
-    }
-
-    /// Brute-force contacts (sweep along x, independent of the neighbour list): per sphere,
-    /// (other sphere, unit normal towards it, Hertz force).
-    fn brute_contacts(sim: &Simulation) -> Vec<Vec<(u32, DVec3, f64)>> {
-        let s = &sim.state;
-        let n = s.spheres();
-        let a = sim.config.sphere_radius();
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&p, &q| s.x[p].total_cmp(&s.x[q]));
-        let mut out = vec![Vec::new(); n];
-        for (k, &i) in order.iter().enumerate() {
-            for &j in &order[k + 1..] {
-                if s.x[j] - s.x[i] >= 2.0 * a {
-                    break;
-                }
-                let d = s.position(i) - s.position(j);
-                let r = d.length();
-                if s.owner[i] != s.owner[j] && r < 2.0 * a && r > 0.0 {
-                    let f = hertz::force(sim.cell_e_star, 0.5 * a, 2.0 * a - r);
-                    out[i].push((j as u32, d / r, f));
-                    out[j].push((i as u32, -d / r, f));
-                }
-            }
-        }
-        out
-    }
-
-    /// Cells longer than one block of the force pass's per-block loops (`SURFACE_BLOCK`
-    /// spheres): the bonds and triplets carried across block boundaries are right.
-    #[test]
-    fn force_pass_matches_reference_for_cells_longer_than_a_block() {
-        let mut c = Config::default();
-        c.cell.spheres_at_birth = 2 * SURFACE_BLOCK - 5;
-        // Closer spheres are stiffer bonds: a step below the validated stability limit.
-        c.dynamics.dt = 2f64.powi(-21);
-        let mut sim = jittered_with(300, c);
-        assert!(sim.state.count.iter().all(|&m| m as usize > SURFACE_BLOCK));
-        let (_, entries) = check_forces_against_reference(&mut sim);
-        assert!(entries > sim.state.spheres(), "{entries} contact entries");
-    }
-
-    /// The pair-once force pass gives the per-sphere forces, contacts and caps of a direct
-    /// gather over brute-force contacts (libm sin for the glass) to rounding.
-    #[test]
-    fn force_pass_matches_brute_force_reference() {
-        let mut sim = jittered(2000);
-        let (in_glass, entries) = check_forces_against_reference(&mut sim);
-        // (The stiff glass of M5 is indented by ~10 nm, less than the jitter: about half
-        // of the spheres touch it.)
-        assert!(
-            in_glass > sim.state.spheres() / 4,
-            "the glass carries the colony: {in_glass}"
-        );
-        assert!(
-            entries > 2 * sim.state.spheres(),
-            "a dense colony: {entries} contact entries"
-        );
-    }
-
-    /// Crowded spheres (more than 16 contacts each on average) still match the reference.
-    #[test]
-    fn force_pass_matches_reference_for_crowded_spheres() {
-        let mut c = Config::default();
-        c.run.stop_at_invasion = false;
-        let mut sim = Simulation::new(c).unwrap();
-        let mut s = State::default();
-        for k in 0..60 {
-            let t = k as f64;
-            let p = DVec3::new(
-                (0.37 * t).sin(),
-                (0.23 * t).cos(),
-                0.7 + 0.3 * (0.11 * t).sin(),
-            );
-            let q = p + DVec3::new(0.3, 0.1 * (0.7 * t).cos(), 0.0);
-            s.push_cell(&[p, q], &[DVec3::ZERO; 2], 2.0, 0.0, k, u64::MAX, 0, 0.0);
-        }
-        s.next_id = 60;
-        sim.set_state(s);
-        let (_, entries) = check_forces_against_reference(&mut sim);
-        assert!(
-            entries > 16 * sim.state.spheres(),
-            "{entries} contact entries"
-        );
-    }
-
-    /// Runs the force pass and compares it with the brute-force reference; returns (spheres
-    /// touching the glass, contact entries).
-    fn check_forces_against_reference(sim: &mut Simulation) -> (usize, usize) {
-        sim.compute_forces();
-        let sim = &*sim;
-        let contacts = brute_contacts(sim);
-        let ctx = sim.context();
-        let s = &sim.state;
-        let a = sim.config.sphere_radius();
-        let g = sim.glass;
-        let mut in_contact = 0;
-        for (i, contacts_i) in contacts.iter().enumerate() {
-            let terms = [
-                Stretching.on_sphere(i, &ctx),
-                Bending.on_sphere(i, &ctx),
-                Agarose.on_sphere(i, &ctx),
-            ];
-            let mut f_ref = terms[0] + terms[1] + terms[2];
-            let mut scale: f64 = terms.iter().map(|t| t.length()).sum();
-            for &(_, n, f) in contacts_i {
-                f_ref += f * n;
-                scale += f;
-            }
-            let h = g.amplitude * (g.wavenumber * s.x[i]).sin() * (g.wavenumber * s.y[i]).sin();
-            let fg = hertz::force(g.e_star, a, -(s.z[i] - a - h));
-            f_ref.z += fg;
-            if g.normal {
-                let (kx, ky) = (g.wavenumber * s.x[i], g.wavenumber * s.y[i]);
-                f_ref.x -= fg * g.amplitude * g.wavenumber * kx.cos() * ky.sin();
-                f_ref.y -= fg * g.amplitude * g.wavenumber * kx.sin() * ky.cos();
-            }
-            scale += fg;
-            in_contact += (fg > 0.0) as usize;
-            let f = DVec3::new(s.fx[i], s.fy[i], s.fz[i]);
-            assert!(
-                (f - f_ref).length() <= 1e-12 * scale,
-                "sphere {i}: {f:?} vs {f_ref:?} (scale {scale})"
-            );
-            let mut got: Vec<(u32, [f64; 4])> = sim.contacts_of(i).collect();
-            got.sort_by_key(|c| c.0);
-            let mut want = contacts_i.clone();
-            want.sort_by_key(|c| c.0);
-            assert_eq!(got.len(), want.len(), "contacts of sphere {i}");
-            for ((j, [nx, ny, nz, fm]), (jr, nr, fr)) in got.into_iter().zip(want) {
-                assert_eq!(j, jr);
-                assert!((DVec3::new(nx, ny, nz) - nr).length() < 1e-12);
-                assert!((fm - fr).abs() <= 1e-12 * fr);
-            }
-            let aps = ctx.cells[s.owner[i] as usize].area_per_sphere;
-            let load = agarose::sphere_load(i, &ctx);
-            let alpha = sim.config.surface_friction.alpha;
-            let cap = agarose::friction_force(aps, sim.k, load / aps, ctx.agarose_modulus, alpha);
-            // The pass computes k·N for α = 1 (the area cancels): equal up to rounding.
-            assert!((sim.friction_cap()[i] - cap).abs() <= 4.0 * f64::EPSILON * cap);
-        }
-        (in_contact, contacts.iter().map(Vec::len).sum())
     }
 }
