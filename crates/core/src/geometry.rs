@@ -95,8 +95,30 @@ impl Geometry {
         self.refresh_with(s, p, &Execution::default());
     }
 
-    /// Recomputes everything from the sphere positions, run as `ex` says.
+    /// Recomputes everything from the sphere positions, run as `ex` says: the raster's frame,
+    /// the discs stamped, the background flooded from the border, the footprint counted per
+    /// disk with its boundary mask, then the cells' disks and periphery and the disks.
     pub fn refresh_with(&mut self, s: &State, p: &GeometryParams, ex: &Execution) {
+        self.frame(s, p);
+        self.stamp_discs(s, p.sphere_radius, ex);
+        // Flood the background from the border; what stays EMPTY is an enclosed hole.
+        self.flood_outside();
+        // Footprint area, split between the disks.
+        // One or two disks; fixed-size arrays so that a refresh allocates nothing.
+        let (centre_buf, n_disks) = match p.founder_centres {
+            Some(c) => (c, 2),
+            None => ([self.centre, self.centre], 1),
+        };
+        let centres = &centre_buf[..n_disks];
+        let pix = self.count_footprint(centres, s.spheres(), ex);
+        let total: usize = pix.iter().sum();
+        self.area = total as f64 * p.pixel * p.pixel;
+        self.area_radius = (self.area / std::f64::consts::PI).sqrt();
+        self.classify_cells(s, p, centres, pix, ex);
+    }
+
+    /// The centre of mass, and the raster's frame around the spheres (cleared).
+    fn frame(&mut self, s: &State, p: &GeometryParams) {
         let n = s.spheres();
         let a = p.sphere_radius;
         let px = p.pixel;
@@ -118,9 +140,19 @@ impl Geometry {
         self.pixel = px;
         self.nx = ((xmax + margin - self.x0) / px).ceil() as usize + 1;
         self.ny = ((ymax + margin - self.y0) / px).ceil() as usize + 1;
-        let (nx, ny) = (self.nx, self.ny);
         self.raster.clear();
-        self.raster.resize(nx * ny, EMPTY);
+        self.raster.resize(self.nx * self.ny, EMPTY);
+    }
+
+    /// Bands of rows for the parallel raster passes (a few per thread, for balance).
+    fn band_rows(&self) -> usize {
+        self.ny.div_ceil(4 * rayon::current_num_threads()).max(1)
+    }
+
+    /// Every sphere's disc of radius `a` stamped COVERED on the raster.
+    fn stamp_discs(&mut self, s: &State, a: f64, ex: &Execution) {
+        let n = s.spheres();
+        let (nx, ny, px) = (self.nx, self.ny, self.pixel);
         // Stamp the discs, in bands of rows (in parallel: a pixel ends COVERED if any disc
         // covers it, whichever band or order stamps it). Each band scans the discs' row ranges.
         let mut boxes = std::mem::take(&mut self.boxes);
@@ -132,8 +164,7 @@ impl Geometry {
                 [lo_x as u32, hi_x as u32, lo_y as u32, hi_y as u32]
             });
         }
-        // Bands of rows for the parallel raster passes (a few per thread, for balance).
-        let rows = ny.div_ceil(4 * rayon::current_num_threads()).max(1);
+        let rows = self.band_rows();
         let (x0, y0) = (self.x0, self.y0);
         // The centres, as the pixel test computes them.
         self.pixel_x.clear();
@@ -163,15 +194,12 @@ impl Geometry {
             |_, _| (),
         );
         self.boxes = boxes;
-        // Flood the background from the border; what stays EMPTY is an enclosed hole.
-        self.flood_outside();
-        // Footprint area, split between the disks.
-        // One or two disks; fixed-size arrays so that a refresh allocates nothing.
-        let (centre_buf, n_disks) = match p.founder_centres {
-            Some(c) => (c, 2),
-            None => ([self.centre, self.centre], 1),
-        };
-        let centres = &centre_buf[..n_disks];
+    }
+
+    /// The footprint's pixels nearest each of `centres` (integer sums: thread-independent),
+    /// and the boundary mask with its tiles.
+    fn count_footprint(&mut self, centres: &[(f64, f64)], n: usize, ex: &Execution) -> [usize; 2] {
+        let (nx, ny, rows) = (self.nx, self.ny, self.band_rows());
         // Pixels of the footprint nearest each disk centre, counted in bands of rows (integer
         // sums: thread-independent), and the mask of the footprint's boundary pixels (those
         // with an outside pixel beside them), which the periphery test reads.
@@ -221,9 +249,19 @@ impl Geometry {
                 acc | (bits != 0) as u8
             })
         });
-        let total: usize = pix.iter().sum();
-        self.area = total as f64 * px * px;
-        self.area_radius = (self.area / std::f64::consts::PI).sqrt();
+        pix
+    }
+
+    /// Each cell's disk (by centre of mass) and periphery, and the disks with their radii.
+    fn classify_cells(
+        &mut self,
+        s: &State,
+        p: &GeometryParams,
+        centres: &[(f64, f64)],
+        pix: [usize; 2],
+        ex: &Execution,
+    ) {
+        let (n, a, px) = (s.spheres(), p.sphere_radius, p.pixel);
         // Cells: disk membership (by centre of mass) and periphery.
         let cells = s.cells();
         self.cell_disk.resize(cells, 0);
