@@ -53,7 +53,7 @@ impl Config {
         let a = self.sphere_radius();
         let ks =
             self.cell.youngs_modulus_kpa * std::f64::consts::PI * a * a / self.min_rest_spacing();
-        crate::integrator::omega_chain(ks, self.cell.sphere_mass)
+        crate::laws::motion::omega_chain(ks, self.cell.sphere_mass)
     }
 
     /// Fastest bending (zig-zag) mode ω = √(16·κ/(b²·m)), κ = E_b·I/b (1/h).
@@ -114,7 +114,7 @@ impl Config {
     /// The cell–cell Hertz contact's mode ω = √(2k/m) at an overlap of a/2 (1/h).
     pub fn omega_contact(&self) -> f64 {
         let a = self.sphere_radius();
-        let e = crate::forces::hertz::contact_modulus(
+        let e = crate::laws::hertz::contact_modulus(
             self.cell.youngs_modulus_kpa,
             self.cell.poisson_ratio,
         );
