@@ -15,6 +15,7 @@
 //! depend on the skin or the grid either (decision 0011).
 
 use crate::parallel::{self, Execution};
+use crate::simd::neighbour::{Candidates, Probe, PAD};
 use crate::state::State;
 
 #[derive(Clone, Debug)]
@@ -392,32 +393,11 @@ impl RowScan<'_> {
     }
 }
 
-/// Entries past the end of the sorted arrays, and past every run of candidates in them.
-pub(crate) const PAD: usize = 3;
-
 /// How much wider than the range a bin is, relatively: a bin coordinate's rounding (about
 /// 1e-16 times the coordinate, far fewer than 1e6 bins a side) can then never put two spheres
 /// within range two bins apart (defensive: with bins of exactly the range nothing would
 /// guarantee it).
 const BIN_MARGIN: f64 = 1e-9;
-
-/// A contiguous range of `len` candidates in the sorted order: positions, owning cells,
-/// indices; each slice runs on for at least [`PAD`] entries more, which are not candidates.
-pub(crate) struct Candidates<'a> {
-    pub(crate) xyz: [&'a [f64]; 3],
-    pub(crate) owner: &'a [u32],
-    pub(crate) index: &'a [u32],
-    pub(crate) len: usize,
-}
-
-/// The sphere i whose row a scan fills: its position, its cell, and the squared range.
-#[derive(Clone, Copy)]
-pub(crate) struct Probe {
-    pub(crate) p: [f64; 3],
-    pub(crate) own: u32,
-    pub(crate) i: usize,
-    pub(crate) range2: f64,
-}
 
 /// Appends to `row` (from `count` on) every candidate j within the probe's range of its
 /// position that belongs to another cell and has j > i, in order, and returns the new count. Without a

@@ -3,7 +3,7 @@
 //! N = (a_cell/n)·E_a·d / (π·√(R² − r²)) towards the glass (r clamped to R − d/2), and spheres of
 //! peripheral cells an inward radial load (a_cell/n)·E_a·d/(2πR)·λ_rad.
 
-use super::reference::{ForceContext, ForceTerm};
+use super::view::{ForceContext, ForceTerm};
 use crate::geometry::Disk;
 use glam::DVec3;
 use std::f64::consts::PI;

@@ -2,8 +2,8 @@
 //! U_j = κ·(1 − cos θ_j), κ = E_b·I/s₀, I = πa⁴/4, θ_j the angle between bonds (j−1, j) and
 //! (j, j+1). Forces are −∇U, derived analytically.
 
-use super::reference::{ForceContext, ForceTerm};
 use super::stretching::bond;
+use super::view::{ForceContext, ForceTerm};
 use glam::DVec3;
 
 /// Second moment of area of a circular section, I = πa⁴/4.

@@ -1,25 +1,11 @@
 //! The per-cell constants of the elastic and agarose laws at a step: rest spacing, bond and
 //! bending stiffness, area per sphere and the radial edge load (MODEL.md M4, M6).
 
+pub use super::view::CellLoad;
 use super::{agarose, bending, stretching};
 use crate::config::Config;
 use crate::geometry::Geometry;
 use crate::state::State;
-
-/// Per-cell quantities of the current step.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct CellLoad {
-    /// Rest spacing s₀ = (ℓ − d)/(n − 1) (µm).
-    pub rest_spacing: f64,
-    /// k_s = E_b·πa²/s₀ (nN/µm).
-    pub bond_stiffness: f64,
-    /// κ = E_b·I/s₀ (nN·µm).
-    pub bending_stiffness: f64,
-    /// a_cell/n (µm²).
-    pub area_per_sphere: f64,
-    /// Radial edge load per sphere (nN), applied when the cell is peripheral.
-    pub edge_load: f64,
-}
 
 /// The constants of the per-cell loads.
 pub struct CellLoadParams {

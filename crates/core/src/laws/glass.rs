@@ -5,7 +5,7 @@
 //! along ∇g = (−∂h/∂x, −∂h/∂y, 1) (`"normal"`: the force of the potential (2/5)·C·(−g)^(5/2)).
 
 use super::hertz;
-use super::reference::{ForceContext, ForceTerm};
+use super::view::{ForceContext, ForceTerm};
 use crate::config::{Config, GlassForce};
 use glam::DVec3;
 use std::f64::consts::PI;

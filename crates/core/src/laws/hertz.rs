@@ -1,7 +1,7 @@
 //! Hertzian contact between spheres of different cells (MODEL.md M5):
 //! F = (4/3)·E*·√(a/2)·δ^(3/2), δ = 2a − r, E* = E_b / (2(1 − ν²)).
 
-use super::reference::{ForceContext, ForceTerm};
+use super::view::{ForceContext, ForceTerm};
 use crate::simd::lane::Lane;
 use glam::DVec3;
 

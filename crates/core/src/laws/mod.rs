@@ -15,7 +15,7 @@ pub mod friction;
 pub mod glass;
 pub mod hertz;
 pub mod motion;
-pub mod reference;
 pub mod stretching;
+pub mod view;
 
-pub use reference::{ForceContext, ForceTerm};
+pub use view::{CellLoad, ForceContext, ForceTerm};

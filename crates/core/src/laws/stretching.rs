@@ -1,7 +1,7 @@
 //! Axial stretching of a rod: each bond between consecutive spheres is a linear spring of
 //! stiffness k_s = E_b·πa²/s₀ (EA/L of one segment) and rest length s₀ (MODEL.md M4).
 
-use super::reference::{ForceContext, ForceTerm};
+use super::view::{ForceContext, ForceTerm};
 use glam::DVec3;
 
 /// Bond stiffness k_s = E_b·π·a²/s₀ (nN/µm).

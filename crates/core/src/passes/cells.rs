@@ -4,7 +4,7 @@
 //! (its own half row of the Hertz pair pass, then the pairs in which it is the larger index),
 //! the external load, the friction cap and the kick u = v + (dt/m)·F. Each bond and triplet is
 //! evaluated once per block, each cell's constants read once; every sphere sums the same terms
-//! in the same order as the reference gather form (`laws::reference`).
+//! in the same order as the reference gather form (`laws::ForceTerm`).
 
 use crate::geometry::Disk;
 use crate::laws::cell::{CellLoad, CellLoadParams};

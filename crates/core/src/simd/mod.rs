@@ -23,7 +23,6 @@
 #[cfg(target_arch = "x86_64")]
 pub mod hertz;
 pub mod lane;
-#[cfg(target_arch = "x86_64")]
 pub(crate) mod neighbour;
 
 /// Whether the CPU has AVX2 (the vector paths are taken where this holds and the run's

@@ -1,6 +1,27 @@
-//! The neighbour scan's candidate test and compress, four candidates at a time (AVX2).
+//! The neighbour scan's candidate test and compress, four candidates at a time (AVX2), and
+//! the layout of what it scans (shared with the scalar scan in `neighbour.rs`, which imports it
+//! from here so that the two files do not import each other).
 
-use crate::neighbour::{Candidates, Probe, PAD};
+/// Entries past the end of the sorted arrays, and past every run of candidates in them.
+pub(crate) const PAD: usize = 3;
+
+/// A contiguous range of `len` candidates in the sorted order: positions, owning cells,
+/// indices; each slice runs on for at least [`PAD`] entries more, which are not candidates.
+pub(crate) struct Candidates<'a> {
+    pub(crate) xyz: [&'a [f64]; 3],
+    pub(crate) owner: &'a [u32],
+    pub(crate) index: &'a [u32],
+    pub(crate) len: usize,
+}
+
+/// The sphere i whose row a scan fills: its position, its cell, and the squared range.
+#[derive(Clone, Copy)]
+pub(crate) struct Probe {
+    pub(crate) p: [f64; 3],
+    pub(crate) own: u32,
+    pub(crate) i: usize,
+    pub(crate) range2: f64,
+}
 
 /// For each mask of four kept lanes, the byte shuffle that moves those 32-bit lanes, in order,
 /// to the front.
