@@ -217,15 +217,51 @@ impl FrictionSolver {
         self.pending_map = Some(map.to_vec());
     }
 
-    /// Solves the friction of one step; writes the new velocities into `out`.
+    /// Solves the friction of one step; writes the new velocities into `out`. In four phases:
+    /// the touching contacts with their carried forces, one sweep over every sphere, sweeps
+    /// over the worklist of spheres still above the tolerance, and the forces carried to the
+    /// next step.
     pub fn solve(&mut self, s: &Settings, inp: &Inputs, out: [&mut [f64]; 3]) -> Report {
         let n = inp.caps.len();
         let dtm = s.dt / s.mass;
         let surface = Prepared::new(&s.surface, s.mass, s.dt);
         let contact = Prepared::new(&s.contact, 0.5 * s.mass, s.dt);
-        let [ux, uy, uz] = inp.u;
         let [vx, vy, vz] = inp.v_old;
         let v_old = |k: usize| DVec3::new(vx[k], vy[k], vz[k]);
+        self.gather(s, inp, dtm);
+        let damp = 1.0 / (1.0 + dtm * s.vertical_drag);
+        let mut report = Report {
+            contacts: self.contacts.len(),
+            ..Report::default()
+        };
+        // Sweep 1: every sphere, its half row and then its surface law.
+        for i in 0..n {
+            for c in self.row[i] as usize..self.row[i + 1] as usize {
+                self.contact_update(c, &contact, dtm, s.relaxation, &v_old);
+            }
+            self.surface_update(i, s, &surface, dtm, damp, &v_old);
+        }
+        report.sweeps = 1;
+        report.sweeps += self.worklist_sweeps(s, &surface, &contact, dtm, damp, &v_old);
+        report.converged = self.dirty.is_empty();
+        // The bound on every law's violation: the largest velocity change of a sphere since
+        // its constraints were last solved (sweep 1 solved each contact once, from its
+        // smaller index: without a worklist sweep, every sphere's change counts).
+        report.residual = if self.contacts.is_empty() {
+            0.0
+        } else {
+            self.spheres.iter().map(|sp| sp.stale).fold(0.0, f64::max)
+        };
+        self.dirty.clear();
+        report.stuck = self.carry(out);
+        report
+    }
+
+    /// The touching contacts in the fixed order, their carried forces made tangential, and
+    /// each sphere's velocity before friction plus the carried forces' kick (the warm start).
+    fn gather(&mut self, s: &Settings, inp: &Inputs, dtm: f64) {
+        let n = inp.caps.len();
+        let [ux, uy, uz] = inp.u;
         if self.surface_force.len() != n {
             self.surface_force.resize(n, DVec3::ZERO);
         }
@@ -234,7 +270,6 @@ impl FrictionSolver {
             self.pair_force.clear();
             self.pair_force.resize(nl.pairs(), DVec3::ZERO);
         }
-        // The touching contacts in the fixed order, their carried forces made tangential.
         self.contacts.clear();
         self.row.clear();
         let with_contacts = s.mu > 0.0;
@@ -277,25 +312,24 @@ impl FrictionSolver {
             self.spheres[c.i as usize].w += dtm * c.f;
             self.spheres[c.j as usize].w -= dtm * c.f;
         }
-        let damp = 1.0 / (1.0 + dtm * s.vertical_drag);
-        let mut report = Report {
-            contacts: self.contacts.len(),
-            ..Report::default()
-        };
-        // Sweep 1: every sphere, its half row and then its surface law.
-        for i in 0..n {
-            for c in self.row[i] as usize..self.row[i + 1] as usize {
-                self.contact_update(c, &contact, dtm, s.relaxation, &v_old);
-            }
-            self.surface_update(i, s, &surface, dtm, damp, &v_old);
-        }
-        report.sweeps = 1;
-        // Then only the spheres whose velocity moved by more than the tolerance since their
-        // constraints were last solved: each update is a proximal map, which cannot move a
-        // velocity by more than its inputs moved, so a sphere that moved less than the
-        // tolerance has every one of its constraints within it. In index order, alternately
-        // up and down. (Almost every sphere settles in one or two sweeps; a few near a
-        // division or a sliding junction need tens.)
+    }
+
+    /// After sweep 1, only the spheres whose velocity moved by more than the tolerance since
+    /// their constraints were last solved: each update is a proximal map, which cannot move a
+    /// velocity by more than its inputs moved, so a sphere that moved less than the tolerance
+    /// has every one of its constraints within it. In index order, alternately up and down.
+    /// (Almost every sphere settles in one or two sweeps; a few near a division or a sliding
+    /// junction need tens.) Returns the sweeps made; `self.dirty` is left empty if converged.
+    fn worklist_sweeps(
+        &mut self,
+        s: &Settings,
+        surface: &Prepared,
+        contact: &Prepared,
+        dtm: f64,
+        damp: f64,
+        v_old: &impl Fn(usize) -> DVec3,
+    ) -> u32 {
+        let n = self.spheres.len();
         if !self.contacts.is_empty() {
             self.build_adjacency(n);
             self.dirty.clear();
@@ -310,8 +344,9 @@ impl FrictionSolver {
             }
         }
         let max_sweeps = s.max_sweeps.max(1);
-        while !self.dirty.is_empty() && report.sweeps < max_sweeps {
-            let up = report.sweeps.is_multiple_of(2);
+        let mut sweeps = 1;
+        while !self.dirty.is_empty() && sweeps < max_sweeps {
+            let up = sweeps.is_multiple_of(2);
             let list = std::mem::take(&mut self.dirty);
             let mut touched = std::mem::take(&mut self.touched);
             touched.clear();
@@ -325,14 +360,14 @@ impl FrictionSolver {
                 self.spheres[i].stale = 0.0;
                 for k in self.adj_start[i] as usize..self.adj_start[i + 1] as usize {
                     let c = self.adj[k] as usize;
-                    self.contact_update(c, &contact, dtm, s.relaxation, &v_old);
+                    self.contact_update(c, contact, dtm, s.relaxation, v_old);
                     let other = self.contacts[c].i as usize + self.contacts[c].j as usize - i;
                     if !self.marked[other] {
                         self.marked[other] = true;
                         touched.push(other as u32);
                     }
                 }
-                self.surface_update(i, s, &surface, dtm, damp, &v_old);
+                self.surface_update(i, s, surface, dtm, damp, v_old);
             }
             // Next: those of this list and their partners that moved past the tolerance since.
             for &i in list.iter().chain(touched.iter()) {
@@ -344,32 +379,28 @@ impl FrictionSolver {
             }
             self.dirty.sort_unstable();
             self.touched = touched;
-            report.sweeps += 1;
+            sweeps += 1;
         }
-        report.converged = self.dirty.is_empty();
-        // The bound on every law's violation: the largest velocity change of a sphere since
-        // its constraints were last solved (sweep 1 solved each contact once, from its
-        // smaller index: without a worklist sweep, every sphere's change counts).
-        report.residual = if self.contacts.is_empty() {
-            0.0
-        } else {
-            self.spheres.iter().map(|sp| sp.stale).fold(0.0, f64::max)
-        };
-        self.dirty.clear();
-        // Carry the forces to the next step; write the velocities.
+        sweeps - 1
+    }
+
+    /// Carries the forces to the next step and writes the velocities; returns how many
+    /// contacts stuck (their force inside the cone).
+    fn carry(&mut self, out: [&mut [f64]; 3]) -> usize {
         for f in self.pair_force.iter_mut() {
             *f = DVec3::ZERO;
         }
+        let mut stuck = 0;
         for c in &self.contacts {
             self.pair_force[c.pair as usize] = c.f;
-            report.stuck += (c.f.length() < c.cap * (1.0 - 1e-9)) as usize;
+            stuck += (c.f.length() < c.cap * (1.0 - 1e-9)) as usize;
         }
         let [ox, oy, oz] = out;
         for (i, sp) in self.spheres.iter().enumerate() {
             self.surface_force[i] = sp.g;
             (ox[i], oy[i], oz[i]) = (sp.w.x, sp.w.y, sp.w.z);
         }
-        report
+        stuck
     }
 
     /// Every contact of each sphere, both ends, in contact order.
