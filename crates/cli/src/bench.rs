@@ -301,80 +301,85 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
+        print_table(&rows, args.profile);
+    }
+    Ok(())
+}
+
+/// The rows as the text table, W1–W3 ratios and (with `profile`) the phases.
+fn print_table(rows: &[Row], profile: bool) {
+    println!(
+        "{:<10} {:>9} {:>8} {:>4} {:>9} {:>10} {:>12} {:>9} {:>5} {:>9} {:>9}",
+        "workload",
+        "spheres",
+        "steps",
+        "thr",
+        "wall s",
+        "ns/sph-st",
+        "sph-steps/s",
+        "nl builds",
+        "nl %",
+        "cont/sph",
+        "peak MiB"
+    );
+    for r in rows {
         println!(
-            "{:<10} {:>9} {:>8} {:>4} {:>9} {:>10} {:>12} {:>9} {:>5} {:>9} {:>9}",
-            "workload",
-            "spheres",
-            "steps",
-            "thr",
-            "wall s",
-            "ns/sph-st",
-            "sph-steps/s",
-            "nl builds",
-            "nl %",
-            "cont/sph",
-            "peak MiB"
+            "{:<10} {:>9} {:>8} {:>4} {:>9.2} {:>10.1} {:>12.3e} {:>9} {:>5.1} {:>9.2} {:>9.0}",
+            r.workload,
+            r.spheres,
+            r.steps,
+            r.threads,
+            r.wall_s,
+            r.ns_per_sphere_step,
+            r.sphere_steps_per_s,
+            r.neighbour_builds,
+            100.0 * r.neighbour_share,
+            r.contacts_per_sphere,
+            r.peak_rss_mib
         );
-        for r in &rows {
-            println!(
-                "{:<10} {:>9} {:>8} {:>4} {:>9.2} {:>10.1} {:>12.3e} {:>9} {:>5.1} {:>9.2} {:>9.0}",
-                r.workload,
-                r.spheres,
-                r.steps,
-                r.threads,
-                r.wall_s,
-                r.ns_per_sphere_step,
-                r.sphere_steps_per_s,
-                r.neighbour_builds,
-                100.0 * r.neighbour_share,
-                r.contacts_per_sphere,
-                r.peak_rss_mib
-            );
-        }
-        for r in rows
+    }
+    for r in rows
+        .iter()
+        .filter(|r| !r.windows_ns_per_sphere_step.is_empty())
+    {
+        let w: Vec<String> = r
+            .windows_ns_per_sphere_step
             .iter()
-            .filter(|r| !r.windows_ns_per_sphere_step.is_empty())
-        {
-            let w: Vec<String> = r
-                .windows_ns_per_sphere_step
-                .iter()
-                .map(|x| format!("{x:.1}"))
-                .collect();
-            println!(
-                "{}: ns/sphere-step of each window: {}; first neighbour build {:.0} ns/sphere",
-                r.workload,
-                w.join(" / "),
-                r.first_build_ns_per_sphere.unwrap_or(f64::NAN)
-            );
-        }
-        let w3: Vec<&Row> = rows
-            .iter()
-            .filter(|r| r.workload.starts_with("W3-"))
+            .map(|x| format!("{x:.1}"))
             .collect();
-        if let Some((first, rest)) = w3.split_first() {
-            for r in rest {
-                println!(
-                    "{} against {}: {:.2}x ({:.1} / {:.1} ns); without the neighbour search {:.2}x ({:.1} / {:.1} ns)",
-                    r.workload,
-                    first.workload,
-                    r.ns_per_sphere_step / first.ns_per_sphere_step,
-                    r.ns_per_sphere_step,
-                    first.ns_per_sphere_step,
-                    r.ns_per_sphere_step_without_neighbour_search
-                        / first.ns_per_sphere_step_without_neighbour_search,
-                    r.ns_per_sphere_step_without_neighbour_search,
-                    first.ns_per_sphere_step_without_neighbour_search,
-                );
-            }
+        println!(
+            "{}: ns/sphere-step of each window: {}; first neighbour build {:.0} ns/sphere",
+            r.workload,
+            w.join(" / "),
+            r.first_build_ns_per_sphere.unwrap_or(f64::NAN)
+        );
+    }
+    let w3: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.workload.starts_with("W3-"))
+        .collect();
+    if let Some((first, rest)) = w3.split_first() {
+        for r in rest {
+            println!(
+                "{} against {}: {:.2}x ({:.1} / {:.1} ns); without the neighbour search {:.2}x ({:.1} / {:.1} ns)",
+                r.workload,
+                first.workload,
+                r.ns_per_sphere_step / first.ns_per_sphere_step,
+                r.ns_per_sphere_step,
+                first.ns_per_sphere_step,
+                r.ns_per_sphere_step_without_neighbour_search
+                    / first.ns_per_sphere_step_without_neighbour_search,
+                r.ns_per_sphere_step_without_neighbour_search,
+                first.ns_per_sphere_step_without_neighbour_search,
+            );
         }
-        if args.profile {
-            for r in &rows {
-                println!("\n{}: ns per sphere-step by phase", r.workload);
-                for (p, t) in &r.phases {
-                    println!("  {p:<26} {t:>8.1}");
-                }
+    }
+    if profile {
+        for r in rows {
+            println!("\n{}: ns per sphere-step by phase", r.workload);
+            for (p, t) in &r.phases {
+                println!("  {p:<26} {t:>8.1}");
             }
         }
     }
-    Ok(())
 }

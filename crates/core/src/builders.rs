@@ -108,3 +108,15 @@ pub(crate) fn founders(
     state.next_id = at.len() as u64;
     (state, at)
 }
+
+/// Uniform numbers in [−1/2, 1/2) from a xorshift stream, independent of the run's RNG (the
+/// tests' jittered colonies).
+#[cfg(test)]
+pub(crate) fn xorshift(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}

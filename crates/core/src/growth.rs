@@ -1,8 +1,9 @@
 //! Growth and division as events on the state (MODEL.md M3). Rest lengths grow linearly with a
 //! per-cell noisy rate; when a cell's length calls for another sphere its centres are re-sampled
 //! evenly by arc length along its centre-line (`cell.resampling`); at twice the birth length it
-//! divides into two daughters on the two halves of the mother's centre-line (`cell.division`:
-//! their facing end spheres just touching, or each keeping the mother's strain). The division
+//! divides into two daughters on the two halves of the mother's centre-line, their facing end
+//! spheres just touching (M3; `cell.division = "keep_strain"` is accepted by the configuration
+//! but not implemented here: it divides the same way). The division
 //! synchrony of lineage trees ([`synchrony`]) calibrates the growth noise (decision 0014).
 //! Events are applied in cell order in one pass that rebuilds the arrays into a
 //! scratch state (no allocation once capacities have grown), so random draws happen in a fixed
@@ -303,7 +304,6 @@ pub fn apply_events<R: Rng>(
         return Events::default();
     }
     let mut ev = Events::default();
-    let a = 0.5 * p.diameter;
     let EventScratch {
         next,
         origin,
@@ -329,69 +329,10 @@ pub fn apply_events<R: Rng>(
         let l = s.rest_length[c];
         if l >= 2.0 * p.birth_length {
             ev.divisions += 1;
-            let lc = polyline_length(pts);
-            let half = 0.5 * lc;
-            // Facing end spheres just touch: a gap of 2a between the daughters' end centres.
-            let mid_lo = (half - a).max(0.25 * lc);
-            let mid_hi = (half + a).min(0.75 * lc);
-            let nb = p.spheres_at_birth;
-            for (k, (sa, sb)) in [(0.0, mid_lo), (mid_hi, lc)].into_iter().enumerate() {
-                out.resize(nb, DVec3::ZERO);
-                out_v.resize(nb, DVec3::ZERO);
-                // Daughters are placed evenly by arc length (MODEL.md M3) whatever the
-                // insertion rule: they are new cells with their own rest length, and the
-                // material rule would concentrate the removed 2a of centre-line in the
-                // mother's most compressed middle (a force spike several times the load).
-                resample(pts, vels, sa, sb, out, out_v);
-                let rate = p.draw_rate(rng);
-                let id = next.next_id;
-                next.next_id += 1;
-                let _ = k;
-                next.push_cell(
-                    out,
-                    out_v,
-                    p.birth_length,
-                    rate,
-                    id,
-                    s.id[c],
-                    s.founder[c],
-                    s.time,
-                );
-                origin.push(c as u32);
-            }
+            push_daughters(s, c, pts, vels, p, rng, next, out, out_v);
+            origin.extend([c as u32; 2]);
         } else {
-            let n_new = p.spheres_for(l);
-            if n_new > s.count[c] as usize {
-                ev.insertions += 1;
-                let lc = polyline_length(pts);
-                out.resize(n_new, DVec3::ZERO);
-                out_v.resize(n_new, DVec3::ZERO);
-                match p.resampling {
-                    Resampling::ArcLength => resample(pts, vels, 0.0, lc, out, out_v),
-                    Resampling::Material => resample_material(pts, vels, 0.0, 1.0, out, out_v),
-                }
-                next.push_cell(
-                    out,
-                    out_v,
-                    l,
-                    s.growth_rate[c],
-                    s.id[c],
-                    s.parent[c],
-                    s.founder[c],
-                    s.birth_time[c],
-                );
-            } else {
-                next.push_cell(
-                    pts,
-                    vels,
-                    l,
-                    s.growth_rate[c],
-                    s.id[c],
-                    s.parent[c],
-                    s.founder[c],
-                    s.birth_time[c],
-                );
-            }
+            ev.insertions += push_grown(s, c, pts, vels, p, next, out, out_v) as usize;
             origin.push(c as u32);
         }
     }
@@ -407,6 +348,91 @@ pub fn apply_events<R: Rng>(
     }
     std::mem::swap(s, next);
     ev
+}
+
+/// The two daughters of cell `c` of `s` (its spheres `pts`, `vels`), pushed onto `next`.
+#[allow(clippy::too_many_arguments)]
+fn push_daughters<R: Rng>(
+    s: &State,
+    c: usize,
+    pts: &[DVec3],
+    vels: &[DVec3],
+    p: &GrowthParams,
+    rng: &mut R,
+    next: &mut State,
+    out: &mut Vec<DVec3>,
+    out_v: &mut Vec<DVec3>,
+) {
+    let a = 0.5 * p.diameter;
+    let lc = polyline_length(pts);
+    let half = 0.5 * lc;
+    // Facing end spheres just touch: a gap of 2a between the daughters' end centres.
+    let mid_lo = (half - a).max(0.25 * lc);
+    let mid_hi = (half + a).min(0.75 * lc);
+    let nb = p.spheres_at_birth;
+    for (sa, sb) in [(0.0, mid_lo), (mid_hi, lc)] {
+        out.resize(nb, DVec3::ZERO);
+        out_v.resize(nb, DVec3::ZERO);
+        // Daughters are placed evenly by arc length (MODEL.md M3) whatever the insertion
+        // rule: they are new cells with their own rest length, and the material rule would
+        // concentrate the removed 2a of centre-line in the mother's most compressed middle (a
+        // force spike several times the load).
+        resample(pts, vels, sa, sb, out, out_v);
+        let rate = p.draw_rate(rng);
+        let id = next.next_id;
+        next.next_id += 1;
+        next.push_cell(
+            out,
+            out_v,
+            p.birth_length,
+            rate,
+            id,
+            s.id[c],
+            s.founder[c],
+            s.time,
+        );
+    }
+}
+
+/// Cell `c` of `s` as it continues, pushed onto `next`: with one more sphere, re-sampled by
+/// `cell.resampling`, when its length calls for it (returns true), else as it is.
+#[allow(clippy::too_many_arguments)]
+fn push_grown(
+    s: &State,
+    c: usize,
+    pts: &[DVec3],
+    vels: &[DVec3],
+    p: &GrowthParams,
+    next: &mut State,
+    out: &mut Vec<DVec3>,
+    out_v: &mut Vec<DVec3>,
+) -> bool {
+    let l = s.rest_length[c];
+    let n_new = p.spheres_for(l);
+    let grows = n_new > s.count[c] as usize;
+    let (x, v) = if grows {
+        let lc = polyline_length(pts);
+        out.resize(n_new, DVec3::ZERO);
+        out_v.resize(n_new, DVec3::ZERO);
+        match p.resampling {
+            Resampling::ArcLength => resample(pts, vels, 0.0, lc, out, out_v),
+            Resampling::Material => resample_material(pts, vels, 0.0, 1.0, out, out_v),
+        }
+        (&out[..], &out_v[..])
+    } else {
+        (pts, vels)
+    };
+    next.push_cell(
+        x,
+        v,
+        l,
+        s.growth_rate[c],
+        s.id[c],
+        s.parent[c],
+        s.founder[c],
+        s.birth_time[c],
+    );
+    grows
 }
 
 /// After [`apply_events`]: for every sphere of the new state `new`, the sphere of the old

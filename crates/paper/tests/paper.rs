@@ -5,11 +5,9 @@
 mod common;
 
 use common::*;
-use microcolony::Config;
 use microcolony_paper::{builtin, BUILTIN_NAMES};
 use microcolony_sweep::record;
 use microcolony_sweep::{run_sweep_with, SweepOptions, SweepSpec};
-use toml::Value;
 
 /// Sweep options that draw the paper's figures, as `microcolony sweep` does.
 fn with_figures(jobs: usize) -> SweepOptions {
@@ -23,19 +21,7 @@ fn with_figures(jobs: usize) -> SweepOptions {
 #[test]
 fn figures_draw_from_fabricated_records() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("fab");
-    std::fs::create_dir_all(out.join("runs")).unwrap();
-    let spec = SweepSpec::new(
-        "fab",
-        Config::default(),
-        vec![(
-            "agarose.concentration".into(),
-            vec![Value::Float(1.5), Value::Float(2.0)],
-        )],
-        4,
-        3,
-    );
-    std::fs::write(out.join("sweep.toml"), spec.to_toml_string()).unwrap();
+    let (out, spec) = fabricated_sweep(dir.path());
     let recs = vec![
         fabricate(&spec, 0, 0, |r| invaded(r, 100.0, 0.2, 20, 100.0, 20.0)),
         fabricate(&spec, 0, 1, |r| invaded(r, 130.0, 0.4, 26, 110.0, 22.0)),

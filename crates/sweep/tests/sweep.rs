@@ -146,19 +146,7 @@ fn failed_points_are_recorded_not_lost() {
 #[test]
 fn aggregation_matches_hand_computation() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("fab");
-    std::fs::create_dir_all(out.join("runs")).unwrap();
-    let spec = SweepSpec::new(
-        "fab",
-        Config::default(),
-        vec![(
-            "agarose.concentration".into(),
-            vec![Value::Float(1.5), Value::Float(2.0)],
-        )],
-        4,
-        3,
-    );
-    std::fs::write(out.join("sweep.toml"), spec.to_toml_string()).unwrap();
+    let (out, spec) = fabricated_sweep(dir.path());
     let recs = vec![
         // Point 1.5: two invaded (areas 100, 130), one failed, replicate 3 missing.
         fabricate(&spec, 0, 0, |r| invaded(r, 100.0, 0.2, 20, 100.0, 20.0)),

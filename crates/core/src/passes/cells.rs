@@ -488,6 +488,7 @@ where
 mod tests {
     use super::*;
     use crate::builders;
+    use crate::builders::xorshift;
     use crate::config::Config;
     use crate::laws::agarose::{self, Agarose};
     use crate::laws::bending::Bending;
@@ -496,16 +497,6 @@ mod tests {
     use crate::laws::ForceTerm;
     use crate::simulation::Simulation;
     use crate::state::State;
-
-    /// Uniform numbers in [−1/2, 1/2) from a xorshift stream (independent of the run's RNG).
-    fn xorshift(mut seed: u64) -> impl FnMut() -> f64 {
-        move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        }
-    }
 
     /// A jittered dense colony (contacts and glass indentations all different), with random
     /// velocities, advanced a few steps so the Verlet list is older than the positions.

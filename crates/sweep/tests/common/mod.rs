@@ -105,3 +105,22 @@ pub fn close(a: &str, b: f64) {
         .unwrap_or_else(|_| panic!("`{a}` is not a number"));
     assert!((a - b).abs() < 1e-9 * b.abs().max(1.0), "{a} != {b}");
 }
+
+/// An empty sweep folder `<dir>/fab` for fabricated records: its spec (two concentrations,
+/// four replicates) written as `sweep.toml`.
+pub fn fabricated_sweep(dir: &Path) -> (std::path::PathBuf, SweepSpec) {
+    let out = dir.join("fab");
+    std::fs::create_dir_all(out.join("runs")).unwrap();
+    let spec = SweepSpec::new(
+        "fab",
+        Config::default(),
+        vec![(
+            "agarose.concentration".into(),
+            vec![Value::Float(1.5), Value::Float(2.0)],
+        )],
+        4,
+        3,
+    );
+    std::fs::write(out.join("sweep.toml"), spec.to_toml_string()).unwrap();
+    (out, spec)
+}

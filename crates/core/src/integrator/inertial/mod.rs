@@ -243,6 +243,7 @@ impl Integrator for Inertial {
 mod tests {
     use super::*;
     use crate::builders;
+    use crate::builders::xorshift;
     use crate::config::FrictionScheme;
     use crate::laws::friction;
     use crate::simulation::Simulation;
@@ -253,16 +254,6 @@ mod tests {
             .as_any()
             .downcast_ref()
             .expect("the inertial integrator")
-    }
-
-    /// Uniform numbers in [−1/2, 1/2) from a xorshift stream (independent of the run's RNG).
-    fn xorshift(mut seed: u64) -> impl FnMut() -> f64 {
-        move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        }
     }
 
     /// The friction solve's oracle in the many-body case: in a dense jittered colony (every
