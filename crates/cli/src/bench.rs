@@ -1,5 +1,5 @@
 //! `microcolony bench`: standard workloads, timed as whole runs (never as tests).
-//! W1: the real job (one default colony from one cell to 500 cells, past invasion);
+//! W1: the real job (one default colony from one cell to 500 cells);
 //! W2: a dense 2,000-cell colony (24,000 spheres) advanced 2,000 steps;
 //! W3: dense colonies of 1,000 / 10,000 / 100,000 cells advanced a fixed number of steps, in
 //! timed windows after one untimed step (the median window is reported).
