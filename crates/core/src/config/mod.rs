@@ -435,34 +435,39 @@ mod tests {
             }
             c.validate().unwrap_err().key
         };
-        assert_eq!(
-            first(&["surface_friction.k0=-1", "dynamics.vertical_drag=-1"]),
-            "dynamics.vertical_drag"
-        );
-        assert_eq!(
-            first(&["surface_friction.creep_speed=0", "cell_friction.drag=-1"]),
-            "cell_friction.drag"
-        );
-        assert_eq!(
-            first(&["colony.min_radius=-1", "dynamics.friction_max_sweeps=0"]),
-            "dynamics.friction_max_sweeps"
-        );
-        assert_eq!(
-            first(&["dynamics.friction_relaxation=3", "dynamics.dt=1e-4"]),
-            "dynamics.dt"
-        );
-        assert_eq!(
-            first(&["dynamics.neighbour_skin=0", "dynamics.dt=1e-4"]),
-            "dynamics.dt"
-        );
-        assert_eq!(
-            first(&["dynamics.guard_compression=0.95", "dynamics.dt=1e-4"]),
-            "dynamics.dt"
-        );
-        assert_eq!(
-            first(&["run.max_cells=0", "start.load_ramp_min=-1"]),
-            "start.load_ramp_min"
-        );
+        // Two faults at once: the one the old order checked first is reported.
+        for (sets, key) in [
+            (
+                ["surface_friction.k0=-1", "dynamics.vertical_drag=-1"],
+                "dynamics.vertical_drag",
+            ),
+            (
+                ["surface_friction.creep_speed=0", "cell_friction.drag=-1"],
+                "cell_friction.drag",
+            ),
+            (
+                ["colony.min_radius=-1", "dynamics.friction_max_sweeps=0"],
+                "dynamics.friction_max_sweeps",
+            ),
+            (
+                ["dynamics.friction_relaxation=3", "dynamics.dt=1e-4"],
+                "dynamics.dt",
+            ),
+            (
+                ["dynamics.neighbour_skin=0", "dynamics.dt=1e-4"],
+                "dynamics.dt",
+            ),
+            (
+                ["dynamics.guard_compression=0.95", "dynamics.dt=1e-4"],
+                "dynamics.dt",
+            ),
+            (
+                ["run.max_cells=0", "start.load_ramp_min=-1"],
+                "start.load_ramp_min",
+            ),
+        ] {
+            assert_eq!(first(&sets), key, "{sets:?}");
+        }
     }
 
     /// Each alternative a choice key's unit lists is one of its spellings.

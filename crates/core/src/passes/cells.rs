@@ -14,8 +14,7 @@ use crate::parallel::Execution;
 use glam::DVec3;
 
 /// The force pass over every cell: cell c's loads into `loads[c]`, its spheres' forces, caps,
-/// kicked velocities and contact counts into `out`. Returns the largest gap to the glass and
-/// the most contacts of a sphere (thread-independent).
+/// and kicked velocities into `out`. Returns the largest gap to the glass (thread-independent).
 pub fn force_pass(
     ex: &Execution,
     kernel: &ForceKernel,
@@ -226,8 +225,8 @@ impl ForceKernel<'_> {
         ) -> PassSummary
     );
 
-    /// Cell c: its loads into `cl_out`, and the forces, caps, kicked velocities and contact
-    /// counts of its spheres into `out`. Cell by cell: each bond and each bending triplet is
+    /// Cell c: its loads into `cl_out`, and the forces, caps and kicked velocities of its
+    /// spheres into `out`. Cell by cell: each bond and each bending triplet is
     /// evaluated once, as the walk along the cell reaches it, and the per-cell constants are
     /// read once. Every sphere sums the same terms in the same order as
     /// Stretching + Bending + Agarose + contacts + glass seen sphere by sphere.
@@ -291,20 +290,16 @@ impl ForceKernel<'_> {
             // the larger index, with the opposite sign; a pair that does not touch
             // adds ±0, which leaves the sum's bits as they are (f is never −0).
             let mut own = [0.0; 3];
-            let mut n_own = 0usize;
             let row = &pair_nf[half_start[i] as usize..half_start[i + 1] as usize];
             for &[nx, ny, nz, fmag] in row {
                 own[0] += fmag * nx;
                 own[1] += fmag * ny;
                 own[2] += fmag * nz;
-                n_own += (fmag > 0.0) as usize;
             }
             f += DVec3::from_array(own);
-            let mut n_low = 0usize;
             for &p in ctx.neighbours.lower_of(i) {
                 let [nx, ny, nz, fmag] = pair_nf[p as usize];
                 f -= DVec3::new(fmag * nx, fmag * ny, fmag * nz);
-                n_low += (fmag > 0.0) as usize;
             }
             let gap = sb.gap[b];
             f.z += sb.lift[b];
@@ -326,13 +321,7 @@ impl ForceKernel<'_> {
             out.ux[kk] = u.x;
             out.uy[kk] = u.y;
             out.uz[kk] = u.z;
-            // All of i's contacts (they share its mass in the friction pass).
-            let n_all = (n_own + n_low) as u32;
-            out.counts[kk] = n_all;
-            sum = sum.join(PassSummary {
-                gap,
-                most_contacts: n_all,
-            });
+            sum = sum.join(PassSummary { gap });
         }
         sum
     }
@@ -348,8 +337,6 @@ pub struct SphereOut<'a> {
     pub ux: &'a mut [f64],
     pub uy: &'a mut [f64],
     pub uz: &'a mut [f64],
-    /// The sphere's number of contacts.
-    pub counts: &'a mut [u32],
 }
 
 impl<'a> SphereOut<'a> {
@@ -362,7 +349,6 @@ impl<'a> SphereOut<'a> {
         let (ux, ux2) = self.ux.split_at_mut(k);
         let (uy, uy2) = self.uy.split_at_mut(k);
         let (uz, uz2) = self.uz.split_at_mut(k);
-        let (counts, counts2) = self.counts.split_at_mut(k);
         (
             SphereOut {
                 fx,
@@ -372,7 +358,6 @@ impl<'a> SphereOut<'a> {
                 ux,
                 uy,
                 uz,
-                counts,
             },
             SphereOut {
                 fx: fx2,
@@ -382,7 +367,6 @@ impl<'a> SphereOut<'a> {
                 ux: ux2,
                 uy: uy2,
                 uz: uz2,
-                counts: counts2,
             },
         )
     }
@@ -393,14 +377,11 @@ impl<'a> SphereOut<'a> {
 pub struct PassSummary {
     /// Largest gap to the glass.
     pub gap: f64,
-    /// Largest number of contacts of a sphere.
-    pub most_contacts: u32,
 }
 
 impl PassSummary {
     pub const EMPTY: Self = Self {
         gap: f64::NEG_INFINITY,
-        most_contacts: 0,
     };
 
     /// Both runs together (maxima: exact and associative).
@@ -408,7 +389,6 @@ impl PassSummary {
     pub fn join(self, b: Self) -> Self {
         Self {
             gap: self.gap.max(b.gap),
-            most_contacts: self.most_contacts.max(b.most_contacts),
         }
     }
 }

@@ -29,8 +29,6 @@ pub struct Inertial {
     friction_cap: Vec<f64>,
     /// Per pair of the half list: [unit normal from j to i, Hertz force] (force 0: no contact).
     pair_nf: Vec<[f64; 4]>,
-    /// All contacts of each sphere this step (own half row and lower list).
-    contact_count: Vec<u32>,
     /// Kicked velocities u = v + (dt/m)·F (force pass), read by the friction solve.
     ux: Vec<f64>,
     uy: Vec<f64>,
@@ -46,8 +44,9 @@ pub struct Inertial {
     last_friction: Report,
 }
 
-/// The friction solve's laws and numerics of a run (decision 0012).
-pub fn settings(c: &Config) -> Settings {
+/// The friction solve's laws and numerics (decision 0012), at the step dt and sphere mass
+/// the integrator is given.
+pub fn settings(c: &Config, dt: f64, mass: f64) -> Settings {
     let (sf, cf) = (&c.surface_friction, &c.cell_friction);
     Settings {
         surface: LawParams {
@@ -65,8 +64,8 @@ pub fn settings(c: &Config) -> Settings {
         },
         mu: cf.mu,
         vertical_drag: c.dynamics.vertical_drag,
-        mass: c.cell.sphere_mass,
-        dt: c.dynamics.dt,
+        mass,
+        dt,
         tolerance: c.dynamics.friction_tolerance,
         relative_tolerance: c.dynamics.friction_relative_tolerance,
         max_sweeps: c.dynamics.friction_max_sweeps,
@@ -79,7 +78,7 @@ impl Inertial {
     /// velocities of the last evaluation into the state's velocities (the first half of
     /// [`Integrator::advance`]; public for benchmarks).
     pub fn solve_friction(&mut self, m: &Model, c: &Colony, s: &mut State) {
-        let settings = settings(m.config);
+        let settings = settings(m.config, m.dt, m.mass);
         let n = s.spheres();
         for w in [&mut self.wx, &mut self.wy, &mut self.wz] {
             w.resize(n, 0.0);
@@ -152,7 +151,6 @@ impl Integrator for Inertial {
                 ux: &mut self.ux,
                 uy: &mut self.uy,
                 uz: &mut self.uz,
-                counts: &mut self.contact_count,
             };
             cells::force_pass(ex, &kernel, &mut self.cell_loads, out)
         };
@@ -182,7 +180,6 @@ impl Integrator for Inertial {
         ] {
             v.resize(spheres, 0.0);
         }
-        self.contact_count.resize(spheres, 0);
         self.cell_loads.resize(cells, CellLoad::default());
     }
 
@@ -297,7 +294,7 @@ mod tests {
                 r.stuck > 0 && r.stuck < r.contacts,
                 "stick and slide both present: {r:?}"
             );
-            let settings = settings(&sim.config);
+            let settings = settings(&sim.config, sim.dt(), sim.config.cell.sphere_mass);
             let (dt, m) = (sim.dt(), sim.config.cell.sphere_mass);
             let dtm = dt / m;
             let tol = 2.0 * settings.tolerance * (1.0 + 1e-9);
