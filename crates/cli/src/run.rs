@@ -19,7 +19,7 @@ pub enum FoundersArg {
 
 #[derive(Args, Debug, Clone)]
 pub struct RunArgs {
-    /// Starting point: `regularized` (default; decision 0016) or `literal` (MODEL.md as written).
+    /// Starting point: `regularized` (default; decision 0016), `literal` (MODEL.md as written) or `overdamped` (experimental mass-free scheme; decision 0018).
     #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
     pub preset: Option<Preset>,
     /// TOML configuration file (keys not given keep the preset's values; it may name a `preset`).
@@ -376,9 +376,10 @@ pub fn documented_config(preset: Preset) -> String {
     let about = match preset {
         Preset::Regularized => "the default: the paper's model (Grant et al. 2014, MODEL.md) with its low-speed surface friction a capped viscous law (docs/decisions/0016)",
         Preset::Literal => "MODEL.md read literally (Coulomb stick on the surfaces; a lone cell is crushed at the small-colony loads, docs/decisions/0016)",
+        Preset::Overdamped => "the default's laws in the mass-free limit: backward Euler with an adaptive step, the cell–cell stick regularised below a creep speed (docs/decisions/0018)",
     };
     let mut out = format!(
-        "# microcolony configuration, preset `{}`: {about}.\n# Units: µm, h, kPa; forces nN. Every key may be given in a --config file or with --set key=value.\npreset = \"{}\"  # [-] starting point (regularized|literal); every key below overrides it\n\n",
+        "# microcolony configuration, preset `{}`: {about}.\n# Units: µm, h, kPa; forces nN. Every key may be given in a --config file or with --set key=value.\npreset = \"{}\"  # [-] starting point (regularized|literal|overdamped); every key below overrides it\n\n",
         microcolony::config::name(&preset),
         microcolony::config::name(&preset),
     );

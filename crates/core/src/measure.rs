@@ -110,6 +110,19 @@ pub fn sample(sim: &Simulation) -> Sample {
         } else {
             0.0
         },
+        steps: fs.steps,
+        mean_dt_h: if fs.steps > 0 {
+            fs.simulated_h / fs.steps as f64
+        } else {
+            0.0
+        },
+        cg_iterations_mean: if fs.sweeps > 0 {
+            fs.inner_iterations as f64 / fs.sweeps as f64
+        } else {
+            0.0
+        },
+        rejected_steps: fs.rejected_steps,
+        jump_steps: fs.jumps,
     }
 }
 

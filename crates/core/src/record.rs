@@ -36,6 +36,15 @@ pub struct Sample {
     pub friction_residual_max: f64,
     pub friction_unconverged_steps: u64,
     pub stuck_contact_fraction: f64,
+    /// The steps since the previous sample and their mean length (h); for the overdamped
+    /// scheme also its conjugate-gradient iterations per Newton iteration (the sweeps above
+    /// are its Newton iterations), the steps retried with a shorter dt, and the steps taken as
+    /// quasi-static jumps.
+    pub steps: u64,
+    pub mean_dt_h: f64,
+    pub cg_iterations_mean: f64,
+    pub rejected_steps: u64,
+    pub jump_steps: u64,
 }
 
 /// The invading sphere.

@@ -28,7 +28,7 @@ pub enum StopReason {
 /// A state that left physical bounds: what, where and when (decision 0013).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Failure {
-    /// `non_finite`, `centre_below_glass`, `strain` or `speed`.
+    /// `non_finite`, `centre_below_glass`, `strain`, `speed` or `solver`.
     pub kind: String,
     /// The offending value and the bound it crossed.
     pub value: f64,
@@ -37,6 +37,9 @@ pub struct Failure {
     pub cells: usize,
     /// The sphere (index now) where it happened.
     pub sphere: usize,
+    /// The scheme's own account, where the failure is a solver's (kind `solver`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detail: Option<String>,
 }
 
 impl Failure {
@@ -52,13 +55,16 @@ impl Failure {
                 "a bond of sphere {} reached an axial strain of {:.3} (bound ±{}: run.failure_strain)",
                 self.sphere, self.value, self.bound
             ),
+            "solver" => self.detail.clone().unwrap_or_else(|| "the step's solve failed".into()),
             "speed" => format!(
                 "sphere {} moved at {:.3e} µm/h (bound {:.3e}: run.failure_speed)",
                 self.sphere, self.value, self.bound
             ),
             other => format!("{other} = {} (bound {})", self.value, self.bound),
         };
-        let advice = if self.kind == "strain" {
+        let advice = if self.kind == "solver" {
+            "Loosen dynamics.friction_tolerance, raise dynamics.newton_max_iterations or dynamics.cg_max_iterations, or lower dynamics.dt_min, and run again"
+        } else if self.kind == "strain" {
             "Reduce dynamics.dt (or raise cell.sphere_mass) and run again; if the strain still grows, the cells are being crushed beyond what the bond law describes and the model is outside its range (decision 0016: the paper's loads crush small colonies, the more so under friction ∝ k·N at low speed)"
         } else {
             "Reduce dynamics.dt (or raise cell.sphere_mass, or soften the stiffest contact) and run again"
@@ -97,7 +103,13 @@ impl Simulation {
             let speed_bad = self.last_step_speed.is_nan()
                 || self.last_step_speed > self.config.run.failure_speed;
             let due = g > gap_limit && self.invasion.is_none();
-            if !g.is_finite() || speed_bad || due || self.step_count.is_multiple_of(check_every) {
+            let solver_failed = self.integrator().solver_failure().is_some();
+            if !g.is_finite()
+                || speed_bad
+                || due
+                || solver_failed
+                || self.step_count.is_multiple_of(check_every)
+            {
                 if let Some(f) = self.physical_failure() {
                     let sample = measure::sample(self);
                     observer.on_sample(self, &sample);
@@ -145,7 +157,13 @@ impl Simulation {
             time_min: self.minutes(),
             cells: s.cells(),
             sphere,
+            detail: None,
         };
+        if let Some(why) = self.integrator().solver_failure() {
+            let mut f = fail("solver", f64::NAN, 0.0, 0);
+            f.detail = Some(why);
+            return Some(f);
+        }
         let finite = |i: usize| {
             [s.x[i], s.y[i], s.z[i], s.vx[i], s.vy[i], s.vz[i]]
                 .iter()

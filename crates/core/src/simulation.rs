@@ -9,10 +9,11 @@
 //! The run loop, its invasion and failure checks and the observers are in [`crate::run`].
 
 use crate::builders;
-use crate::config::Config;
+use crate::config::{Config, Scheme};
 use crate::geometry::{Geometry, GeometryParams};
 use crate::growth::{self, EventScratch, Events, GrowthParams};
 use crate::integrator::inertial::Inertial;
+use crate::integrator::overdamped::Overdamped;
 use crate::integrator::{Colony, Integrator, Model};
 use crate::laws::cell::CellLoad;
 use crate::laws::glass::Glass;
@@ -70,7 +71,11 @@ pub struct Simulation {
 impl Simulation {
     /// Builds the start of M10 from a validated configuration, with today's integrator.
     pub fn new(config: Config) -> Result<Self, crate::config::ConfigError> {
-        Self::with_integrator(config, Box::<Inertial>::default())
+        let integrator: Box<dyn Integrator> = match config.dynamics.scheme {
+            Scheme::Inertial => Box::<Inertial>::default(),
+            Scheme::Overdamped => Box::<Overdamped>::default(),
+        };
+        Self::with_integrator(config, integrator)
     }
 
     /// Builds the start of M10, stepped by `integrator`.
@@ -157,8 +162,13 @@ impl Simulation {
         self.state.time * 60.0
     }
 
+    /// The time step: the fixed one, or for the overdamped scheme the one its next step
+    /// tries.
     pub fn dt(&self) -> f64 {
-        self.dt
+        match self.integrator.as_any().downcast_ref::<Overdamped>() {
+            Some(o) if o.next_dt() > 0.0 => o.next_dt(),
+            _ => self.dt,
+        }
     }
 
     /// E_a the agarose loads use now: E_a, ramped from 0 over `start.load_ramp_min` (all agarose
@@ -269,7 +279,7 @@ impl Simulation {
         let mut clock = Clock::start(self.profile.is_some());
         let (model, colony, state, integrator) = self.parts();
         let motion = integrator.advance(&model, &colony, state, &mut clock);
-        let dt = self.dt;
+        let dt = motion.dt;
         self.state.time += dt;
         self.step_count += 1;
         self.sphere_steps += self.state.spheres() as u64;

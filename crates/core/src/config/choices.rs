@@ -28,6 +28,18 @@ pub enum FrictionDirection {
     Full,
 }
 
+/// How the colony is stepped in time (decision 0018).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scheme {
+    /// Newton's equations with the sphere mass m: symplectic Euler, the friction solved to
+    /// convergence each step (MODEL.md M7, decision 0012).
+    Inertial,
+    /// Their m → 0 limit: friction balances the elastic and agarose forces at every instant,
+    /// backward Euler solved by Newton's method, no mass, an adaptive step.
+    Overdamped,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum FrictionLaw {

@@ -29,7 +29,7 @@ use super::declare::{
 };
 use super::{
     name, Division, Founders, FrictionDirection, FrictionLaw, FrictionScheme, GlassContactModulus,
-    GlassForce, NoiseDistribution, RadiusDefinition, Resampling, SURFACE_DRAG,
+    GlassForce, NoiseDistribution, RadiusDefinition, Resampling, Scheme, SURFACE_DRAG,
 };
 use serde::{Deserialize, Serialize};
 
@@ -59,7 +59,10 @@ declare_config! {
             /// spheres per newborn cell (one more per ℓ_b/8 of growth)
             spheres_at_birth: usize = 8, "-", (2 <= v <= 32);
             /// mass m of one sphere (artificial; results must not depend on it)
-            sphere_mass: f64 = 4e-6, "nN·h²/µm", (v > 0);
+            sphere_mass: f64 = 4e-6, "nN·h²/µm",
+                (|c, v| v > 0.0 && (c.dynamics.scheme == Scheme::Inertial || v == 4e-6),
+                    "it must be positive, and with dynamics.scheme = {} there is no mass: remove the key",
+                    name(&c.dynamics.scheme));
             /// Young's modulus E_b of a cell (beam and Hertz contacts)
             youngs_modulus_kpa: f64 = 375.0, "kPa", (v > 0);
             /// Poisson ratio ν of cells and glass in the Hertz contact modulus
@@ -171,6 +174,24 @@ declare_config! {
             vertical_drag: f64 = 0.1, "nN·h/µm", (v >= 0);
             /// axial compression of a cell the time-step guard allows for (its bending mode is faster by 1/(1 − ε))
             guard_compression: f64 = 0.6, "-", (0 <= v < 0.9);
+            /// time-stepping scheme: Newton's equations with the mass m (symplectic Euler) or their m → 0 limit solved implicitly (backward Euler, adaptive step, no mass)
+            scheme: Scheme = Scheme::Inertial, "inertial|overdamped";
+            /// overdamped: largest time step
+            dt_max: f64 = 2f64.powi(-9), "h",
+                (|c, v| v > 0.0 && v >= c.dynamics.dt_min,
+                    "it must be positive and at least dynamics.dt_min = {} h", c.dynamics.dt_min);
+            /// overdamped: smallest time step (a step that needs less is a numerical failure); the run starts with it
+            dt_min: f64 = 2f64.powi(-22), "h", (v > 0);
+            /// overdamped: largest displacement of a sphere in one step, as a fraction of the sphere radius a (sets the step)
+            step_displacement: f64 = 0.05, "-", (0 < v <= 0.5);
+            /// overdamped: a sphere whose position moved less than this in a Newton iteration has converged whatever its velocity change (quasi-static jumps at short steps)
+            position_tolerance: f64 = 1e-5, "µm", (v > 0);
+            /// overdamped: Newton iterations at most per step (more: the step is retried at dt/2)
+            newton_max_iterations: u32 = 40, "-", (v >= 1);
+            /// overdamped: relative residual of the inner conjugate-gradient solve of each Newton iteration
+            cg_tolerance: f64 = 1e-3, "-", (0 < v < 1);
+            /// overdamped: conjugate-gradient iterations at most per Newton iteration
+            cg_max_iterations: u32 = 400, "-", (v >= 1);
         }
 
         [start] StartConfig {

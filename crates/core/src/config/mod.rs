@@ -118,7 +118,7 @@ mod tests {
         assert!(e.contains("retired") && e.contains("regularized"), "{e}");
         let e = Config::from_toml_str("preset = \"paper\"\n").unwrap_err();
         assert!(
-            e.contains("paper") && e.contains("regularized, literal"),
+            e.contains("paper") && e.contains("regularized, literal, overdamped"),
             "{e}"
         );
     }
@@ -284,6 +284,23 @@ mod tests {
             ("colony.pixel_size", &[], "0.7000001", "0.7"),
             ("colony.pixel_size", &[], "0.0", "1e-6"),
             ("start.separation", &["start.founders=two"], "3.46", "3.47"),
+            ("cell.sphere_mass", &[], "0.0", "1e-9"),
+            (
+                "cell.sphere_mass",
+                &[
+                    "dynamics.scheme=overdamped",
+                    "cell_friction.scheme=regularized_amontons",
+                ],
+                "1e-6",
+                "4e-6",
+            ),
+            ("dynamics.dt_max", &[], "0.0", "0.001"),
+            (
+                "dynamics.dt_max",
+                &["dynamics.dt_min=0.01"],
+                "0.005",
+                "0.01",
+            ),
         ];
         let mut probed = 0;
         for k in KEYS {

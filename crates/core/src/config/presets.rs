@@ -1,6 +1,10 @@
 //! The presets: named starting points of a configuration.
 
-use super::{Config, FrictionScheme};
+use super::{Config, FrictionScheme, Scheme};
+
+/// The cell–cell creep speed of the overdamped preset (µm/h): its stick is regularised below
+/// this relative sliding speed (decision 0018).
+pub const OVERDAMPED_CELL_CREEP_SPEED: f64 = 1.0;
 use serde::{Deserialize, Serialize};
 
 /// A named starting point for a configuration; a file's `preset = "…"` key or `--preset` picks one,
@@ -14,15 +18,25 @@ pub enum Preset {
     /// MODEL.md read literally: Coulomb friction with true stick on the surfaces too (a lone
     /// cell is crushed by it at the small-colony loads: decision 0016).
     Literal,
+    /// The default's laws in the m → 0 limit (decision 0018): no mass, backward Euler with an
+    /// adaptive step; the cell–cell stick regularised (`regularized_amontons`, creep speed
+    /// [`OVERDAMPED_CELL_CREEP_SPEED`]), since true stick has no dissipation potential.
+    Overdamped,
 }
 
 impl Preset {
-    pub const ALL: [Preset; 2] = [Preset::Regularized, Preset::Literal];
+    pub const ALL: [Preset; 3] = [Preset::Regularized, Preset::Literal, Preset::Overdamped];
 
     pub fn config(self) -> Config {
         let mut c = Config::default();
-        if self == Preset::Literal {
-            c.surface_friction.scheme = FrictionScheme::Coulomb;
+        match self {
+            Preset::Regularized => {}
+            Preset::Literal => c.surface_friction.scheme = FrictionScheme::Coulomb,
+            Preset::Overdamped => {
+                c.dynamics.scheme = Scheme::Overdamped;
+                c.cell_friction.scheme = FrictionScheme::RegularizedAmontons;
+                c.cell_friction.creep_speed = OVERDAMPED_CELL_CREEP_SPEED;
+            }
         }
         c
     }

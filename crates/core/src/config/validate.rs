@@ -3,7 +3,7 @@
 
 use super::declare::{check, ConfigError, Key};
 use super::keys::KEYS;
-use super::{name, Config};
+use super::{name, Config, FrictionScheme, Scheme};
 
 /// One check of [`Config::validate`].
 #[derive(Clone, Copy)]
@@ -70,7 +70,29 @@ const ORDER: &[Step] = &[
     Bound("run.sample_interval_min"),
     Bound("run.failure_speed"),
     Bound("run.failure_strain"),
+    Guard(overdamped_laws),
 ];
+
+/// The overdamped scheme minimises a dissipation potential: every friction law must have one
+/// (`laws::friction::Dissipation`).
+fn overdamped_laws(c: &Config) -> Result<(), ConfigError> {
+    if c.dynamics.scheme != Scheme::Overdamped {
+        return Ok(());
+    }
+    for (key, scheme) in [
+        ("surface_friction.scheme", c.surface_friction.scheme),
+        ("cell_friction.scheme", c.cell_friction.scheme),
+    ] {
+        if matches!(scheme, FrictionScheme::Coulomb | FrictionScheme::Explicit) {
+            return Err(ConfigError {
+                key: key.into(),
+                value: name(&scheme),
+                allowed: "it must be regularized, regularized_amontons or stokes with dynamics.scheme = overdamped, whose friction needs a dissipation potential; coulomb (true stick: the limit creep_speed → 0 of regularized_amontons) and explicit (which depends on the previous velocity) have none".into(),
+            });
+        }
+    }
+    Ok(())
+}
 
 /// The declared key of this name.
 pub(crate) fn key(name: &str) -> Option<&'static Key> {
@@ -105,6 +127,10 @@ impl Config {
 
 /// The fastest axial mode must stay within `dynamics.max_omega_dt` (M7).
 fn axial_mode(c: &Config) -> Result<(), ConfigError> {
+    if c.dynamics.scheme == Scheme::Overdamped {
+        // No mass, no modes: the overdamped step is set by accuracy (decision 0018).
+        return Ok(());
+    }
     let d = &c.dynamics;
     let w = c.omega_axial();
     let limit = d.max_omega_dt / w;
@@ -123,6 +149,10 @@ fn axial_mode(c: &Config) -> Result<(), ConfigError> {
 /// limit too, in a cell compressed by `guard_compression` (its bonds shorter by that share, its
 /// zig-zag faster by 1/(1 − ε)): decisions 0002 and 0013.
 fn bending_mode(c: &Config) -> Result<(), ConfigError> {
+    if c.dynamics.scheme == Scheme::Overdamped {
+        // No mass, no modes: the overdamped step is set by accuracy (decision 0018).
+        return Ok(());
+    }
     let dt = c.dynamics.dt;
     let eps = c.dynamics.guard_compression;
     let wb = c.omega_bending() / (1.0 - eps);
@@ -143,6 +173,10 @@ fn bending_mode(c: &Config) -> Result<(), ConfigError> {
 
 /// The contacts' stiffest modes under the guard of the axial mode (decision 0013).
 fn contact_modes(c: &Config) -> Result<(), ConfigError> {
+    if c.dynamics.scheme == Scheme::Overdamped {
+        // No mass, no modes: the overdamped step is set by accuracy (decision 0018).
+        return Ok(());
+    }
     let d = &c.dynamics;
     for (what, w) in [
         (

@@ -2,12 +2,13 @@
 //! (in the spirit of OpenMM's System / Integrator / Context). The simulation owns the state,
 //! the neighbour list and the geometry; an [`Integrator`] owns its passes' buffers and sees
 //! the model through the laws' constants ([`Model`]), the state and a read-only view of the
-//! colony ([`Colony`]). Today's scheme is [`inertial`]: symplectic Euler, the kick taken in the
-//! force pass, the friction solved to convergence, then the drift. Another scheme (say a
-//! mass-free implicit one) goes in a folder of its own beside it, implementing [`Integrator`];
-//! `Simulation::with_integrator` runs it.
+//! colony ([`Colony`]). Two schemes implement it, each in its own folder, chosen by
+//! `dynamics.scheme`: [`inertial`] (symplectic Euler, the kick taken in the force pass, the
+//! friction solved to convergence, then the drift) and [`overdamped`] (the m → 0 limit:
+//! backward Euler, a convex potential minimised by Newton's method, an adaptive step).
 
 pub mod inertial;
+pub mod overdamped;
 
 use crate::config::Config;
 use crate::geometry::Geometry;
@@ -50,6 +51,8 @@ pub struct Colony<'a> {
 pub struct Motion {
     pub speed2: f64,
     pub displacement2: f64,
+    /// The step taken (h): the model's dt, or the scheme's own where it adapts it.
+    pub dt: f64,
 }
 
 /// A time-stepping scheme. The simulation calls, each step, [`Integrator::evaluate`] (forces at
@@ -82,6 +85,11 @@ pub trait Integrator: Send + Sync {
     fn reset_friction_stats(&mut self);
     /// The last friction solve's report.
     fn last_friction(&self) -> Report;
+    /// Why the last step could not be taken as the scheme requires, if it could not (a solve
+    /// that did not converge at the smallest step): the run stops as a numerical failure.
+    fn solver_failure(&self) -> Option<String> {
+        None
+    }
     /// For tests and benchmarks that reach into one scheme.
     fn as_any(&self) -> &dyn std::any::Any;
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
@@ -100,6 +108,14 @@ pub struct FrictionStats {
     /// Touching contacts and those that stuck, summed over the steps.
     pub contacts: u64,
     pub stuck: u64,
+    /// Inner (conjugate-gradient) iterations summed, steps retried with a shorter dt, and
+    /// the simulated time of the steps (h): the overdamped scheme's; 0 for the inertial one.
+    pub inner_iterations: u64,
+    pub rejected_steps: u64,
+    pub simulated_h: f64,
+    /// Overdamped steps accepted as quasi-static jumps (a displacement that a shorter step
+    /// did not shrink: the forces exceeded the friction caps).
+    pub jumps: u64,
 }
 
 impl FrictionStats {

@@ -56,6 +56,32 @@ pub fn triplet_forces_from_bonds(u: [f64; 4], w: [f64; 4], kappa: f64) -> [DVec3
     [-kappa * gu, kappa * (gu - gw), kappa * gw]
 }
 
+/// The Gauss–Newton Hessian of a triplet's bending energy, a positive semidefinite 9×9 matrix
+/// in 3×3 blocks `[a][b]` for spheres a, b ∈ {0, 1, 2} of the triplet. The energy is
+/// κ(1 − cos θ) = (κ/2)·|r|² with r = û − ŵ, so κ·JᵀJ (J = ∂r/∂p) is its Hessian less the
+/// term κ·r·∇²r, which vanishes for a straight cell and is O(θ) for a bent one: exact where
+/// cells are nearly straight, and never indefinite. Given the two bonds as unit vectors and
+/// lengths, like [`triplet_gradients`].
+#[inline]
+pub fn triplet_gauss_newton(u: [f64; 4], w: [f64; 4], kappa: f64) -> [[glam::DMat3; 3]; 3] {
+    use super::stretching::outer;
+    use glam::DMat3;
+    let uh = DVec3::new(u[0], u[1], u[2]);
+    let wh = DVec3::new(w[0], w[1], w[2]);
+    // ∂û/∂u = (I − ûûᵀ)/|u| and ∂ŵ/∂w = (I − ŵŵᵀ)/|w|; u = p1 − p0, w = p2 − p1.
+    let au = (DMat3::IDENTITY - outer(uh, uh)) * (1.0 / u[3]);
+    let aw = (DMat3::IDENTITY - outer(wh, wh)) * (1.0 / w[3]);
+    // ∂r/∂p0 = −A_u, ∂r/∂p1 = A_u + A_w, ∂r/∂p2 = −A_w (all symmetric).
+    let j = [-au, au + aw, -aw];
+    let mut h = [[DMat3::ZERO; 3]; 3];
+    for a in 0..3 {
+        for b in 0..3 {
+            h[a][b] = kappa * (j[a] * j[b]);
+        }
+    }
+    h
+}
+
 pub struct Bending;
 
 impl ForceTerm for Bending {
@@ -119,6 +145,71 @@ mod tests {
                 }
                 vel[j] = (vel[j] + dt * f[j]) * 0.98; // damped relaxation, unit mass
                 pos[j] += dt * vel[j];
+            }
+        }
+    }
+
+    /// The Gauss–Newton Hessian: symmetric, positive semidefinite, with rigid motions in its
+    /// null space, and for a straight triplet equal to the exact Hessian (its product with a
+    /// small displacement is the change of the forces).
+    #[test]
+    #[allow(clippy::needless_range_loop)]
+    fn gauss_newton_hessian_is_exact_when_straight() {
+        use super::super::stretching::bond_of;
+        let kappa = 7.0;
+        let bonds = |p: &[DVec3; 3]| {
+            let (u, w) = (p[1] - p[0], p[2] - p[1]);
+            (bond_of(u.x, u.y, u.z), bond_of(w.x, w.y, w.z))
+        };
+        let apply = |h: &[[glam::DMat3; 3]; 3], d: &[DVec3; 3]| {
+            let mut out = [DVec3::ZERO; 3];
+            for a in 0..3 {
+                for b in 0..3 {
+                    out[a] += h[a][b] * d[b];
+                }
+            }
+            out
+        };
+        let straight = [
+            DVec3::new(0.0, 0.0, 0.7),
+            DVec3::new(0.3, 0.1, 0.7),
+            DVec3::new(0.65, 0.216_666_666_666_666_7, 0.7),
+        ];
+        let bent = [
+            DVec3::new(0.0, 0.0, 0.7),
+            DVec3::new(0.3, 0.1, 0.72),
+            DVec3::new(0.6, 0.3, 0.69),
+        ];
+        let d = [
+            DVec3::new(1.0, -2.0, 0.5) * 1e-6,
+            DVec3::new(-0.3, 0.4, 1.1) * 1e-6,
+            DVec3::new(0.2, 0.9, -0.7) * 1e-6,
+        ];
+        for (p, exact) in [(straight, true), (bent, false)] {
+            let (u, w) = bonds(&p);
+            let h = triplet_gauss_newton(u, w, kappa);
+            for a in 0..3 {
+                for b in 0..3 {
+                    assert!((h[a][b] - h[b][a].transpose()).abs_diff_eq(glam::DMat3::ZERO, 1e-12));
+                }
+            }
+            let hd = apply(&h, &d);
+            let quad: f64 = (0..3).map(|a| hd[a].dot(d[a])).sum();
+            assert!(quad >= -1e-24, "positive semidefinite");
+            let shift = [DVec3::new(0.3, -0.2, 0.1); 3];
+            assert!(
+                apply(&h, &shift).iter().all(|v| v.length() < 1e-12),
+                "translation"
+            );
+            if exact {
+                let plus = [p[0] + d[0], p[1] + d[1], p[2] + d[2]];
+                let minus = [p[0] - d[0], p[1] - d[1], p[2] - d[2]];
+                let fp = triplet_forces(plus[0], plus[1], plus[2], kappa);
+                let fm = triplet_forces(minus[0], minus[1], minus[2], kappa);
+                for a in 0..3 {
+                    let df = -(fp[a] - fm[a]) / 2.0;
+                    assert!((hd[a] - df).length() < 1e-4 * df.length().max(1e-9), "{a}");
+                }
             }
         }
     }

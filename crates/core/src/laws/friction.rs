@@ -120,6 +120,78 @@ impl Prepared {
     }
 }
 
+/// A law as a dissipation potential ψ(|v|) (nN·µm/h), convex in v, whose gradient ψ'(|v|)·v̂ is
+/// the law's friction force opposing v: the form the mass-free integrator minimises
+/// (`integrator::overdamped`). Each law is the m → 0 limit of its [`Prepared`] update: viscous
+/// γ·v below a threshold speed, the Coulomb force `cap` above it (a Huber potential). Coulomb
+/// with true stick and the explicit law have no such potential (stick is the creep speed's
+/// limit → 0; the explicit law depends on the previous velocity): `None`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dissipation {
+    /// Drag below the threshold (nN·h/µm).
+    pub drag: f64,
+    /// The threshold speed, above which the force is `cap` (µm/h; infinite: always viscous).
+    pub threshold: f64,
+    /// The Coulomb force (nN).
+    pub cap: f64,
+}
+
+impl Dissipation {
+    /// The law `p` at a contact or sphere with Coulomb force `cap`.
+    #[inline]
+    pub fn of(p: &LawParams, cap: f64) -> Option<Self> {
+        let (drag, threshold) = match p.scheme {
+            // γ·v capped at the Coulomb force: threshold cap/γ (no drag: no friction).
+            FrictionScheme::Regularized if p.drag > 0.0 => (p.drag, cap / p.drag),
+            FrictionScheme::Regularized => (0.0, f64::INFINITY),
+            FrictionScheme::RegularizedAmontons => (cap / p.creep_speed, p.creep_speed),
+            FrictionScheme::Stokes => (cap / p.stokes_speed, f64::INFINITY),
+            FrictionScheme::Coulomb | FrictionScheme::Explicit => return None,
+        };
+        Some(Self {
+            drag,
+            threshold,
+            cap,
+        })
+    }
+
+    /// ψ's Hessian at velocity `v` (in the plane or space `v` lives in, given by the
+    /// projector `p` onto it): ψ'(s)/s across v̂ and ψ''(s) along it (0 on the Coulomb
+    /// plateau, floored at `floor`·ψ'(s)/s so that a Newton matrix stays definite).
+    #[inline]
+    pub fn hessian(&self, v: glam::DVec3, p: glam::DMat3, floor: f64) -> glam::DMat3 {
+        let s = v.length();
+        let (_, w) = self.at(s);
+        if s <= self.threshold || s == 0.0 {
+            return w * p;
+        }
+        let t = v / s;
+        let tt = glam::DMat3::from_cols(t * t.x, t * t.y, t * t.z);
+        w * (p - tt) + (floor * w) * tt
+    }
+
+    /// ψ at speed `s` and the weight ψ'(s)/s (nN·h/µm): the force is −weight·v, and the
+    /// weight times the identity majorises ψ's Hessian (the reweighted drag of the solve).
+    #[inline]
+    pub fn at(&self, s: f64) -> (f64, f64) {
+        if s <= self.threshold {
+            (0.5 * self.drag * s * s, self.drag)
+        } else {
+            (self.cap * (s - 0.5 * self.threshold), self.cap / s)
+        }
+    }
+
+    /// The speed at which the law balances a steady force `f` (µm/h): f/γ below the
+    /// threshold force, unbounded (sliding accelerates) above `cap` for a Coulomb plateau.
+    pub fn speed_under(&self, f: f64) -> f64 {
+        if f <= self.drag * self.threshold {
+            f / self.drag
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
 /// The reference form of every law, written plainly (the oracle of [`Prepared`]).
 #[cfg(test)]
 mod reference {
@@ -300,6 +372,56 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Each law's dissipation potential: ψ' (central differences) is the weight times the
+    /// speed, continuous across the threshold, and the m → 0 limit of the law's implicit
+    /// update (the force that the [`Prepared`] form applies with a tiny mass, for a sphere
+    /// driven at speed s, equals −weight·v).
+    #[test]
+    fn dissipation_is_the_massless_limit_of_each_law() {
+        for scheme in [
+            FrictionScheme::Regularized,
+            FrictionScheme::RegularizedAmontons,
+            FrictionScheme::Stokes,
+        ] {
+            let p = LawParams {
+                scheme,
+                drag: 0.07,
+                stokes_speed: 10.0,
+                creep_speed: 3.0,
+            };
+            let cap = 2.0;
+            let d = Dissipation::of(&p, cap).unwrap();
+            for s in [0.1, 1.0, 2.9, 3.1, 20.0, 28.0, 29.0, 100.0] {
+                let h = 1e-6;
+                let dpsi = (d.at(s + h).0 - d.at(s - h).0) / (2.0 * h);
+                let (_, w) = d.at(s);
+                assert!(
+                    (dpsi - w * s).abs() < 1e-6 * (w * s).max(1.0),
+                    "{scheme:?} {s}"
+                );
+                // The inertial law's update in the massless limit: v* = v + dt·F_other/m with
+                // F_other the force that drives the sphere at s: the update's force → −w·v.
+                let (m, dt) = (1e-12, 1e-6);
+                let v = DVec3::new(s, 0.0, 0.0);
+                let drive = w * s;
+                let v_star = v + dt / m * drive * DVec3::X;
+                let f = Prepared::new(&p, m, dt).force(cap, v_star, || v);
+                let v_new = v_star + dt / m * f;
+                assert!(
+                    (v_new - v).length() < 1e-3 * s,
+                    "{scheme:?} {s}: {v_new} vs {v}"
+                );
+            }
+        }
+        let coulomb = LawParams {
+            scheme: FrictionScheme::Coulomb,
+            drag: 0.0,
+            stokes_speed: 1.0,
+            creep_speed: 1.0,
+        };
+        assert!(Dissipation::of(&coulomb, 1.0).is_none());
     }
 
     #[test]

@@ -74,6 +74,18 @@ impl Glass {
         z - self.radius - self.height(x, y)
     }
 
+    /// Energy (nN·µm) of the contact at a given gap, (2/5)·C·(−g)^(5/2).
+    #[inline]
+    pub fn energy(&self, gap: f64) -> f64 {
+        hertz::energy_of(self.prefactor, -gap)
+    }
+
+    /// Stiffness (nN/µm) of the contact at a given gap, −dF/dg.
+    #[inline]
+    pub fn stiffness(&self, gap: f64) -> f64 {
+        hertz::stiffness(self.prefactor, -gap)
+    }
+
     /// Upward force (nN) for a given gap.
     #[inline]
     pub fn force(&self, gap: f64) -> f64 {
@@ -139,6 +151,24 @@ impl ForceTerm for Glass {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Energy, force and stiffness of the glass contact are one law's derivatives: F = −dE/dz
+    /// and k = dF/d(−g), by central differences, at the paper's stiff glass.
+    #[test]
+    fn energy_force_and_stiffness_agree() {
+        let g = Glass::from_config(&Config::default());
+        for gap in [-0.02f64, -0.005, -1e-4] {
+            let h = 1e-7 * gap.abs();
+            let f = (g.energy(gap - h) - g.energy(gap + h)) / (2.0 * h);
+            assert!((f - g.force(gap)).abs() < 1e-6 * g.force(gap), "{gap}");
+            let k = (g.force(gap - h) - g.force(gap + h)) / (2.0 * h);
+            assert!((k - g.stiffness(gap)).abs() < 1e-5 * k, "{gap}");
+        }
+        assert_eq!(
+            (g.energy(0.1), g.force(0.1), g.stiffness(0.1)),
+            (0.0, 0.0, 0.0)
+        );
+    }
 
     /// The inlined sine against libm: within 4e-16 absolute (|sin| ≤ 1) at the quarter-turn
     /// points, their neighbours, and a dense range of turn counts as large as a colony's

@@ -29,6 +29,27 @@ pub fn magnitude<L: Lane>(pre: L, overlap: L) -> L {
 }
 
 /// (4/3)·E*·√R_eff, the constant of [`magnitude`].
+/// The contact stiffness dF/dδ = (3/2)·C·δ^(1/2) of the law F = C·δ^(3/2) (nN/µm): the normal
+/// block of the contact's Hessian (the mass-free integrator's Newton matrix).
+#[inline]
+pub fn stiffness(pre: f64, overlap: f64) -> f64 {
+    if overlap <= 0.0 {
+        0.0
+    } else {
+        1.5 * pre * overlap.sqrt()
+    }
+}
+
+/// The energy (2/5)·C·δ^(5/2) of the law F = C·δ^(3/2) (nN·µm).
+#[inline]
+pub fn energy_of(pre: f64, overlap: f64) -> f64 {
+    if overlap <= 0.0 {
+        0.0
+    } else {
+        0.4 * pre * overlap * overlap * overlap.sqrt()
+    }
+}
+
 #[inline]
 pub fn prefactor_of(e_star: f64, r_eff: f64) -> f64 {
     4.0 / 3.0 * e_star * r_eff.sqrt()
@@ -125,6 +146,13 @@ mod tests {
         let h = 1e-7;
         let num = (energy(e, 0.35, 0.1 + h) - energy(e, 0.35, 0.1 - h)) / (2.0 * h);
         assert!((num - f).abs() < 1e-6);
+        // The prefactor form: energy, force and stiffness are one law's derivatives.
+        let pre = prefactor_of(e, 0.35);
+        assert!((energy_of(pre, 0.1) - energy(e, 0.35, 0.1)).abs() < 1e-12);
+        let num = (magnitude(pre, 0.1 + h) - magnitude(pre, 0.1 - h)) / (2.0 * h);
+        assert!((num - stiffness(pre, 0.1)).abs() < 1e-5 * num);
+        assert_eq!(stiffness(pre, -0.1), 0.0);
+        assert_eq!(energy_of(pre, -0.1), 0.0);
     }
 
     /// Head-on collision of two free spheres: momentum and energy conserved, they separate with

@@ -2,7 +2,7 @@
 //! stiffness k_s = E_b·πa²/s₀ (EA/L of one segment) and rest length s₀ (MODEL.md M4).
 
 use super::view::{ForceContext, ForceTerm};
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 
 /// Bond stiffness k_s = E_b·π·a²/s₀ (nN/µm).
 pub fn stiffness(youngs_modulus: f64, radius: f64, rest_spacing: f64) -> f64 {
@@ -46,6 +46,34 @@ pub fn pull(bond: [f64; 4], k: f64, rest: f64) -> DVec3 {
     k * (len - rest) * DVec3::new(ux, uy, uz)
 }
 
+/// Energy of a bond of length `len` (nN·µm): k·(len − s₀)²/2.
+#[inline]
+pub fn energy(len: f64, k: f64, rest: f64) -> f64 {
+    0.5 * k * (len - rest) * (len - rest)
+}
+
+/// The bond's Hessian with respect to its vector b − a, projected onto the positive
+/// semidefinite cone: k·(ûûᵀ + max(0, 1 − s₀/len)·(I − ûûᵀ)). A compressed bond's transverse
+/// term (negative: buckling) is dropped, so that a Newton step stays a descent direction.
+#[inline]
+pub fn hessian(bond: [f64; 4], k: f64, rest: f64) -> DMat3 {
+    let [ux, uy, uz, len] = bond;
+    let u = DVec3::new(ux, uy, uz);
+    let uu = outer(u, u);
+    let t = if len > 0.0 {
+        (1.0 - rest / len).max(0.0)
+    } else {
+        0.0
+    };
+    k * (uu + t * (DMat3::IDENTITY - uu))
+}
+
+/// u·vᵀ.
+#[inline]
+pub fn outer(u: DVec3, v: DVec3) -> DMat3 {
+    DMat3::from_cols(u * v.x, u * v.y, u * v.z)
+}
+
 pub struct Stretching;
 
 impl ForceTerm for Stretching {
@@ -81,5 +109,40 @@ mod tests {
         assert!(f.dot(b - a) < 0.0, "a stretched bond pulls b back");
         let g = force_on_b(b, a, 100.0, 0.4);
         assert!((f + g).length() < 1e-12);
+    }
+
+    /// The energy's gradient is the force, and for a stretched bond the Hessian is exact: its
+    /// product with a small displacement of b is the change of the force (central differences).
+    /// For a compressed bond it keeps the axial part and drops the negative transverse one.
+    #[test]
+    fn energy_and_hessian_are_the_laws_derivatives() {
+        let a = DVec3::new(0.1, -0.2, 0.3);
+        let (k, rest) = (100.0, 0.4);
+        for b in [
+            a + DVec3::new(0.3, 0.4, 0.05),
+            a + DVec3::new(0.2, 0.25, 0.0),
+        ] {
+            let e = |b: DVec3| energy((b - a).length(), k, rest);
+            let h = 1e-6;
+            for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
+                let de = (e(b + h * axis) - e(b - h * axis)) / (2.0 * h);
+                assert!((de + force_on_b(a, b, k, rest).dot(axis)).abs() < 1e-6);
+            }
+            let r = b - a;
+            let bd = bond_of(r.x, r.y, r.z);
+            let hm = hessian(bd, k, rest);
+            let d = DVec3::new(0.3, -0.7, 0.4) * 1e-6;
+            let df = force_on_b(a, b + d, k, rest) - force_on_b(a, b - d, k, rest);
+            let exact = -df / 2.0;
+            let u = DVec3::new(bd[0], bd[1], bd[2]);
+            if bd[3] > rest {
+                assert!((hm * d - exact).length() < 1e-6 * exact.length());
+            } else {
+                // Axial parts agree; the transverse stiffness (negative) is dropped.
+                assert!(((hm * d).dot(u) - exact.dot(u)).abs() < 1e-6 * exact.length());
+                let t = d - d.dot(u) * u;
+                assert!((hm * t).length() < 1e-12, "no transverse part");
+            }
+        }
     }
 }

@@ -161,6 +161,7 @@ impl Integrator for Inertial {
 
     fn advance(&mut self, m: &Model, c: &Colony, s: &mut State, clock: &mut Clock) -> Motion {
         self.solve_friction(m, c, s);
+        self.friction_stats.simulated_h += m.dt;
         clock.lap(3);
         let refs = c.neighbours.reference_positions();
         let (speed2, displacement2) = passes::drift::drift(m.execution, s, refs, m.dt);
@@ -168,6 +169,7 @@ impl Integrator for Inertial {
         Motion {
             speed2,
             displacement2,
+            dt: m.dt,
         }
     }
 

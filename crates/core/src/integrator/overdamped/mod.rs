@@ -1,0 +1,674 @@
+//! The mass-free scheme (`dynamics.scheme = "overdamped"`, decision 0018): the m → 0 limit of
+//! the paper's model, in which friction balances the elastic and agarose forces at every
+//! instant. A step of length dt takes the sphere velocities v that minimise the convex
+//! incremental potential (backward Euler)
+//!
+//! Φ(v) = Ψ(v) + E(xⁿ + dt·v)/dt − F_frozen·v,
+//!
+//! with Ψ the dissipation potential of every friction law (surface, cell–cell on the
+//! contacts' tangential relative velocity, the vertical regulariser; `laws::friction::
+//! Dissipation`), E the elastic energy (stretching, bending, Hertz between cells, the glass) and
+//! F_frozen the agarose loads (and any external load) at the start of the step, as are the
+//! friction caps k·N and μ_cc·F_n and the contact normals. Then x ← xⁿ + dt·v.
+//!
+//! ∇Φ = 0 is force balance. It is solved by Newton's method with the friction reweighted
+//! (the weight ψ'(|v|)/|v| times the identity majorises each law's Hessian), the elastic
+//! Hessians projected onto the positive semidefinite cone (Gauss–Newton for bending), a
+//! backtracking line search on Φ, and conjugate gradients preconditioned with the exact banded
+//! factor of each cell's block ([`linear`]). The step is accepted when no sphere's velocity
+//! changed by more than `dynamics.friction_tolerance` + `friction_relative_tolerance`·|v|
+//! (+ `position_tolerance`/dt) in the last Newton iteration and no sphere moved more than `dynamics.step_displacement`·a;
+//! otherwise it is retried with a shorter dt. dt grows again by at most ×2 per step, between
+//! `dynamics.dt_min` and `dynamics.dt_max`. A step that cannot be taken at dt_min is a
+//! numerical failure with a message.
+
+// Index loops read as the linear algebra they are.
+#![allow(clippy::needless_range_loop)]
+
+pub mod linear;
+
+use super::inertial::friction_solve::Report;
+use super::{Colony, FrictionStats, Integrator, Model, Motion};
+use crate::config::{Config, FrictionDirection, GlassForce};
+use crate::laws::cell::{CellLoad, CellLoadParams};
+use crate::laws::friction::{Dissipation, LawParams};
+use crate::laws::{agarose, bending, hertz, stretching, ForceContext};
+use crate::neighbour::NeighbourList;
+use crate::passes::{self, cells};
+use crate::profile::Clock;
+use crate::state::State;
+use glam::{DMat3, DVec3};
+use linear::{CgScratch, System};
+
+/// The curvature kept along a sliding velocity on a friction law's Coulomb plateau (where it
+/// is 0), as a share of the curvature across it: keeps each Newton matrix definite.
+const PLATEAU_FLOOR: f64 = 1e-2;
+
+/// The laws and numerics of the scheme, read from the configuration once per step.
+#[derive(Clone, Copy, Debug)]
+pub struct Settings {
+    pub surface: LawParams,
+    /// The surface friction opposes the full velocity (else the horizontal one).
+    pub full: bool,
+    pub contact: LawParams,
+    pub mu: f64,
+    pub vertical_drag: f64,
+    pub dt_min: f64,
+    pub dt_max: f64,
+    /// The largest displacement of a sphere in one step (µm).
+    pub max_displacement: f64,
+    pub tolerance: f64,
+    pub relative_tolerance: f64,
+    pub position_tolerance: f64,
+    pub newton_max_iterations: u32,
+    pub cg_tolerance: f64,
+    pub cg_max_iterations: u32,
+}
+
+impl Settings {
+    pub fn of(c: &Config) -> Self {
+        let (sf, cf, d) = (&c.surface_friction, &c.cell_friction, &c.dynamics);
+        Self {
+            surface: LawParams {
+                scheme: sf.scheme,
+                drag: sf.drag,
+                stokes_speed: sf.stokes_reference_speed,
+                creep_speed: sf.creep_speed,
+            },
+            full: sf.direction == FrictionDirection::Full,
+            contact: LawParams {
+                scheme: cf.scheme,
+                drag: cf.drag,
+                stokes_speed: cf.stokes_reference_speed,
+                creep_speed: cf.creep_speed,
+            },
+            mu: cf.mu,
+            vertical_drag: d.vertical_drag,
+            dt_min: d.dt_min,
+            dt_max: d.dt_max,
+            max_displacement: d.step_displacement * c.sphere_radius(),
+            tolerance: d.friction_tolerance,
+            relative_tolerance: d.friction_relative_tolerance,
+            position_tolerance: d.position_tolerance,
+            newton_max_iterations: d.newton_max_iterations,
+            cg_tolerance: d.cg_tolerance,
+            cg_max_iterations: d.cg_max_iterations,
+        }
+    }
+}
+
+/// The mass-free integrator and its buffers.
+#[derive(Clone, Debug, Default)]
+pub struct Overdamped {
+    /// Per cell: the loads at the start of the step.
+    cell_loads: Vec<CellLoad>,
+    /// Per sphere: the surface-friction cap at the start of the step.
+    friction_cap: Vec<f64>,
+    /// Per pair of the half list at the start of the step: [unit normal from j to i, Hertz
+    /// force] (force 0: no contact).
+    pair_nf: Vec<[f64; 4]>,
+    /// Per sphere: the agarose (and external) force and the glass height under it, at the
+    /// start of the step.
+    frozen: Vec<DVec3>,
+    height: Vec<f64>,
+    /// The force pass's kicked velocities (unused here: it runs with dt/m = 0).
+    ux: Vec<f64>,
+    uy: Vec<f64>,
+    uz: Vec<f64>,
+    /// Start-of-step positions, the velocities of the solve (3 per sphere), the gradient, the
+    /// Newton step and a trial point.
+    x0: Vec<DVec3>,
+    v: Vec<f64>,
+    grad: Vec<f64>,
+    step: Vec<f64>,
+    trial: Vec<f64>,
+    trial_grad: Vec<f64>,
+    system: System,
+    trial_system: System,
+    cg: CgScratch,
+    /// The step the next advance tries (0: not started).
+    next_dt: f64,
+    stats: FrictionStats,
+    last: Report,
+    failure: Option<String>,
+}
+
+/// What one backward-Euler solve did.
+#[derive(Clone, Copy, Debug, Default)]
+struct Solve {
+    report: Report,
+    cg_iterations: u64,
+    /// The largest speed of the solution (µm/h).
+    max_speed: f64,
+}
+
+impl Overdamped {
+    /// The step the next advance will try (h).
+    pub fn next_dt(&self) -> f64 {
+        self.next_dt
+    }
+
+    /// Φ at velocities `v` (3 per sphere) for a step `dt`, and with `out` its gradient and
+    /// Newton matrix.
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate_potential(
+        &self,
+        m: &Model,
+        nl: &NeighbourList,
+        s: &State,
+        set: &Settings,
+        dt: f64,
+        v: &[f64],
+        mut out: Option<(&mut [f64], &mut System)>,
+    ) -> f64 {
+        let a = m.config.sphere_radius();
+        let glass = m.glass;
+        let vertical = glass_vertical(m.config);
+        let n = s.spheres();
+        let vel = |i: usize| DVec3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+        let pos = |i: usize| self.x0[i] + dt * vel(i);
+        if let Some((g, sys)) = out.as_mut() {
+            g.fill(0.0);
+            sys.reset(&s.first, &s.count);
+        }
+        let mut phi = 0.0;
+        let inv_dt = 1.0 / dt;
+        // Each sphere: surface friction, the vertical regulariser, the frozen loads, the glass.
+        for i in 0..n {
+            let vi = vel(i);
+            let xi = pos(i);
+            let vh = if set.full {
+                vi
+            } else {
+                DVec3::new(vi.x, vi.y, 0.0)
+            };
+            let law = Dissipation::of(&set.surface, self.friction_cap[i])
+                .expect("the configuration admits only laws with a dissipation potential");
+            let (psi, w) = law.at(vh.length());
+            let zeta = set.vertical_drag;
+            phi += psi + 0.5 * zeta * vi.z * vi.z - self.frozen[i].dot(vi);
+            let (gap, normal) = if vertical {
+                (xi.z - a - self.height[i], DVec3::Z)
+            } else {
+                let (hx, hy) = glass.slope(xi.x, xi.y);
+                (glass.gap(xi.x, xi.y, xi.z), DVec3::new(-hx, -hy, 1.0))
+            };
+            phi += glass.energy(gap) * inv_dt;
+            if let Some((g, sys)) = out.as_mut() {
+                let gi = w * vh + DVec3::new(0.0, 0.0, zeta * vi.z)
+                    - self.frozen[i]
+                    - glass.force(gap) * normal;
+                add3(g, i, gi);
+                let plane = if set.full {
+                    DMat3::IDENTITY
+                } else {
+                    DMat3::from_diagonal(DVec3::new(1.0, 1.0, 0.0))
+                };
+                sys.add_block(i, i, &law.hessian(vh, plane, PLATEAU_FLOOR));
+                sys.add_diagonal(i, DVec3::new(0.0, 0.0, zeta));
+                let k = glass.stiffness(gap);
+                if k > 0.0 {
+                    sys.add_block(i, i, &(dt * k * stretching::outer(normal, normal)));
+                }
+            }
+        }
+        // Each cell: its bonds and bending triplets at the trial positions.
+        for c in 0..s.cells() {
+            let r = s.range(c);
+            let cl = &self.cell_loads[c];
+            let (ks, s0, kappa) = (cl.bond_stiffness, cl.rest_spacing, cl.bending_stiffness);
+            let bond = |b: usize| {
+                let d = pos(b + 1) - pos(b);
+                stretching::bond_of(d.x, d.y, d.z)
+            };
+            for b in r.start..r.end - 1 {
+                let bd = bond(b);
+                phi += stretching::energy(bd[3], ks, s0) * inv_dt;
+                if let Some((g, sys)) = out.as_mut() {
+                    let pull = stretching::pull(bd, ks, s0);
+                    add3(g, b, -pull);
+                    add3(g, b + 1, pull);
+                    let h = dt * stretching::hessian(bd, ks, s0);
+                    sys.add_block(b, b, &h);
+                    sys.add_block(b + 1, b + 1, &h);
+                    sys.add_block(b + 1, b, &(-h));
+                }
+            }
+            for j in r.start + 1..r.end - 1 {
+                let (u, w) = (bond(j - 1), bond(j));
+                let cos = u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
+                phi += kappa * (1.0 - cos) * inv_dt;
+                if let Some((g, sys)) = out.as_mut() {
+                    let f = bending::triplet_forces_from_bonds(u, w, kappa);
+                    let h = bending::triplet_gauss_newton(u, w, kappa);
+                    for p in 0..3 {
+                        add3(g, j - 1 + p, -f[p]);
+                        for q in 0..=p {
+                            sys.add_block(j - 1 + p, j - 1 + q, &(dt * h[p][q]));
+                        }
+                    }
+                }
+            }
+        }
+        // Each listed pair: Hertz at the trial positions, the cell–cell friction of the
+        // contacts at the start of the step.
+        let two_a = 2.0 * a;
+        let pre = hertz::prefactor(m.cell_e_star, a);
+        for p in 0..nl.pairs() {
+            let (i, j) = nl.pair(p);
+            let (i, j) = (i as usize, j as usize);
+            let d = pos(i) - pos(j);
+            let r = d.length();
+            let overlap = two_a - r;
+            let mut block = DMat3::ZERO;
+            let mut gi = DVec3::ZERO;
+            if overlap > 0.0 && r > 0.0 {
+                let nrm = d / r;
+                phi += hertz::energy_of(pre, overlap) * inv_dt;
+                gi -= hertz::magnitude(pre, overlap) * nrm;
+                block += dt * hertz::stiffness(pre, overlap) * stretching::outer(nrm, nrm);
+            }
+            let [nx, ny, nz, fn0] = self.pair_nf[p];
+            if fn0 > 0.0 && set.mu > 0.0 {
+                let n0 = DVec3::new(nx, ny, nz);
+                let dv = vel(i) - vel(j);
+                let vt = dv - dv.dot(n0) * n0;
+                let law = Dissipation::of(&set.contact, set.mu * fn0)
+                    .expect("the configuration admits only laws with a dissipation potential");
+                let (psi, w) = law.at(vt.length());
+                phi += psi;
+                gi += w * vt;
+                let plane = DMat3::IDENTITY - stretching::outer(n0, n0);
+                block += law.hessian(vt, plane, PLATEAU_FLOOR);
+            }
+            if let Some((g, sys)) = out.as_mut() {
+                if block != DMat3::ZERO {
+                    add3(g, i, gi);
+                    add3(g, j, -gi);
+                    sys.add_coupling(i, j, block);
+                }
+            }
+        }
+        phi
+    }
+
+    /// One backward-Euler solve for the step `dt`, from the velocities in `self.v`.
+    fn solve(
+        &mut self,
+        m: &Model,
+        nl: &NeighbourList,
+        s: &State,
+        set: &Settings,
+        dt: f64,
+    ) -> Solve {
+        let n3 = 3 * s.spheres();
+        for b in [
+            &mut self.grad,
+            &mut self.step,
+            &mut self.trial,
+            &mut self.trial_grad,
+        ] {
+            b.clear();
+            b.resize(n3, 0.0);
+        }
+        let mut out = Solve::default();
+        let (mut grad, mut sys) = (
+            std::mem::take(&mut self.grad),
+            std::mem::take(&mut self.system),
+        );
+        let v = std::mem::take(&mut self.v);
+        let mut phi = self.evaluate_potential(m, nl, s, set, dt, &v, Some((&mut grad, &mut sys)));
+        self.v = v;
+        let mut converged = false;
+        let mut residual = f64::INFINITY;
+        let mut iterations = 0;
+        while iterations < set.newton_max_iterations {
+            iterations += 1;
+            sys.factor();
+            let rhs: Vec<f64> = grad.iter().map(|g| -g).collect();
+            let mut step = std::mem::take(&mut self.step);
+            let cg = linear::solve(
+                &sys,
+                &rhs,
+                &mut step,
+                set.cg_tolerance,
+                set.cg_max_iterations,
+                &mut self.cg,
+            );
+            out.cg_iterations += cg.iterations as u64;
+            let slope: f64 = grad.iter().zip(&step).map(|(g, d)| g * d).sum();
+            // Backtracking on Φ (Armijo); the trial point's gradient and matrix are kept
+            // for the next iteration when it is accepted.
+            let mut alpha = 1.0;
+            let mut trial = std::mem::take(&mut self.trial);
+            let mut tgrad = std::mem::take(&mut self.trial_grad);
+            let mut tsys = std::mem::take(&mut self.trial_system);
+            let mut accepted;
+            loop {
+                for k in 0..n3 {
+                    trial[k] = self.v[k] + alpha * step[k];
+                }
+                let phi_t = self.evaluate_potential(
+                    m,
+                    nl,
+                    s,
+                    set,
+                    dt,
+                    &trial,
+                    Some((&mut tgrad, &mut tsys)),
+                );
+                accepted = phi_t <= phi + 1e-4 * alpha * slope;
+                if accepted || alpha < 1e-4 || slope >= 0.0 {
+                    phi = phi_t;
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            // The largest velocity change of this iteration against the tolerance.
+            residual = 0.0;
+            let mut within = true;
+            for i in 0..s.spheres() {
+                let dv = alpha * DVec3::new(step[3 * i], step[3 * i + 1], step[3 * i + 2]).length();
+                let vi = DVec3::new(trial[3 * i], trial[3 * i + 1], trial[3 * i + 2]).length();
+                residual = f64::max(residual, dv);
+                within &=
+                    dv <= set.tolerance + set.relative_tolerance * vi + set.position_tolerance / dt;
+            }
+            std::mem::swap(&mut self.v, &mut trial);
+            std::mem::swap(&mut grad, &mut tgrad);
+            std::mem::swap(&mut sys, &mut tsys);
+            self.trial = trial;
+            self.trial_grad = tgrad;
+            self.trial_system = tsys;
+            self.step = step;
+            if within {
+                converged = true;
+                break;
+            }
+        }
+        self.grad = grad;
+        self.system = sys;
+        let (mut contacts, mut stuck) = (0, 0);
+        for p in 0..nl.pairs() {
+            let [nx, ny, nz, fn0] = self.pair_nf[p];
+            if fn0 <= 0.0 {
+                continue;
+            }
+            contacts += 1;
+            let (i, j) = nl.pair(p);
+            let (i, j) = (i as usize, j as usize);
+            let n0 = DVec3::new(nx, ny, nz);
+            let dv = DVec3::new(
+                self.v[3 * i] - self.v[3 * j],
+                self.v[3 * i + 1] - self.v[3 * j + 1],
+                self.v[3 * i + 2] - self.v[3 * j + 2],
+            );
+            let vt = (dv - dv.dot(n0) * n0).length();
+            if let Some(law) = Dissipation::of(&set.contact, set.mu * fn0) {
+                stuck += (vt <= law.threshold) as usize;
+            }
+        }
+        out.max_speed = (0..s.spheres())
+            .map(|i| DVec3::new(self.v[3 * i], self.v[3 * i + 1], self.v[3 * i + 2]).length())
+            .fold(0.0, f64::max);
+        out.report = Report {
+            sweeps: iterations,
+            residual,
+            contacts,
+            stuck,
+            converged,
+        };
+        out
+    }
+
+    fn warm_start(&mut self, s: &State) {
+        let n = s.spheres();
+        self.v.clear();
+        self.v.reserve(3 * n);
+        for i in 0..n {
+            self.v.extend_from_slice(&[s.vx[i], s.vy[i], s.vz[i]]);
+        }
+    }
+}
+
+/// Whether the glass force acts along +z only (the gap then uses the glass height under the
+/// sphere at the start of the step, so that the force is a potential's within the step).
+fn glass_vertical(c: &Config) -> bool {
+    c.glass.force == GlassForce::Vertical
+}
+
+#[inline]
+fn add3(g: &mut [f64], i: usize, v: DVec3) {
+    g[3 * i] += v.x;
+    g[3 * i + 1] += v.y;
+    g[3 * i + 2] += v.z;
+}
+
+impl Integrator for Overdamped {
+    fn evaluate(&mut self, m: &Model, c: &Colony, s: &mut State, clock: &mut Clock) -> f64 {
+        let ex = m.execution;
+        let a = m.config.sphere_radius();
+        let pre = hertz::prefactor(m.cell_e_star, a);
+        passes::pairs::hertz(
+            ex,
+            &mut self.pair_nf,
+            c.neighbours,
+            [&s.x, &s.y, &s.z],
+            2.0 * a,
+            pre,
+        );
+        clock.lap(1);
+        let mut fx = std::mem::take(&mut s.fx);
+        let mut fy = std::mem::take(&mut s.fy);
+        let mut fz = std::mem::take(&mut s.fz);
+        let summary = {
+            let kernel = cells::ForceKernel {
+                ctx: ForceContext {
+                    state: s,
+                    neighbours: c.neighbours,
+                    geometry: c.geometry,
+                    cells: &[],
+                    radius: a,
+                    depth: m.config.cell.diameter,
+                    agarose_modulus: m.loading_modulus,
+                    cell_e_star: m.cell_e_star,
+                },
+                load_params: CellLoadParams::new(m.config, m.loading_modulus),
+                glass: *m.glass,
+                ext: m.external,
+                pair_nf: &self.pair_nf,
+                alpha: m.config.surface_friction.alpha,
+                k: m.friction_coefficient,
+                // No mass: the pass's kick is not used.
+                dtm: 0.0,
+                avx2: ex.avx2(),
+            };
+            let out = cells::SphereOut {
+                fx: &mut fx,
+                fy: &mut fy,
+                fz: &mut fz,
+                caps: &mut self.friction_cap,
+                ux: &mut self.ux,
+                uy: &mut self.uy,
+                uz: &mut self.uz,
+            };
+            cells::force_pass(ex, &kernel, &mut self.cell_loads, out)
+        };
+        (s.fx, s.fy, s.fz) = (fx, fy, fz);
+        // The loads that stay fixed within the step.
+        let ctx = ForceContext {
+            state: s,
+            neighbours: c.neighbours,
+            geometry: c.geometry,
+            cells: &self.cell_loads,
+            radius: a,
+            depth: m.config.cell.diameter,
+            agarose_modulus: m.loading_modulus,
+            cell_e_star: m.cell_e_star,
+        };
+        let n = s.spheres();
+        self.frozen.clear();
+        self.height.clear();
+        self.x0.clear();
+        for i in 0..n {
+            let load = agarose::sphere_load(i, &ctx);
+            let mut f = agarose::on_sphere_with_load(i, &ctx, load);
+            if let Some(ext) = m.external {
+                f += DVec3::from_array(ext[i]);
+            }
+            self.frozen.push(f);
+            self.height.push(m.glass.height(s.x[i], s.y[i]));
+            self.x0.push(s.position(i));
+        }
+        clock.lap(2);
+        summary.gap
+    }
+
+    fn advance(&mut self, m: &Model, c: &Colony, s: &mut State, clock: &mut Clock) -> Motion {
+        let set = Settings::of(m.config);
+        let mut dt = if self.next_dt > 0.0 {
+            self.next_dt
+        } else {
+            set.dt_min
+        }
+        .clamp(set.dt_min, set.dt_max);
+        let mut rejected = 0u64;
+        let mut cg_iterations = 0;
+        // A jump may carry a sphere past the neighbour list's skin: contacts it makes beyond
+        // the list are found at the next step (the list is then rebuilt), so a jump is
+        // bounded by the sphere radius, where such a contact would be a deep overlap.
+        let jump_limit = m.config.sphere_radius();
+        let mut previous: Option<(f64, f64)> = None;
+        let mut jump;
+        let result = loop {
+            self.warm_start(s);
+            let r = self.solve(m, c.neighbours, s, &set, dt);
+            cg_iterations += r.cg_iterations;
+            let displacement = dt * r.max_speed;
+            // A quasi-static jump: where the elastic forces exceed the friction's Coulomb
+            // caps, the massless spheres slide to a new balance at once, by a displacement
+            // that a shorter step no longer shrinks (smooth motion shrinks with dt).
+            jump = r.report.converged
+                && previous.is_some_and(|(d0, f)| displacement > 0.5 * (1.0 + f) * d0)
+                && displacement <= jump_limit;
+            let ok = r.report.converged && (displacement <= set.max_displacement || jump);
+            if ok || dt <= set.dt_min {
+                if !ok {
+                    self.failure = Some(if r.report.converged {
+                        format!(
+                            "the overdamped step moved a sphere by {displacement:.3e} µm even at dynamics.dt_min = {:.3e} h (at {:.3e} µm/h; the bound is dynamics.step_displacement·a = {:.3e} µm, and a quasi-static jump may not exceed the sphere radius, {:.3e} µm)",
+                            set.dt_min, r.max_speed, set.max_displacement, jump_limit
+                        )
+                    } else {
+                        format!(
+                            "the overdamped step's Newton solve did not converge in {} iterations even at dynamics.dt_min = {:.3e} h (last velocity change {:.3e} µm/h against the tolerance {} + {}·|v|)",
+                            r.report.sweeps, set.dt_min, r.report.residual, set.tolerance, set.relative_tolerance
+                        )
+                    });
+                }
+                break r;
+            }
+            rejected += 1;
+            let shrink = if r.report.converged {
+                (0.9 * set.max_displacement / displacement).clamp(0.1, 0.5)
+            } else {
+                0.5
+            };
+            previous = r.report.converged.then_some((displacement, shrink));
+            dt = (dt * shrink).max(set.dt_min);
+        };
+        self.stats.jumps += jump as u64;
+        for i in 0..s.spheres() {
+            s.vx[i] = self.v[3 * i];
+            s.vy[i] = self.v[3 * i + 1];
+            s.vz[i] = self.v[3 * i + 2];
+        }
+        clock.lap(3);
+        let refs = c.neighbours.reference_positions();
+        let (speed2, displacement2) = passes::drift::drift(m.execution, s, refs, dt);
+        clock.lap(4);
+        let displacement = dt * result.max_speed;
+        let grow = if displacement > 0.0 {
+            (0.9 * set.max_displacement / displacement).min(2.0)
+        } else {
+            2.0
+        };
+        self.next_dt = (dt * grow).clamp(set.dt_min, set.dt_max);
+        self.stats.add(&result.report);
+        self.stats.inner_iterations += cg_iterations;
+        self.stats.rejected_steps += rejected;
+        self.stats.simulated_h += dt;
+        self.last = result.report;
+        Motion {
+            speed2,
+            // The next step may move a sphere by up to the displacement bound more: report the
+            // displacement it may reach, so the neighbour list is rebuilt before a contact
+            // can be missed within a step.
+            displacement2: (displacement2.sqrt() + set.max_displacement).powi(2),
+            dt,
+        }
+    }
+
+    fn resize(&mut self, spheres: usize, cells: usize) {
+        for v in [
+            &mut self.friction_cap,
+            &mut self.ux,
+            &mut self.uy,
+            &mut self.uz,
+        ] {
+            v.resize(spheres, 0.0);
+        }
+        self.cell_loads.resize(cells, CellLoad::default());
+    }
+
+    fn reset(&mut self) {
+        self.next_dt = 0.0;
+        self.failure = None;
+    }
+
+    fn before_rebuild(&mut self, _nl: &NeighbourList) {}
+
+    fn after_rebuild(&mut self, nl: &NeighbourList) {
+        self.pair_nf.resize(nl.pairs(), [0.0; 4]);
+    }
+
+    fn remap_spheres(&mut self, _map: &[u32]) {
+        // Nothing carried per sphere: the warm start is the state's velocities.
+    }
+
+    fn pair_contacts(&self) -> &[[f64; 4]] {
+        &self.pair_nf
+    }
+
+    fn cell_loads(&self) -> &[CellLoad] {
+        &self.cell_loads
+    }
+
+    fn friction_cap(&self) -> &[f64] {
+        &self.friction_cap
+    }
+
+    fn friction_stats(&self) -> &FrictionStats {
+        &self.stats
+    }
+
+    fn reset_friction_stats(&mut self) {
+        self.stats = FrictionStats::default();
+    }
+
+    fn last_friction(&self) -> Report {
+        self.last
+    }
+
+    fn solver_failure(&self) -> Option<String> {
+        self.failure.clone()
+    }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
+    }
+}
