@@ -94,8 +94,8 @@ fn the_capped_viscous_law_gives_f_over_gamma_at_any_step() {
             sim.step();
         }
         let t = sim.state.time - t0;
-        for i in 0..n {
-            let v = (sim.state.y[i] - y0[i]) / t;
+        for (y, y0) in sim.state.y.iter().zip(&y0) {
+            let v = (y - y0) / t;
             assert!(
                 (v - f / gamma).abs() < 1e-3 * f / gamma,
                 "dt_max {dt_max}: {v} vs {}",
