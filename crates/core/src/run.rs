@@ -100,8 +100,7 @@ impl Simulation {
             // within physical bounds.
             let g = self.compute_forces();
             // (NaN counts as too fast.)
-            let speed_bad = self.last_step_speed.is_nan()
-                || self.last_step_speed > self.config.run.failure_speed;
+            let speed_bad = self.speed_out_of_bounds();
             let due = g > gap_limit && self.invasion.is_none();
             let solver_failed = self.integrator().solver_failure().is_some();
             if !g.is_finite()
@@ -192,13 +191,23 @@ impl Simulation {
             }
         }
         let vmax = self.config.run.failure_speed;
-        if self.last_step_speed.is_nan() || self.last_step_speed > vmax {
+        if self.speed_out_of_bounds() {
             let (v, i) = (0..s.spheres())
                 .map(|i| (s.velocity(i).length(), i))
                 .fold((0.0, 0), |b, x| if x.0 > b.0 { x } else { b });
             return Some(fail("speed", v, vmax, i));
         }
         None
+    }
+
+    /// The last step's speed is not finite, or (inertial scheme) beyond `run.failure_speed`.
+    /// The overdamped scheme's quasi-static jumps are fast by construction (a displacement
+    /// taken at once); they are bounded by their displacement instead (decision 0018).
+    fn speed_out_of_bounds(&self) -> bool {
+        let v = self.last_step_speed;
+        v.is_nan()
+            || (self.config.dynamics.scheme == crate::config::Scheme::Inertial
+                && v > self.config.run.failure_speed)
     }
 
     fn outcome(&self, stop: StopReason) -> Outcome {

@@ -217,7 +217,7 @@ declare_config! {
             invasion_gap: f64 = 0.7, "µm", (v > 0);
             /// simulated minutes between rows of timeseries.csv
             sample_interval_min: f64 = 1.0, "min", (v > 0);
-            /// a sphere faster than this stops the run as a numerical failure (never an invasion)
+            /// a sphere faster than this stops the run as a numerical failure (never an invasion); inertial scheme only
             failure_speed: f64 = 2.0e4, "µm/h", (v > 0);
             /// a bond strained beyond ±this stops the run as a numerical failure
             failure_strain: f64 = 0.9, "-", (0 < v < 1, ": a bond compressed by 1 has length 0");

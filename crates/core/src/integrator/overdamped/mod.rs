@@ -11,10 +11,11 @@
 //! F_frozen the agarose loads (and any external load) at the start of the step, as are the
 //! friction caps k·N and μ_cc·F_n and the contact normals. Then x ← xⁿ + dt·v.
 //!
-//! ∇Φ = 0 is force balance. It is solved by Newton's method with the friction reweighted
-//! (the weight ψ'(|v|)/|v| times the identity majorises each law's Hessian), the elastic
-//! Hessians projected onto the positive semidefinite cone (Gauss–Newton for bending), a
-//! backtracking line search on Φ, and conjugate gradients preconditioned with the exact banded
+//! ∇Φ = 0 is force balance. It is solved by Newton's method with each friction law's own
+//! Hessian (its zero curvature along a sliding velocity floored), the elastic Hessians
+//! projected onto the positive semidefinite cone (Gauss–Newton for bending), a
+//! backtracking line search on Φ, and conjugate gradients (to a tolerance that follows the
+//! gradient's decrease, Eisenstat–Walker) preconditioned with the exact banded
 //! factor of each cell's block ([`linear`]). The step is accepted when no sphere's velocity
 //! changed by more than `dynamics.friction_tolerance` + `friction_relative_tolerance`·|v|
 //! (+ `position_tolerance`/dt) in the last Newton iteration and no sphere moved more than `dynamics.step_displacement`·a;
@@ -322,6 +323,11 @@ impl Overdamped {
         let mut converged = false;
         let mut residual = f64::INFINITY;
         let mut iterations = 0;
+        // Inexact Newton (Eisenstat–Walker, choice 2): the inner tolerance follows the
+        // gradient's decrease, loose far from the solution, down to `cg_tolerance` near it.
+        let norm = |g: &[f64]| g.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let mut forcing = 0.1f64.max(set.cg_tolerance);
+        let mut last_norm = norm(&grad);
         while iterations < set.newton_max_iterations {
             iterations += 1;
             sys.factor();
@@ -331,7 +337,7 @@ impl Overdamped {
                 &sys,
                 &rhs,
                 &mut step,
-                set.cg_tolerance,
+                forcing,
                 set.cg_max_iterations,
                 &mut self.cg,
             );
@@ -376,6 +382,9 @@ impl Overdamped {
             }
             std::mem::swap(&mut self.v, &mut trial);
             std::mem::swap(&mut grad, &mut tgrad);
+            let now = norm(&grad);
+            forcing = (0.9 * (now / last_norm).powi(2)).clamp(set.cg_tolerance, 0.1);
+            last_norm = now;
             std::mem::swap(&mut sys, &mut tsys);
             self.trial = trial;
             self.trial_grad = tgrad;
@@ -548,8 +557,11 @@ impl Integrator for Overdamped {
             // A quasi-static jump: where the elastic forces exceed the friction's Coulomb
             // caps, the massless spheres slide to a new balance at once, by a displacement
             // that a shorter step no longer shrinks (smooth motion shrinks with dt).
+            // At the smallest step, a converged displacement beyond the bound is taken as
+            // a jump too (there is no shorter step to compare it with).
             jump = r.report.converged
-                && previous.is_some_and(|(d0, f)| displacement > 0.5 * (1.0 + f) * d0)
+                && (previous.is_some_and(|(d0, f)| displacement > 0.5 * (1.0 + f) * d0)
+                    || dt <= set.dt_min)
                 && displacement <= jump_limit;
             let ok = r.report.converged && (displacement <= set.max_displacement || jump);
             if ok || dt <= set.dt_min {
