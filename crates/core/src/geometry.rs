@@ -9,7 +9,7 @@ use crate::parallel::{self, Execution};
 use crate::state::State;
 
 /// One disk of the agarose model.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Disk {
     pub cx: f64,
     pub cy: f64,
@@ -29,7 +29,9 @@ pub struct GeometryParams {
     pub founder_centres: Option<[(f64, f64); 2]>,
 }
 
-#[derive(Clone, Debug, Default)]
+/// (A checkpoint keeps what the dynamics and the raster's readers see between refreshes; the
+/// `serde(skip)` fields are scratch that every refresh recomputes whole.)
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Geometry {
     /// Filled footprint area A (µm²).
     pub area: f64,
@@ -45,18 +47,26 @@ pub struct Geometry {
     // Raster scratch (kept to avoid allocation).
     raster: Vec<u8>,
     /// Per pixel: 1 where the footprint borders the outside.
+    #[serde(skip)]
     boundary: Vec<u8>,
     /// Per tile of TILE × TILE pixels: 1 where it holds a boundary pixel (most discs lie in
     /// tiles without one, which the periphery test then skips).
+    #[serde(skip)]
     tiles: Vec<u8>,
+    #[serde(skip)]
     tiles_x: usize,
     /// Per sphere: the pixel box of its disc (x from, x to, y from, y to; inclusive).
+    #[serde(skip)]
     boxes: Vec<[u32; 4]>,
     /// Per cell: (disk, peripheral, reach from the disk centre), filled in parallel.
+    #[serde(skip)]
     cell_scratch: Vec<(u8, bool, f64)>,
+    #[serde(skip)]
     queue: Vec<u32>,
     /// The pixel centres' x of the raster's columns and y of its rows.
+    #[serde(skip)]
     pixel_x: Vec<f64>,
+    #[serde(skip)]
     pixel_y: Vec<f64>,
     nx: usize,
     ny: usize,
@@ -88,6 +98,25 @@ impl Geometry {
     /// Raster size (nx, ny), origin and pixel size, for drawing the footprint.
     pub fn raster_frame(&self) -> (usize, usize, f64, f64, f64) {
         (self.nx, self.ny, self.x0, self.y0, self.pixel)
+    }
+
+    /// Whether a geometry read back (a checkpoint) fits a colony of `cells` cells: one flag
+    /// and one disk index per cell, every index naming a disk, a raster of its frame's size.
+    pub fn check(&self, cells: usize) -> Result<(), String> {
+        if self.peripheral.len() != cells || self.cell_disk.len() != cells {
+            return Err(format!("the geometry is not one of {cells} cells"));
+        }
+        if self
+            .cell_disk
+            .iter()
+            .any(|&k| k as usize >= self.disks.len())
+        {
+            return Err("the geometry names a disk it does not have".into());
+        }
+        if self.nx.checked_mul(self.ny) != Some(self.raster.len()) {
+            return Err("the geometry's raster does not fit its frame".into());
+        }
+        Ok(())
     }
 
     /// Recomputes everything from the sphere positions (default [`Execution`]).

@@ -15,7 +15,8 @@
 //! - [`simulation`]: one colony (config, state, integrator, neighbour list, geometry, RNG,
 //!   growth events from [`growth`]);
 //! - [`measure`] (the observers' measurements, into [`record`]'s types), [`run`] (the loop,
-//!   invasion, failures, observers).
+//!   invasion, failures, observers), [`snapshot`] (the complete state as plain data, for
+//!   checkpoints).
 
 pub mod builders;
 pub mod config;
@@ -32,9 +33,11 @@ pub mod record;
 pub mod run;
 pub mod simd;
 pub mod simulation;
+pub mod snapshot;
 pub mod state;
 
 pub use config::{Config, Preset};
 pub use parallel::Execution;
-pub use run::{Failure, Observer, Outcome, StopReason};
+pub use run::{Control, Failure, Observer, Outcome, StopReason};
 pub use simulation::Simulation;
+pub use snapshot::Snapshot;

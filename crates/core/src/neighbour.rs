@@ -18,7 +18,9 @@ use crate::parallel::{self, Execution};
 use crate::simd::neighbour::{Candidates, Probe, PAD};
 use crate::state::State;
 
-#[derive(Clone, Debug)]
+/// (A checkpoint keeps the lists and the positions they were built at; the `serde(skip)`
+/// fields are the build's scratch, recomputed whole by every build.)
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct NeighbourList {
     /// Interaction range 2a (µm).
     pub contact: f64,
@@ -30,16 +32,23 @@ pub struct NeighbourList {
     /// Per sphere i: the number of its neighbours j > i, and them, `capacity` slots per sphere
     /// (the scan's output, compacted into `half_j`).
     counts: Vec<u32>,
+    #[serde(skip)]
     list: Vec<u32>,
     // Grid (counting sort of spheres by bin).
+    #[serde(skip)]
     bin_start: Vec<u32>,
+    #[serde(skip)]
     sorted: Vec<u32>,
+    #[serde(skip)]
     bin_of: Vec<u32>,
     /// Positions and owners in bin order, so the search scans memory sequentially.
     /// Positions in the sorted order, one array per coordinate.
+    #[serde(skip)]
     sorted_xyz: [Vec<f64>; 3],
+    #[serde(skip)]
     sorted_owner: Vec<u32>,
     /// The counting sorts' scratch.
+    #[serde(skip)]
     fill: Vec<u32>,
     nx: usize,
     ny: usize,
@@ -148,6 +157,55 @@ impl NeighbourList {
     /// The sphere positions at the last build, [x, y, z] (one entry per sphere then).
     pub fn reference_positions(&self) -> [&[f64]; 3] {
         [&self.x0, &self.y0, &self.z0]
+    }
+
+    /// Whether a list read back (a checkpoint) is one a build could have made: offsets that
+    /// rise to the arrays' ends, pairs (i, j > i) within the spheres it was built for, lower
+    /// lists that name pairs. An error says what is wrong.
+    pub fn check(&self) -> Result<(), String> {
+        let n = self.counts.len();
+        let csr = |name: &str, start: &[u32], len: usize| -> Result<(), String> {
+            let ok = start.len() == n + 1
+                && start[0] == 0
+                && start.windows(2).all(|w| w[0] <= w[1])
+                && start[n] as usize == len;
+            ok.then_some(())
+                .ok_or_else(|| format!("the neighbour list's {name} offsets are inconsistent"))
+        };
+        if self.half_start.is_empty() && self.half_j.is_empty() && n == 0 {
+            // Never built.
+        } else {
+            csr("half-list", &self.half_start, self.half_j.len())?;
+            csr("lower-list", &self.lower_start, self.lower_p.len())?;
+        }
+        let pairs = self.half_j.len();
+        if self.pair_i.len() != pairs || self.lower_p.len() != pairs {
+            return Err("the neighbour list's pair arrays differ in length".into());
+        }
+        for i in 0..self.half_start.len().saturating_sub(1) {
+            for p in self.half_start[i] as usize..self.half_start[i + 1] as usize {
+                let j = self.half_j[p] as usize;
+                if self.pair_i[p] as usize != i || j <= i || j >= n {
+                    return Err(format!(
+                        "the neighbour list's pair {p} is not a pair of row {i}"
+                    ));
+                }
+            }
+        }
+        if self.lower_p.iter().any(|&p| p as usize >= pairs) {
+            return Err("the neighbour list's lower lists name pairs it does not have".into());
+        }
+        if [&self.x0, &self.y0, &self.z0].iter().any(|v| v.len() != n) {
+            return Err("the neighbour list's reference positions are not one per sphere".into());
+        }
+        // One slot is the branch-free fill's scratch; a build doubles it when a row overflows.
+        if !(2..=1 << 20).contains(&self.capacity) {
+            return Err(format!(
+                "the neighbour list's row capacity {} is out of range",
+                self.capacity
+            ));
+        }
+        Ok(())
     }
 
     /// Rebuilds the grid and the lists from the current positions.

@@ -10,6 +10,19 @@ pub trait Observer {
     fn on_sample(&mut self, _sim: &Simulation, _sample: &Sample) {}
     /// Called once, at the first invasion.
     fn on_invasion(&mut self, _sim: &Simulation, _invasion: &Invasion) {}
+    /// Called after every step, between two iterations of the loop: the point at which a
+    /// [`Simulation::snapshot`] restores to a run that goes on bit for bit. [`Control::Stop`]
+    /// ends the run there ([`StopReason::Interrupted`]).
+    fn after_step(&mut self, _sim: &Simulation) -> Control {
+        Control::Continue
+    }
+}
+
+/// Whether the run loop goes on ([`Observer::after_step`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Control {
+    Continue,
+    Stop,
 }
 
 impl Observer for () {}
@@ -23,6 +36,8 @@ pub enum StopReason {
     MaxMinutes,
     /// The state left physical bounds ([`Failure`]): a numerical failure, never a result.
     NumericalFailure,
+    /// An observer stopped it between two steps ([`Control::Stop`]; the program's interrupt).
+    Interrupted,
 }
 
 /// A state that left physical bounds: what, where and when (decision 0013).
@@ -84,7 +99,8 @@ impl Simulation {
     /// Runs until invasion (or past it, see `run.stop_at_invasion`) or a limit.
     pub fn run(&mut self, observer: &mut dyn Observer) -> Outcome {
         let sample_h = self.config.run.sample_interval_min / 60.0;
-        let mut next_sample = self.state.time;
+        // A restored simulation goes on with the schedule it was snapshotted with.
+        let mut next_sample = self.resume_next_sample.take().unwrap_or(self.state.time);
         let max_h = self.config.run.max_minutes / 60.0;
         let gap_limit = self.config.run.invasion_gap;
         let check_every = self.config.colony.geometry_interval as u64;
@@ -130,6 +146,10 @@ impl Simulation {
                 return self.outcome(StopReason::MaxMinutes);
             }
             self.advance();
+            self.next_sample_h = next_sample;
+            if observer.after_step(self) == Control::Stop {
+                return self.outcome(StopReason::Interrupted);
+            }
         }
     }
 

@@ -20,6 +20,7 @@ use crate::laws::{hertz, ForceContext};
 use crate::neighbour::NeighbourList;
 use crate::parallel::Execution;
 use crate::profile::Clock;
+use crate::snapshot::{RngState, Snapshot};
 use crate::state::State;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -65,6 +66,10 @@ pub struct Simulation {
     pub founder_positions: Vec<(f64, f64)>,
     /// Wall-clock nanoseconds per phase of [`PHASES`], when enabled.
     profile: Option<Box<PhaseTimes>>,
+    /// The run loop's next sample time (h), kept for [`Simulation::snapshot`]; and the one a
+    /// restored simulation's run starts from.
+    pub(crate) next_sample_h: f64,
+    pub(crate) resume_next_sample: Option<f64>,
 }
 
 impl Simulation {
@@ -119,6 +124,8 @@ impl Simulation {
             invasion: None,
             founder_positions: at,
             profile: None,
+            next_sample_h: 0.0,
+            resume_next_sample: None,
             config,
             state,
         };
@@ -376,6 +383,82 @@ impl Simulation {
                 (nl.pair(p).0, [-nx, -ny, -nz, f])
             });
         own.chain(others)
+    }
+
+    /// The complete state between two steps, as plain data ([`Snapshot`]); taking it changes
+    /// nothing.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            config: self.config.clone(),
+            state: self.state.clone(),
+            neighbours: self.neighbours.clone(),
+            geometry: self.geometry.clone(),
+            rng: RngState::of(&self.rng),
+            integrator: self.integrator.carried(),
+            external: self.external_used.then(|| self.external.clone()),
+            step_count: self.step_count,
+            sphere_steps: self.sphere_steps,
+            topology_changed: self.topology_changed,
+            neighbours_stale: self.neighbours_stale,
+            max_speed_since_sample: self.max_speed_since_sample,
+            last_step_speed: self.last_step_speed,
+            invasion: self.invasion.clone(),
+            founder_positions: self.founder_positions.clone(),
+            next_sample_h: self.next_sample_h,
+        }
+    }
+
+    /// The simulation a [`Snapshot`] was taken of, built with the integrator its configuration
+    /// names; [`Simulation::run`] continues it exactly as the original run would have gone on.
+    /// A snapshot that no run could have produced is an error that says what is wrong.
+    pub fn restore(snapshot: Snapshot) -> Result<Self, String> {
+        snapshot.check()?;
+        let Snapshot {
+            config,
+            state,
+            neighbours,
+            geometry,
+            rng,
+            integrator,
+            external,
+            step_count,
+            sphere_steps,
+            topology_changed,
+            neighbours_stale,
+            max_speed_since_sample,
+            last_step_speed,
+            invasion,
+            founder_positions,
+            next_sample_h,
+        } = snapshot;
+        let mut sim = Simulation::new(config).map_err(|e| e.to_string())?;
+        if founder_positions.len() != sim.founder_positions.len() {
+            return Err("the founders are not those of the configuration".into());
+        }
+        sim.state = state;
+        sim.neighbours = neighbours;
+        sim.geometry = geometry;
+        sim.rng = rng.rng();
+        sim.external_used = external.is_some();
+        sim.external = external.unwrap_or_default();
+        sim.step_count = step_count;
+        sim.sphere_steps = sphere_steps;
+        sim.topology_changed = topology_changed;
+        sim.neighbours_stale = neighbours_stale;
+        sim.max_speed_since_sample = max_speed_since_sample;
+        sim.last_step_speed = last_step_speed;
+        sim.invasion = invasion;
+        sim.founder_positions = founder_positions;
+        sim.next_sample_h = next_sample_h;
+        sim.resume_next_sample = Some(next_sample_h);
+        sim.restore_buffers(&integrator)?;
+        Ok(sim)
+    }
+
+    /// The integrator's buffers sized for the restored colony and its carried state taken back.
+    fn restore_buffers(&mut self, carried: &crate::integrator::Carried) -> Result<(), String> {
+        self.resize_buffers();
+        self.integrator.restore_carried(carried, &self.neighbours)
     }
 
     /// Replaces the state (tests and benchmarks build special configurations).

@@ -3,7 +3,7 @@
 //! in order along the cell's axis.
 
 /// All dynamic state of a colony. Lengths µm, velocities µm/h, forces nN.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct State {
     pub x: Vec<f64>,
     pub y: Vec<f64>,

@@ -17,6 +17,7 @@ use crate::neighbour::NeighbourList;
 use crate::parallel::Execution;
 use crate::profile::Clock;
 use crate::state::State;
+use std::collections::BTreeMap;
 
 /// The friction solve's report.
 pub use inertial::friction_solve::Report;
@@ -82,13 +83,38 @@ pub trait Integrator: Send + Sync {
     fn reset_friction_stats(&mut self);
     /// The last friction solve's report.
     fn last_friction(&self) -> Report;
+    /// What the scheme carries from one step to the next besides the state, the neighbour list
+    /// and the geometry (warm starts, maps pending for the next rebuild, the statistics since
+    /// the last sample), as plain data for a checkpoint. Buffers that every evaluation fills
+    /// whole are not carried.
+    fn carried(&self) -> Carried;
+    /// Takes back what [`Integrator::carried`] gave, after [`Integrator::resize`] to the
+    /// restored colony, whose neighbour list is `nl`; so that the next step is bit for bit the
+    /// one the scheme would have taken. An error names what does not fit (another scheme, a
+    /// missing array, a wrong length).
+    fn restore_carried(&mut self, carried: &Carried, nl: &NeighbourList) -> Result<(), String>;
     /// For tests and benchmarks that reach into one scheme.
     fn as_any(&self) -> &dyn std::any::Any;
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
 }
 
+/// What a scheme carries from step to step ([`Integrator::carried`]): its name, named arrays
+/// and the friction statistics every scheme reports. Plain data (a checkpoint stores it).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Carried {
+    /// The scheme that wrote it (a checkpoint of one scheme does not restore another).
+    pub scheme: String,
+    /// Named arrays of reals (vectors flattened as x, y, z per item).
+    pub reals: BTreeMap<String, Vec<f64>>,
+    /// Named arrays of indices.
+    pub indices: BTreeMap<String, Vec<u32>>,
+    /// The friction solves since the last sample, and the last one.
+    pub friction_stats: FrictionStats,
+    pub last_friction: Report,
+}
+
 /// The friction solves of a stretch of steps, summed.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FrictionStats {
     pub steps: u64,
     pub sweeps: u64,

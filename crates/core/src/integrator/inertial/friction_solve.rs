@@ -62,7 +62,7 @@ impl Settings {
 }
 
 /// What one solve did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Report {
     /// Gauss–Seidel sweeps done.
     pub sweeps: u32,
@@ -153,6 +153,30 @@ impl FrictionSolver {
     /// The surface friction and vertical drag force on each sphere at the last solve (nN).
     pub fn surface_forces(&self) -> &[DVec3] {
         &self.surface_force
+    }
+
+    /// What the solve carries to the next step (for a checkpoint): the warm start per pair of
+    /// the half list and per sphere, and the growth events' sphere map that the next rebuild
+    /// has not used yet. The rest is scratch that every solve or rebuild fills whole.
+    pub fn carried(&self) -> (&[DVec3], &[DVec3], Option<&[u32]>) {
+        (
+            &self.pair_force,
+            &self.surface_force,
+            self.pending_map.as_deref(),
+        )
+    }
+
+    /// Takes back what [`Self::carried`] gave (the caller checked the lengths).
+    pub fn restore_carried(
+        &mut self,
+        pair_force: Vec<DVec3>,
+        surface_force: Vec<DVec3>,
+        pending_map: Option<Vec<u32>>,
+    ) {
+        self.reset();
+        self.pair_force = pair_force;
+        self.surface_force = surface_force;
+        self.pending_map = pending_map;
     }
 
     /// Keeps the half list and its forces that a rebuild of `nl` is about to replace.

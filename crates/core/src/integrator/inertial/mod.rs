@@ -9,7 +9,7 @@
 
 pub mod friction_solve;
 
-use super::{Colony, FrictionStats, Integrator, Model, Motion};
+use super::{Carried, Colony, FrictionStats, Integrator, Model, Motion};
 use crate::config::{Config, FrictionDirection};
 use crate::laws::cell::{CellLoad, CellLoadParams};
 use crate::laws::friction::LawParams;
@@ -19,6 +19,7 @@ use crate::passes::{self, cells};
 use crate::profile::Clock;
 use crate::state::State;
 use friction_solve::{FrictionSolver, Inputs, Report, Settings};
+use glam::DVec3;
 
 /// The inertial integrator and the buffers of its passes.
 #[derive(Clone, Debug, Default)]
@@ -43,6 +44,14 @@ pub struct Inertial {
     friction_stats: FrictionStats,
     last_friction: Report,
 }
+
+/// The scheme's name in [`Carried`], and its carried arrays: the friction force of each pair
+/// of the half list and of each sphere at the last solve (the next solve's warm start), and
+/// the growth events' sphere map that the next rebuild carries the pair forces through.
+const SCHEME: &str = "inertial";
+const PAIR_FRICTION: &str = "pair_friction_force";
+const SURFACE_FRICTION: &str = "surface_friction_force";
+const PENDING_MAP: &str = "pending_sphere_map";
 
 /// The friction solve's laws and numerics (decision 0012), at the step dt and sphere mass
 /// the integrator is given.
@@ -225,6 +234,72 @@ impl Integrator for Inertial {
 
     fn last_friction(&self) -> Report {
         self.last_friction
+    }
+
+    fn carried(&self) -> Carried {
+        let (pair, surface, map) = self.friction.carried();
+        let flat = |v: &[DVec3]| v.iter().flat_map(|f| [f.x, f.y, f.z]).collect::<Vec<_>>();
+        let mut c = Carried {
+            scheme: SCHEME.into(),
+            friction_stats: self.friction_stats,
+            last_friction: self.last_friction,
+            ..Carried::default()
+        };
+        c.reals.insert(PAIR_FRICTION.into(), flat(pair));
+        c.reals.insert(SURFACE_FRICTION.into(), flat(surface));
+        if let Some(m) = map {
+            c.indices.insert(PENDING_MAP.into(), m.to_vec());
+        }
+        c
+    }
+
+    fn restore_carried(&mut self, c: &Carried, nl: &NeighbourList) -> Result<(), String> {
+        if c.scheme != SCHEME {
+            return Err(format!(
+                "the integrator state is of the scheme `{}`, this run steps with `{SCHEME}`",
+                c.scheme
+            ));
+        }
+        let spheres = self.friction_cap.len();
+        let known = [PAIR_FRICTION, SURFACE_FRICTION];
+        if let Some(k) = c.reals.keys().find(|k| !known.contains(&k.as_str())) {
+            return Err(format!("unknown integrator array `{k}`"));
+        }
+        if let Some(k) = c.indices.keys().find(|k| k.as_str() != PENDING_MAP) {
+            return Err(format!("unknown integrator array `{k}`"));
+        }
+        // Empty is the state after a reset (the next solve starts from zero).
+        let vectors = |name: &str, items: usize| -> Result<Vec<DVec3>, String> {
+            let v = c
+                .reals
+                .get(name)
+                .ok_or_else(|| format!("the integrator array `{name}` is missing"))?;
+            if !v.is_empty() && v.len() != 3 * items {
+                return Err(format!(
+                    "the integrator array `{name}` has {} values, not 3 × {items}",
+                    v.len()
+                ));
+            }
+            Ok(v.chunks_exact(3)
+                .map(|f| DVec3::new(f[0], f[1], f[2]))
+                .collect())
+        };
+        let pair = vectors(PAIR_FRICTION, nl.pairs())?;
+        let surface = vectors(SURFACE_FRICTION, spheres)?;
+        let map = c.indices.get(PENDING_MAP).cloned();
+        if let Some(m) = &map {
+            if m.len() != spheres {
+                return Err(format!(
+                    "the integrator array `{PENDING_MAP}` has {} entries for {spheres} spheres",
+                    m.len()
+                ));
+            }
+        }
+        self.friction.restore_carried(pair, surface, map);
+        self.pair_nf.resize(nl.pairs(), [0.0; 4]);
+        self.friction_stats = c.friction_stats;
+        self.last_friction = c.last_friction;
+        Ok(())
     }
 
     fn as_any(&self) -> &dyn std::any::Any {
