@@ -4,6 +4,8 @@
 
 mod analyze;
 mod bench;
+mod checkpoint;
+mod exit;
 mod output;
 mod run;
 mod snapshot;
@@ -16,7 +18,8 @@ use clap::{Parser, Subcommand};
 #[command(
     name = "microcolony",
     version,
-    about = "E. coli microcolonies between glass and agarose, grown to the planar-to-bulk (2d→3d) invasion (Grant et al. 2014)"
+    about = "E. coli microcolonies between glass and agarose, grown to the planar-to-bulk (2d→3d) invasion (Grant et al. 2014)",
+    after_help = exit::HELP
 )]
 struct Cli {
     #[command(subcommand)]
@@ -27,6 +30,8 @@ struct Cli {
 enum Command {
     /// Grow one colony (or two colliding ones) to invasion and write summary, time series, snapshot and figure.
     Run(run::RunArgs),
+    /// Continue an interrupted run from the newest usable checkpoint in its output folder (bit for bit the uninterrupted run).
+    Resume(run::ResumeArgs),
     /// Print the complete default configuration as TOML, every key with its unit and meaning.
     Config(run::ConfigArgs),
     /// How fast the growth-rate noise erases the division rounds (decision 0014).
@@ -50,6 +55,7 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command.unwrap_or(Command::Run(run::RunArgs::default())) {
         Command::Run(args) => run::run(&args),
+        Command::Resume(args) => run::resume(&args),
         Command::Config(args) => run::print_config(&args),
         Command::Bench(args) => bench::bench(&args),
         Command::Synchrony(args) => synchrony::synchrony(&args),
@@ -61,9 +67,6 @@ fn main() {
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
-        if e.downcast_ref::<run::NumericalFailure>().is_some() {
-            std::process::exit(run::NumericalFailure::EXIT);
-        }
-        std::process::exit(2);
+        std::process::exit(exit::status_of(&e));
     }
 }

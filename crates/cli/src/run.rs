@@ -1,15 +1,19 @@
 //! `microcolony run` and `microcolony config`.
 
+use crate::checkpoint::{self, Checkpoint};
+use crate::exit::{Interrupted, IoFailure};
 use crate::{output, snapshot};
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use microcolony::config::{Config, Founders, Preset, DOCS};
 use microcolony::measure::{self, Invasion, Sample, SphereRow};
-use microcolony::{Observer, Simulation};
+use microcolony::{Control, Observer, Simulation, StopReason};
 use microcolony_analysis::{render_colony, CellShape, GrayFrame, ImageSize, RenderOptions};
-use std::path::PathBuf;
-use std::time::Instant;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 pub enum FoundersArg {
@@ -77,6 +81,33 @@ pub struct RunArgs {
     /// parallel paths on small systems; results never depend on it).
     #[arg(long, hide = true, value_name = "SPHERES")]
     pub serial_below: Option<usize>,
+    /// Write a checkpoint every N simulated minutes into <out>/checkpoints/ (the last two are
+    /// kept; SIGINT or SIGTERM always writes one); `microcolony resume <out>` goes on from it.
+    #[arg(long, value_name = "MINUTES", allow_hyphen_values = true)]
+    pub checkpoint_every: Option<f64>,
+    /// Also write a checkpoint every N minutes of wall-clock time.
+    #[arg(long, value_name = "MINUTES", allow_hyphen_values = true)]
+    pub checkpoint_wall: Option<f64>,
+    /// Clear an existing output folder of an earlier run first (without it, a folder that
+    /// holds files is refused).
+    #[arg(long)]
+    pub force: bool,
+    /// Acts as an interrupt right after this step (a test hook: the kill-and-resume tests stop
+    /// runs at chosen steps, such as right after a division).
+    #[arg(long, hide = true, value_name = "STEP")]
+    pub interrupt_at_step: Option<u64>,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct ResumeArgs {
+    /// The output folder of the interrupted run (it holds checkpoints/).
+    pub dir: PathBuf,
+    /// Worker threads (default: all cores; results do not depend on it).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 impl Default for RunArgs {
@@ -101,6 +132,10 @@ impl Default for RunArgs {
             brightfield_noise: 0.01,
             quiet: false,
             serial_below: None,
+            checkpoint_every: None,
+            checkpoint_wall: None,
+            force: false,
+            interrupt_at_step: None,
         }
     }
 }
@@ -157,6 +192,51 @@ struct RunObserver {
     bar: ProgressBar,
     brightfield: Option<(u64, RenderOptions)>,
     frames: Vec<(f64, GrayFrame)>,
+    checkpoints: Checkpoints,
+}
+
+/// When to write checkpoints, and what happened: the interrupt flag that SIGINT and SIGTERM
+/// set, the periodic schedules, the last file written and the first error.
+struct Checkpoints {
+    dir: PathBuf,
+    settings: checkpoint::Settings,
+    interrupt: Arc<AtomicBool>,
+    next_min: Option<f64>,
+    next_wall: Option<Instant>,
+    started: Instant,
+    wall_before: f64,
+    written: Option<PathBuf>,
+    error: Option<anyhow::Error>,
+    interrupt_at_step: Option<u64>,
+}
+
+impl RunObserver {
+    /// The checkpoint of the run now; written atomically, the last two kept.
+    fn write_checkpoint(&mut self, sim: &Simulation) -> Result<PathBuf> {
+        let frames: Vec<checkpoint::FrameRef> = self
+            .frames
+            .iter()
+            .map(|(t, f)| checkpoint::FrameRef {
+                time_min: *t,
+                width: f.width,
+                height: f.height,
+                bit_depth: f.bit_depth,
+                data: &f.data,
+            })
+            .collect();
+        let c = &self.checkpoints;
+        let wall_s = c.wall_before + c.started.elapsed().as_secs_f64();
+        let record = checkpoint::CheckpointRef {
+            snapshot: &sim.snapshot(),
+            samples: &self.samples,
+            invasion_snapshot: self.invasion_snapshot.as_deref(),
+            frames: &frames,
+            settings: &c.settings,
+            next_checkpoint_min: c.next_min,
+            wall_s,
+        };
+        checkpoint::write(&c.dir, &record)
+    }
 }
 
 impl Observer for RunObserver {
@@ -193,11 +273,75 @@ impl Observer for RunObserver {
             inv.t_inv_min, inv.cells, inv.d_inv
         ));
     }
+
+    fn after_step(&mut self, sim: &Simulation) -> Control {
+        let c = &mut self.checkpoints;
+        let interrupted =
+            c.interrupt.load(Ordering::Relaxed) || c.interrupt_at_step == Some(sim.step_count);
+        let mut due = interrupted;
+        if let (Some(next), Some(every)) = (c.next_min, c.settings.checkpoint_every_min) {
+            if sim.minutes() >= next {
+                due = true;
+                // The schedule is in simulated minutes from the start, whatever the resumes.
+                let mut n = next;
+                while n <= sim.minutes() {
+                    n += every;
+                }
+                c.next_min = Some(n);
+            }
+        }
+        // (Reading the clock every step costs about 20 ns, a small colony's step 10 µs.)
+        if let (Some(at), Some(every)) = (c.next_wall, c.settings.checkpoint_wall_min) {
+            if Instant::now() >= at {
+                due = true;
+                c.next_wall = Some(Instant::now() + Duration::from_secs_f64(60.0 * every));
+            }
+        }
+        if !due {
+            return Control::Continue;
+        }
+        match self.write_checkpoint(sim) {
+            Ok(path) => self.checkpoints.written = Some(path),
+            Err(e) => {
+                self.checkpoints.error = Some(e);
+                return Control::Stop;
+            }
+        }
+        if interrupted {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    }
 }
 
-pub fn run(args: &RunArgs) -> Result<()> {
-    let config = resolve_config(args)?;
-    let threads = args.threads.unwrap_or_else(|| {
+/// The run's settings that are not configuration keys, checked.
+fn settings_of(args: &RunArgs) -> Result<checkpoint::Settings> {
+    for (flag, v) in [
+        ("--checkpoint-every", args.checkpoint_every),
+        ("--checkpoint-wall", args.checkpoint_wall),
+    ] {
+        if let Some(m) = v {
+            if !(m.is_finite() && m > 0.0) {
+                bail!("{flag} must be a positive number of minutes, not {m}");
+            }
+        }
+    }
+    Ok(checkpoint::Settings {
+        brightfield_every: args.brightfield_every,
+        brightfield_pixel: args.brightfield_pixel,
+        brightfield_size: args.brightfield_size,
+        brightfield_blur: args.brightfield_blur,
+        brightfield_noise: args.brightfield_noise,
+        checkpoint_every_min: args.checkpoint_every,
+        checkpoint_wall_min: args.checkpoint_wall,
+        serial_below: args.serial_below,
+    })
+}
+
+/// The worker threads asked for (default: all cores).
+fn threads_of(threads: Option<usize>) -> Result<usize> {
+    let threads = threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(1)
@@ -205,32 +349,172 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if threads == 0 {
         bail!("--threads must be at least 1");
     }
+    Ok(threads)
+}
+
+/// What a run carries besides the simulation (empty at the start, a checkpoint's on resume).
+struct Carried {
+    samples: Vec<Sample>,
+    invasion_snapshot: Option<Vec<SphereRow>>,
+    frames: Vec<(f64, GrayFrame)>,
+    settings: checkpoint::Settings,
+    next_checkpoint_min: Option<f64>,
+    wall_before: f64,
+}
+
+pub fn run(args: &RunArgs) -> Result<()> {
+    let config = resolve_config(args)?;
+    let settings = settings_of(args)?;
+    let threads = threads_of(args.threads)?;
+    let mode = if args.force {
+        output::Mode::Force
+    } else {
+        output::Mode::Fresh
+    };
+    // Before any simulation: an output folder that cannot be used stops here.
+    output::prepare(&args.out, mode)?;
+    let sim = Simulation::new(config)?;
+    let carried = Carried {
+        samples: Vec::new(),
+        invasion_snapshot: None,
+        frames: Vec::new(),
+        next_checkpoint_min: settings.checkpoint_every_min,
+        settings,
+        wall_before: 0.0,
+    };
+    go_on(
+        &args.out,
+        sim,
+        carried,
+        threads,
+        args.quiet,
+        args.interrupt_at_step,
+    )
+}
+
+/// `microcolony resume DIR`: the newest usable checkpoint of DIR, run on to the end.
+pub fn resume(args: &ResumeArgs) -> Result<()> {
+    let threads = threads_of(args.threads)?;
+    output::prepare(&args.dir, output::Mode::Resume)?;
+    let (path, (sim, c)) = checkpoint::newest(
+        &args.dir,
+        |c| {
+            let Checkpoint {
+                snapshot,
+                samples,
+                invasion_snapshot,
+                frames,
+                settings,
+                next_checkpoint_min,
+                wall_s,
+            } = c;
+            let sim = Simulation::restore(snapshot)
+                .map_err(|e| format!("its state cannot be restored: {e}"))?;
+            let frames = frames
+                .into_iter()
+                .map(|f| {
+                    let frame = GrayFrame {
+                        width: f.width,
+                        height: f.height,
+                        bit_depth: f.bit_depth,
+                        data: f.data,
+                    };
+                    (f.time_min, frame)
+                })
+                .collect();
+            let carried = Carried {
+                samples,
+                invasion_snapshot,
+                frames,
+                settings,
+                next_checkpoint_min,
+                wall_before: wall_s,
+            };
+            Ok((sim, carried))
+        },
+        |warning| eprintln!("warning: {warning}"),
+    )?;
+    eprintln!(
+        "resuming from {} (t = {:.2} min, {} cells, step {})",
+        path.display(),
+        sim.minutes(),
+        sim.state.cells(),
+        sim.step_count
+    );
+    go_on(&args.dir, sim, c, threads, args.quiet, None)
+}
+
+/// Runs `sim` on to its end with what the run carried so far, writing checkpoints as asked
+/// and one on SIGINT or SIGTERM (then exit status 130); then the results into `out`.
+fn go_on(
+    out: &Path,
+    mut sim: Simulation,
+    carried: Carried,
+    threads: usize,
+    quiet: bool,
+    interrupt_at_step: Option<u64>,
+) -> Result<()> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .context("could not start the worker threads")?;
-    let mut sim = Simulation::new(config.clone())?;
+    let config = sim.config.clone();
+    let settings = carried.settings.clone();
     // Test hook: force the parallel code paths on small systems (results never depend on it).
-    if let Some(n) = args.serial_below {
+    if let Some(n) = settings.serial_below {
         sim.set_execution(microcolony::Execution {
             serial_below: n,
             chunk: 8,
             ..Default::default()
         });
     }
-    let bar = progress_bar(args, &config);
-    let brightfield = brightfield_options(args, &sim, config.seed)?;
+    let bar = progress_bar(quiet, &config);
+    bar.set_position(sim.minutes().floor() as u64);
+    let brightfield = brightfield_options(&settings, &sim, config.seed)?;
+    let interrupt = interrupt_flag()?;
+    let started = Instant::now();
     let mut obs = RunObserver {
-        samples: Vec::new(),
-        invasion_snapshot: None,
+        samples: carried.samples,
+        invasion_snapshot: carried.invasion_snapshot,
         bar,
         brightfield,
-        frames: Vec::new(),
+        frames: carried.frames,
+        checkpoints: Checkpoints {
+            dir: out.to_path_buf(),
+            next_wall: settings
+                .checkpoint_wall_min
+                .map(|m| started + Duration::from_secs_f64(60.0 * m)),
+            settings: settings.clone(),
+            interrupt,
+            next_min: carried.next_checkpoint_min,
+            started,
+            wall_before: carried.wall_before,
+            written: None,
+            error: None,
+            interrupt_at_step,
+        },
     };
-    let started = Instant::now();
     let outcome = pool.install(|| sim.run(&mut obs));
-    let wall = started.elapsed().as_secs_f64();
+    let wall = carried.wall_before + started.elapsed().as_secs_f64();
     obs.bar.finish_and_clear();
+    if let Some(e) = obs.checkpoints.error.take() {
+        return Err(e.context(IoFailure(format!(
+            "the run stopped at t = {:.2} min: a checkpoint could not be written into {}",
+            sim.minutes(),
+            out.join(checkpoint::FOLDER).display()
+        ))));
+    }
+    if outcome.stop == StopReason::Interrupted {
+        let path = obs.checkpoints.written.as_deref().unwrap_or(out);
+        return Err(Interrupted(format!(
+            "interrupted at t = {:.2} min with {} cells; the checkpoint {} holds the run: `microcolony resume {}` continues it bit for bit",
+            sim.minutes(),
+            sim.state.cells(),
+            path.display(),
+            out.display()
+        ))
+        .into());
+    }
     let snapshot = obs
         .invasion_snapshot
         .take()
@@ -241,7 +525,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let drawable = snapshot
         .iter()
         .all(|r| r.x.is_finite() && r.y.is_finite() && r.z.is_finite());
-    output::write_all(&args.out, &summary, &obs.samples, &snapshot, |dir| {
+    let pixel = settings.brightfield_pixel;
+    output::write_all(out, &summary, &obs.samples, &snapshot, |dir| {
         if drawable {
             snapshot::colony_png(
                 &dir.join("colony.png"),
@@ -251,14 +536,30 @@ pub fn run(args: &RunArgs) -> Result<()> {
             )?;
         }
         if !frames.is_empty() {
-            write_frames(&dir.join("brightfield"), &frames, args.brightfield_pixel)?;
+            write_frames(&dir.join("brightfield"), &frames, pixel)?;
         }
         Ok(())
+    })
+    .map_err(|e| {
+        e.context(IoFailure(format!(
+            "the results could not be written into {}",
+            out.display()
+        )))
     })?;
+    // The run is complete: its checkpoints have served.
+    let folder = out.join(checkpoint::FOLDER);
+    if folder.exists() {
+        std::fs::remove_dir_all(&folder).map_err(|e| {
+            anyhow::Error::new(e).context(IoFailure(format!(
+                "the run is complete, but its checkpoints {} could not be removed",
+                folder.display()
+            )))
+        })?;
+    }
     println!("{}", summary.readable());
     println!(
         "wrote {}/summary.json, timeseries.csv, cells.csv{}",
-        args.out.display(),
+        out.display(),
         if drawable { ", colony.png" } else { "" }
     );
     if let Some(f) = &outcome.failure {
@@ -267,9 +568,26 @@ pub fn run(args: &RunArgs) -> Result<()> {
     Ok(())
 }
 
+/// A flag that SIGINT and SIGTERM set (the run loop writes a checkpoint and stops at the next
+/// step); a second signal ends the program at once with status 130.
+fn interrupt_flag() -> Result<Arc<AtomicBool>> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let flag = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(
+            sig,
+            crate::exit::INTERRUPTED,
+            flag.clone(),
+        )
+        .and_then(|_| signal_hook::flag::register(sig, flag.clone()))
+        .context("could not install the interrupt handler")?;
+    }
+    Ok(flag)
+}
+
 /// The progress bar over simulated minutes (hidden with --quiet).
-fn progress_bar(args: &RunArgs, config: &Config) -> ProgressBar {
-    if args.quiet {
+fn progress_bar(quiet: bool, config: &Config) -> ProgressBar {
+    if quiet {
         ProgressBar::hidden()
     } else {
         let b = ProgressBar::new(config.run.max_minutes.ceil() as u64);
@@ -285,7 +603,7 @@ fn progress_bar(args: &RunArgs, config: &Config) -> ProgressBar {
 
 /// The bright-field frames' interval and rendering, centred on the founders (--brightfield-*).
 fn brightfield_options(
-    args: &RunArgs,
+    args: &checkpoint::Settings,
     sim: &Simulation,
     seed: u64,
 ) -> Result<Option<(u64, RenderOptions)>> {
