@@ -451,6 +451,10 @@ mod tests {
         });
         let e = decode(&forged).unwrap_err();
         assert!(e.contains("written by microcolony 9"), "{e}");
+        // The forging of the property test below reaches the whole reader: an untouched
+        // payload under a forged header reads.
+        let raw = bytes_of(&sample_checkpoint());
+        assert!(decode(&forge(&raw)).is_ok());
     }
 
     /// The file with its header changed by `edit` and the checksum made right again.

@@ -484,3 +484,61 @@ pub fn write_all(
     drop(partial);
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hidden(dir: &Path) -> Vec<String> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().to_string())
+            .filter(|n| n.starts_with('.'))
+            .collect()
+    }
+
+    fn summary() -> (Summary, Vec<Sample>, Vec<SphereRow>) {
+        let mut c = Config::default();
+        c.run.max_cells = 1;
+        let mut sim = Simulation::new(c).unwrap();
+        let outcome = sim.run(&mut ());
+        let rows = microcolony::measure::snapshot(&sim);
+        (Summary::new(&sim, &outcome, &[], 1.0, 1), Vec::new(), rows)
+    }
+
+    /// A failure while the results are written (here the figure's) leaves neither the hidden
+    /// temporary folder nor a part of the results; a panic there neither.
+    #[test]
+    fn a_failed_write_leaves_no_temporary_folder() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("out");
+        let (s, samples, rows) = summary();
+        let e = write_all(&out, &s, &samples, &rows, |dir| {
+            assert!(dir.join("summary.json").exists());
+            anyhow::bail!("the figure failed")
+        })
+        .unwrap_err();
+        assert!(format!("{e:#}").contains("the figure failed"));
+        assert!(hidden(tmp.path()).is_empty());
+        assert!(!out.join("summary.json").exists());
+        let panicked = std::panic::catch_unwind(|| {
+            let _ = write_all(&out, &s, &samples, &rows, |_| panic!("boom"));
+        });
+        assert!(panicked.is_err());
+        assert!(hidden(tmp.path()).is_empty());
+        write_all(&out, &s, &samples, &rows, |_| Ok(())).unwrap();
+        assert!(out.join("summary.json").exists() && hidden(tmp.path()).is_empty());
+    }
+
+    #[test]
+    fn an_atomic_write_replaces_whole_and_leaves_no_temporary_file() {
+        let tmp = tempfile::tempdir().unwrap();
+        let p = tmp.path().join("f.bin");
+        write_atomically(&p, b"first").unwrap();
+        write_atomically(&p, b"second").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"second");
+        assert!(hidden(tmp.path()).is_empty());
+        assert!(write_atomically(&tmp.path().join("no/such/dir/f"), b"x").is_err());
+    }
+}
