@@ -174,7 +174,7 @@ mod tests {
             if (events && after_event < 2)
                 || division
                 || (rebuilt && after_rebuild < 2)
-                || a.step_count % 40_009 == 0
+                || a.step_count.is_multiple_of(40_009)
             {
                 after_event += events as usize;
                 after_rebuild += rebuilt as usize;
