@@ -405,3 +405,40 @@ fn exit_statuses_are_the_documented_ones() {
     );
     assert_eq!(code, Some(130));
 }
+
+/// The bright-field frames rendered before an interrupt travel in the checkpoint: the resumed
+/// run writes the same frames, byte for byte, as the run never stopped.
+#[test]
+fn bright_field_frames_survive_a_resume() {
+    let tmp = tempfile::tempdir().unwrap();
+    let frames = ["--brightfield-every", "20", "--brightfield-size", "96"];
+    let whole = tmp.path().join("whole");
+    ok(&run_cmd(&whole).args(frames).output().unwrap());
+    let steps = read_json(&whole.join("summary.json"))["steps"]
+        .as_u64()
+        .unwrap();
+    let out = tmp.path().join("stopped");
+    let o = run_cmd(&out)
+        .args(frames)
+        .args(["--interrupt-at-step", &(steps * 2 / 3).to_string()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(130));
+    ok(&resume_cmd(&out).output().unwrap());
+    let listing = |d: &Path| {
+        let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(d.join("brightfield"))
+            .unwrap()
+            .flatten()
+            .map(|e| {
+                let name = e.file_name().to_string_lossy().to_string();
+                (name, std::fs::read(e.path()).unwrap())
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    let (a, b) = (listing(&whole), listing(&out));
+    assert!(a.len() >= 4, "{} files", a.len());
+    assert!(a == b, "the frames differ after a resume");
+    assert!(results(&out) == results(&whole));
+}
