@@ -29,7 +29,7 @@
 pub mod linear;
 
 use super::inertial::friction_solve::Report;
-use super::{Colony, FrictionStats, Integrator, Model, Motion};
+use super::{Carried, Colony, FrictionStats, Integrator, Model, Motion};
 use crate::config::{Config, FrictionDirection, GlassForce};
 use crate::laws::cell::{CellLoad, CellLoadParams};
 use crate::laws::friction::{Dissipation, LawParams};
@@ -97,6 +97,11 @@ impl Settings {
         }
     }
 }
+
+/// The scheme's name in [`Carried`], and what it carries: the step the next advance tries
+/// (the warm start is the state's velocities, which the snapshot holds).
+const SCHEME: &str = "overdamped";
+const NEXT_DT: &str = "next_dt";
 
 /// The mass-free integrator and its buffers.
 #[derive(Clone, Debug, Default)]
@@ -674,6 +679,46 @@ impl Integrator for Overdamped {
 
     fn solver_failure(&self) -> Option<String> {
         self.failure.clone()
+    }
+
+    fn carried(&self) -> Carried {
+        let mut c = Carried {
+            scheme: SCHEME.into(),
+            friction_stats: self.stats,
+            last_friction: self.last,
+            ..Carried::default()
+        };
+        c.reals.insert(NEXT_DT.into(), vec![self.next_dt]);
+        c
+    }
+
+    fn restore_carried(&mut self, c: &Carried, _nl: &NeighbourList) -> Result<(), String> {
+        if c.scheme != SCHEME {
+            return Err(format!(
+                "the integrator state is of the scheme `{}`, this run steps with `{SCHEME}`",
+                c.scheme
+            ));
+        }
+        if let Some(k) = c.reals.keys().find(|k| k.as_str() != NEXT_DT) {
+            return Err(format!("unknown integrator array `{k}`"));
+        }
+        if let Some(k) = c.indices.keys().next() {
+            return Err(format!("unknown integrator array `{k}`"));
+        }
+        let next_dt = match c.reals.get(NEXT_DT).map(|v| v.as_slice()) {
+            Some(&[dt]) if dt.is_finite() && dt >= 0.0 => dt,
+            Some(v) => {
+                return Err(format!(
+                    "the integrator array `{NEXT_DT}` must hold one step ≥ 0, not {v:?}"
+                ))
+            }
+            None => return Err(format!("the integrator array `{NEXT_DT}` is missing")),
+        };
+        self.next_dt = next_dt;
+        self.stats = c.friction_stats;
+        self.last = c.last_friction;
+        self.failure = None;
+        Ok(())
     }
 
     fn as_any(&self) -> &dyn std::any::Any {
