@@ -237,10 +237,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .unwrap_or_else(|| measure::snapshot(&sim));
     let summary = output::Summary::new(&sim, &outcome, &obs.samples, wall, threads);
     let frames = std::mem::take(&mut obs.frames);
-    // Positions that are not finite cannot be drawn.
-    let drawable = snapshot
-        .iter()
-        .all(|r| r.x.is_finite() && r.y.is_finite() && r.z.is_finite());
+    // Positions that are not finite, or flung far out, cannot be drawn.
+    let drawable = snapshot::drawable_frame(&snapshot, sim.config.sphere_radius()).is_some();
     output::write_all(&args.out, &summary, &obs.samples, &snapshot, |dir| {
         if drawable {
             snapshot::colony_png(
@@ -252,6 +250,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }
         if !frames.is_empty() {
             write_frames(&dir.join("brightfield"), &frames, args.brightfield_pixel)?;
+        }
+        if let Some(good) = &outcome.last_good {
+            write_last_good(&dir.join("last_good_cells.csv"), good)?;
         }
         Ok(())
     })?;
@@ -313,6 +314,38 @@ fn brightfield_options(
         }
         None => None,
     })
+}
+
+/// A numerical failure's last sampled state within bounds, as cells.csv with its time and
+/// cell count on every row (so that the file says which state it is).
+fn write_last_good(path: &std::path::Path, good: &microcolony::run::LastGood) -> Result<()> {
+    let mut w = csv::Writer::from_path(path)?;
+    w.write_record([
+        "time_min",
+        "cells",
+        "cell_id",
+        "sphere",
+        "x",
+        "y",
+        "z",
+        "gap",
+        "peripheral",
+    ])?;
+    for r in &good.rows {
+        w.write_record([
+            good.time_min.to_string(),
+            good.cells.to_string(),
+            r.cell_id.to_string(),
+            r.sphere.to_string(),
+            r.x.to_string(),
+            r.y.to_string(),
+            r.z.to_string(),
+            r.gap.to_string(),
+            r.peripheral.to_string(),
+        ])?;
+    }
+    w.flush()?;
+    Ok(())
 }
 
 /// The bright-field frames and their index, brightfield/frames.csv.

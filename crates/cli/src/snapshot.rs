@@ -44,16 +44,11 @@ pub fn colony_png(
     invasion: Option<&Invasion>,
 ) -> Result<()> {
     let a = sim.config.sphere_radius();
-    let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for r in rows {
-        xmin = xmin.min(r.x);
-        xmax = xmax.max(r.x);
-        ymin = ymin.min(r.y);
-        ymax = ymax.max(r.y);
-    }
-    let cx = 0.5 * (xmin + xmax);
-    let cy = 0.5 * (ymin + ymax);
-    let half = 0.5 * (xmax - xmin).max(ymax - ymin) + 2.0 * a + 1.0;
+    let Some((cx, cy, half)) = drawable_frame(rows, a) else {
+        anyhow::bail!(
+            "colony.png is not drawn: the sphere positions are not finite or spread over more than {MAX_HALF_WIDTH_UM} µm (a numerical failure; cells.csv has them)"
+        );
+    };
     let size = 900u32;
     let (width, height) = (size + 120, size);
     let mut buffer = vec![0u8; (width * height * 3) as usize];
@@ -93,6 +88,30 @@ pub fn colony_png(
     img.save(path)
         .map_err(|e| anyhow!("could not write {}: {e}", path.display()))?;
     Ok(())
+}
+
+/// Half the widest view colony.png draws (µm): a colony of 10⁵ cells is ≈ 500 µm across.
+/// Wider, the spheres were flung out and the figure would show nothing.
+pub const MAX_HALF_WIDTH_UM: f64 = 1e4;
+
+/// The view's centre and half width, or None when a position is not finite or the spheres
+/// spread wider than [`MAX_HALF_WIDTH_UM`] (plotters would draw for ever or show nothing).
+pub fn drawable_frame(rows: &[SphereRow], a: f64) -> Option<(f64, f64, f64)> {
+    if rows.is_empty() {
+        return None;
+    }
+    let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for r in rows {
+        if !(r.x.is_finite() && r.y.is_finite() && r.z.is_finite() && r.gap.is_finite()) {
+            return None;
+        }
+        xmin = xmin.min(r.x);
+        xmax = xmax.max(r.x);
+        ymin = ymin.min(r.y);
+        ymax = ymax.max(r.y);
+    }
+    let half = 0.5 * (xmax - xmin).max(ymax - ymin) + 2.0 * a + 1.0;
+    (half <= MAX_HALF_WIDTH_UM).then_some((0.5 * (xmin + xmax), 0.5 * (ymin + ymax), half))
 }
 
 type Chart<'a, 'b> =

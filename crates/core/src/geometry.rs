@@ -63,6 +63,29 @@ pub struct Geometry {
     x0: f64,
     y0: f64,
     pixel: f64,
+    /// The raster the last refresh would have needed, when it was refused as too large.
+    refused: Option<RasterRefusal>,
+}
+
+/// A footprint raster refused before allocating or flooding it: the spheres spread over far
+/// more pixels than a colony covers (flung out by a numerical explosion), or their extent is
+/// not finite. The refresh then keeps the previous geometry; the run reports a numerical failure.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RasterRefusal {
+    /// The spheres' extent in x and y (µm).
+    pub extent: (f64, f64),
+    /// The pixels it would have needed (f64: it may exceed any integer).
+    pub pixels: f64,
+    /// The most pixels allowed for this many spheres.
+    pub limit: usize,
+}
+
+/// The most raster pixels for `n` spheres of radius `a` at pixel `px`: 2^24 plus 256 discs'
+/// boxes per sphere. A colony lying on the glass covers fewer pixels than its spheres' discs;
+/// two founders far apart stay far below this. Above it, spheres were flung out.
+pub fn max_pixels(n: usize, a: f64, px: f64) -> usize {
+    let disc = (2.0 * a / px).ceil().powi(2);
+    (1usize << 24).saturating_add((256.0 * disc * n as f64).min(1e15) as usize)
 }
 
 /// Side of the boundary mask's tiles, in pixels (a tile row is one u64).
@@ -99,7 +122,9 @@ impl Geometry {
     /// the discs stamped, the background flooded from the border, the footprint counted per
     /// disk with its boundary mask, then the cells' disks and periphery and the disks.
     pub fn refresh_with(&mut self, s: &State, p: &GeometryParams, ex: &Execution) {
-        self.frame(s, p);
+        if !self.frame(s, p) {
+            return;
+        }
         self.stamp_discs(s, p.sphere_radius, ex);
         // Flood the background from the border; what stays EMPTY is an enclosed hole.
         self.flood_outside();
@@ -117,8 +142,14 @@ impl Geometry {
         self.classify_cells(s, p, centres, pix, ex);
     }
 
-    /// The centre of mass, and the raster's frame around the spheres (cleared).
-    fn frame(&mut self, s: &State, p: &GeometryParams) {
+    /// The raster the last refresh refused (keeping the geometry before it), if it did.
+    pub fn refused(&self) -> Option<RasterRefusal> {
+        self.refused
+    }
+
+    /// The centre of mass, and the raster's frame around the spheres (cleared); false, with
+    /// the refusal recorded and nothing allocated, when the frame would be too large.
+    fn frame(&mut self, s: &State, p: &GeometryParams) -> bool {
         let n = s.spheres();
         let a = p.sphere_radius;
         let px = p.pixel;
@@ -132,9 +163,21 @@ impl Geometry {
             sx += s.x[i];
             sy += s.y[i];
         }
-        self.centre = (sx / n as f64, sy / n as f64);
         // Two empty pixels of margin so that the border is background.
         let margin = a + 2.0 * px;
+        let (wx, wy) = (xmax - xmin + 2.0 * margin, ymax - ymin + 2.0 * margin);
+        let pixels = ((wx / px).ceil() + 1.0) * ((wy / px).ceil() + 1.0);
+        let limit = max_pixels(n, a, px);
+        if !(pixels.is_finite() && pixels <= limit as f64) {
+            self.refused = Some(RasterRefusal {
+                extent: (wx, wy),
+                pixels,
+                limit,
+            });
+            return false;
+        }
+        self.refused = None;
+        self.centre = (sx / n as f64, sy / n as f64);
         self.x0 = xmin - margin;
         self.y0 = ymin - margin;
         self.pixel = px;
@@ -142,6 +185,7 @@ impl Geometry {
         self.ny = ((ymax + margin - self.y0) / px).ceil() as usize + 1;
         self.raster.clear();
         self.raster.resize(self.nx * self.ny, EMPTY);
+        true
     }
 
     /// Bands of rows for the parallel raster passes (a few per thread, for balance).

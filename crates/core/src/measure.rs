@@ -49,6 +49,11 @@ pub const PROFILE_EXTENT: f64 = 1.2;
 fn fresh_geometry(sim: &Simulation) -> Geometry {
     let mut g = Geometry::default();
     g.refresh_with(&sim.state, sim.geometry_params(), sim.execution());
+    // A raster refused as too large (flung-out spheres, a numerical failure): the last
+    // geometry the run had, so that the failure's sample and snapshot can still be written.
+    if g.refused().is_some() {
+        return sim.geometry.clone();
+    }
     g
 }
 

@@ -59,6 +59,28 @@ pub struct NeighbourList {
     z0: Vec<f64>,
     /// Number of builds so far (diagnostic).
     pub builds: u64,
+    /// The grid the last build would have needed, when it was refused as too large.
+    refused: Option<GridRefusal>,
+}
+
+/// A neighbour grid refused before allocating: the spheres spread over far more bins than a
+/// colony can fill (some were flung out by a numerical explosion), or their extent is not
+/// finite. The build then leaves every list empty; the run reports a numerical failure.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridRefusal {
+    /// The spheres' extent in x and y (µm).
+    pub extent: (f64, f64),
+    /// The bins it would have needed (f64: it may exceed any integer).
+    pub bins: f64,
+    /// The most bins allowed for this many spheres.
+    pub limit: usize,
+}
+
+/// The most bins a grid may have for `n` spheres: 2^20 plus 64 per sphere. A colony packed on
+/// the glass has about one sphere per bin (bins are ≈ 1.6 µm wide, spheres 1.4 µm); even two
+/// founders far apart stay far below this. Above it, spheres were flung out.
+pub fn max_bins(n: usize) -> usize {
+    (1 << 20) + 64 * n
 }
 
 impl NeighbourList {
@@ -88,7 +110,13 @@ impl NeighbourList {
             y0: Vec::new(),
             z0: Vec::new(),
             builds: 0,
+            refused: None,
         }
+    }
+
+    /// The grid the last build refused (and left the lists empty), if it did.
+    pub fn refused(&self) -> Option<GridRefusal> {
+        self.refused
     }
 
     /// Spheres of other cells within 2a + skin of sphere `i` at the last build: those of smaller
@@ -164,6 +192,21 @@ impl NeighbourList {
         // coordinates), so that two spheres within range are never two bins apart; found by a
         // product, not a division per coordinate.
         let inv = 1.0 / (range * (1.0 + BIN_MARGIN));
+        // The grid's size is checked before anything is allocated for it (a flung-out sphere
+        // would otherwise ask for terabytes in the counting sort).
+        let (wx, wy) = (x_max - x_min, y_max - y_min);
+        let bins_f = ((wx * inv).floor() + 1.0) * ((wy * inv).floor() + 1.0);
+        let limit = max_bins(n);
+        if !(bins_f.is_finite() && bins_f <= limit as f64) {
+            self.refused = Some(GridRefusal {
+                extent: (wx, wy),
+                bins: bins_f,
+                limit,
+            });
+            self.build_empty(s);
+            return;
+        }
+        self.refused = None;
         self.nx = ((x_max - x_min) * inv).floor() as usize + 1;
         self.ny = ((y_max - y_min) * inv).floor() as usize + 1;
         let (nx, ny) = (self.nx, self.ny);
@@ -234,6 +277,30 @@ impl NeighbourList {
             self.capacity *= 2;
         }
         self.build_half(n, ex);
+        self.x0.clear();
+        self.x0.extend_from_slice(&s.x);
+        self.y0.clear();
+        self.y0.extend_from_slice(&s.y);
+        self.z0.clear();
+        self.z0.extend_from_slice(&s.z);
+        self.builds += 1;
+    }
+
+    /// Every list empty for the spheres of `s` (a refused grid): no pairs, reference positions
+    /// set, so that what reads the lists sees a consistent, contact-free list.
+    fn build_empty(&mut self, s: &State) {
+        let n = s.spheres();
+        self.nx = 1;
+        self.ny = 1;
+        self.counts.clear();
+        self.counts.resize(n, 0);
+        self.half_start.clear();
+        self.half_start.resize(n + 1, 0);
+        self.half_j.clear();
+        self.pair_i.clear();
+        self.lower_p.clear();
+        self.lower_start.clear();
+        self.lower_start.resize(n + 1, 0);
         self.x0.clear();
         self.x0.extend_from_slice(&s.x);
         self.y0.clear();

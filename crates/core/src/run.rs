@@ -2,6 +2,7 @@
 //! and the observers that receive samples and the invasion.
 
 use crate::measure::{self, Invasion, Sample};
+use crate::record::SphereRow;
 use crate::simulation::Simulation;
 
 /// Receives what a run produces. Default methods do nothing.
@@ -28,7 +29,9 @@ pub enum StopReason {
 /// A state that left physical bounds: what, where and when (decision 0013).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Failure {
-    /// `non_finite`, `centre_below_glass`, `strain` or `speed`.
+    /// `non_finite`, `centre_below_glass`, `strain`, `speed`, `neighbour_grid` or
+    /// `footprint_raster` (the last two: spheres spread over more bins or pixels than a colony
+    /// can fill, refused before allocating).
     pub kind: String,
     /// The offending value and the bound it crossed.
     pub value: f64,
@@ -37,31 +40,53 @@ pub struct Failure {
     pub cells: usize,
     /// The sphere (index now) where it happened.
     pub sphere: usize,
+    /// The id of that sphere's cell (as in cells.csv).
+    #[serde(default)]
+    pub cell: u64,
+}
+
+/// The last state a run checked and found within physical bounds, kept at every sample so that
+/// a numerical failure can write it for inspection (`last_good_cells.csv`).
+#[derive(Clone, Debug)]
+pub struct LastGood {
+    pub time_min: f64,
+    pub cells: usize,
+    /// Every sphere, as in cells.csv.
+    pub rows: Vec<SphereRow>,
 }
 
 impl Failure {
     /// A sentence for the user: what happened and what to do.
     pub fn message(&self) -> String {
+        let at = format!("sphere {} (cell {})", self.sphere, self.cell);
         let what = match self.kind.as_str() {
-            "non_finite" => "a position or velocity became non-finite".to_string(),
+            "non_finite" => format!("a position or velocity of {at} became non-finite"),
             "centre_below_glass" => format!(
-                "sphere {} sank {:.3} µm below the glass surface (its centre must stay above it)",
-                self.sphere, -self.value
+                "{at} sank {:.3} µm below the glass surface (its centre must stay above it)",
+                -self.value
             ),
             "strain" => format!(
-                "a bond of sphere {} reached an axial strain of {:.3} (bound ±{}: run.failure_strain)",
-                self.sphere, self.value, self.bound
+                "a bond of {at} reached an axial strain of {:.3} (bound ±{}: run.failure_strain)",
+                self.value, self.bound
             ),
             "speed" => format!(
-                "sphere {} moved at {:.3e} µm/h (bound {:.3e}: run.failure_speed)",
-                self.sphere, self.value, self.bound
+                "{at} moved at {:.3e} µm/h (bound {:.3e}: run.failure_speed)",
+                self.value, self.bound
             ),
-            other => format!("{other} = {} (bound {})", self.value, self.bound),
+            "neighbour_grid" => format!(
+                "the spheres spread so far (to {at}) that the neighbour grid would need {:.3e} bins (at most {:.3e} for this many spheres): spheres were flung out",
+                self.value, self.bound
+            ),
+            "footprint_raster" => format!(
+                "the spheres spread so far (to {at}) that the colony footprint would need {:.3e} pixels (at most {:.3e} for this many spheres): spheres were flung out",
+                self.value, self.bound
+            ),
+            other => format!("{other} = {} at {at} (bound {})", self.value, self.bound),
         };
         let advice = if self.kind == "strain" {
-            "Reduce dynamics.dt (or raise cell.sphere_mass) and run again; if the strain still grows, the cells are being crushed beyond what the bond law describes and the model is outside its range (decision 0016: the paper's loads crush small colonies, the more so under friction ∝ k·N at low speed)"
+            "Likely cause: a load or a contact stiffer than the time step resolves, or cells crushed beyond what the bond law describes. Reduce dynamics.dt (or raise cell.sphere_mass) and run again; if the strain still grows, the model is outside its range (decision 0016: the paper's loads crush small colonies, the more so under friction ∝ k·N at low speed); the state of the last sample within bounds is in last_good_cells.csv"
         } else {
-            "Reduce dynamics.dt (or raise cell.sphere_mass, or soften the stiffest contact) and run again"
+            "Likely cause: a force or contact stiffer than the time step resolves (a large agarose load, a stiff modulus, a small mass). Reduce dynamics.dt (or raise cell.sphere_mass, or soften the stiffest contact or load) and run again; the state of the last sample within bounds is in last_good_cells.csv"
         };
         format!(
             "numerical failure at t = {:.2} min with {} cells: {what}. This is not a colony state; no invasion is reported. {advice}",
@@ -76,6 +101,8 @@ pub struct Outcome {
     pub invasion: Option<Invasion>,
     /// Why the run stopped as a numerical failure.
     pub failure: Option<Failure>,
+    /// On a numerical failure: the last sampled state found within bounds.
+    pub last_good: Option<LastGood>,
     pub steps: u64,
     pub sphere_steps: u64,
 }
@@ -88,6 +115,7 @@ impl Simulation {
         let max_h = self.config.run.max_minutes / 60.0;
         let gap_limit = self.config.run.invasion_gap;
         let check_every = self.config.colony.geometry_interval as u64;
+        let mut last_good: Option<LastGood> = None;
         loop {
             // Forces at the current state give its largest gap: invasion is detected on the
             // state the previous step produced, before it is advanced, and only on a state
@@ -97,12 +125,20 @@ impl Simulation {
             let speed_bad = self.last_step_speed.is_nan()
                 || self.last_step_speed > self.config.run.failure_speed;
             let due = g > gap_limit && self.invasion.is_none();
-            if !g.is_finite() || speed_bad || due || self.step_count.is_multiple_of(check_every) {
+            // A grid or raster refused as too large (flung-out spheres) is checked at once.
+            let refused = self.neighbours.refused().is_some() || self.geometry.refused().is_some();
+            if !g.is_finite()
+                || speed_bad
+                || due
+                || refused
+                || self.step_count.is_multiple_of(check_every)
+            {
                 if let Some(f) = self.physical_failure() {
                     let sample = measure::sample(self);
                     observer.on_sample(self, &sample);
                     let mut out = self.outcome(StopReason::NumericalFailure);
                     out.failure = Some(f);
+                    out.last_good = last_good;
                     return out;
                 }
             }
@@ -117,6 +153,14 @@ impl Simulation {
                 }
             }
             if self.state.time + 1e-12 >= next_sample {
+                // Observation only: a state within bounds is kept for a failure's report.
+                if self.physical_failure().is_none() {
+                    last_good = Some(LastGood {
+                        time_min: self.minutes(),
+                        cells: self.state.cells(),
+                        rows: measure::snapshot(self),
+                    });
+                }
                 let sample = measure::sample(self);
                 self.max_speed_since_sample = 0.0;
                 self.reset_friction_stats();
@@ -145,6 +189,12 @@ impl Simulation {
             time_min: self.minutes(),
             cells: s.cells(),
             sphere,
+            cell: s
+                .owner
+                .get(sphere)
+                .and_then(|&c| s.id.get(c as usize))
+                .copied()
+                .unwrap_or(0),
         };
         let finite = |i: usize| {
             [s.x[i], s.y[i], s.z[i], s.vx[i], s.vy[i], s.vz[i]]
@@ -180,6 +230,26 @@ impl Simulation {
                 .fold((0.0, 0), |b, x| if x.0 > b.0 { x } else { b });
             return Some(fail("speed", v, vmax, i));
         }
+        // The sphere farthest from the centre of mass, where a grid or raster was refused.
+        let farthest = || {
+            let n = s.spheres().max(1) as f64;
+            let (cx, cy) = (s.x.iter().sum::<f64>() / n, s.y.iter().sum::<f64>() / n);
+            (0..s.spheres())
+                .map(|i| ((s.x[i] - cx).hypot(s.y[i] - cy), i))
+                .fold((f64::NEG_INFINITY, 0), |b, x| if x.0 > b.0 { x } else { b })
+                .1
+        };
+        if let Some(r) = self.neighbours.refused() {
+            return Some(fail("neighbour_grid", r.bins, r.limit as f64, farthest()));
+        }
+        if let Some(r) = self.geometry.refused() {
+            return Some(fail(
+                "footprint_raster",
+                r.pixels,
+                r.limit as f64,
+                farthest(),
+            ));
+        }
         None
     }
 
@@ -187,6 +257,7 @@ impl Simulation {
         Outcome {
             stop,
             failure: None,
+            last_good: None,
             invasion: self.invasion.clone(),
             steps: self.step_count,
             sphere_steps: self.sphere_steps,
