@@ -266,6 +266,16 @@ mod tests {
         // that keeps it) for the bounds that relate a key to others.
         let relations: &[(&str, &[&str], &str, &str)] = &[
             ("cell.birth_length", &[], "1.4", "1.41"),
+            ("cell.birth_length", &[], "50.001", "50"),
+            ("glass.amplitude", &[], "-0.001", "0"),
+            ("glass.amplitude", &[], "0.3501", "0.35"),
+            ("agarose.concentration", &[], "10.001", "10"),
+            (
+                "start.separation",
+                &["start.founders=two"],
+                "1000.1",
+                "1000",
+            ),
             ("cell.growth_noise", &[], "0.3334", "0.3333"),
             (
                 "cell.growth_noise",
@@ -363,7 +373,8 @@ mod tests {
         assert!(probed > 60, "{probed}");
     }
 
-    /// The generated messages are the ones users have always seen.
+    /// The generated messages, each with its physical range (decision 0024 widened the bounds
+    /// of 0017 to ranges).
     #[test]
     fn bound_messages_are_unchanged() {
         let message = |key: &str, value: &str| {
@@ -374,24 +385,47 @@ mod tests {
         };
         assert_eq!(
             message("cell.diameter", "0"),
-            "configuration key `cell.diameter` has the value 0, but it must be a positive number; change it in the TOML file or with --set cell.diameter=..."
+            "configuration key `cell.diameter` has the value 0, but it must lie in [0.1, 10] µm: a bacterium is 0.3–2 µm wide; change it in the TOML file or with --set cell.diameter=..."
         );
         let cases = [
-            ("glass.amplitude", "-1", "it must be zero or positive"),
+            (
+                "glass.amplitude",
+                "-1",
+                "it must lie in [0, d/4 = 0.35] µm: a corrugation as deep as a cell is not a glass slide",
+            ),
+            (
+                "glass.amplitude",
+                "5",
+                "it must lie in [0, d/4 = 0.35] µm: a corrugation as deep as a cell is not a glass slide",
+            ),
+            (
+                "cell.doubling_time_min",
+                "0.01",
+                "it must lie in [5, 10000] min: E. coli doubles in 17–100 min; faster than the mechanics can relax is not a colony",
+            ),
             ("cell.spheres_at_birth", "33", "it must lie in 2..=32"),
             ("cell.poisson_ratio", "0.6", "it must lie in [0, 0.5]"),
             ("surface_friction.alpha", "0", "it must lie in (0, 1]"),
             ("dynamics.guard_compression", "0.9", "it must lie in [0, 0.9)"),
             ("dynamics.friction_relaxation", "2", "it must lie in (0, 2)"),
-            ("dynamics.friction_max_sweeps", "0", "it must be at least 1"),
-            ("colony.geometry_interval", "0", "it must be at least 1 step"),
-            ("run.max_cells", "0", "it must be at least 1"),
+            ("dynamics.friction_max_sweeps", "0", "it must lie in 1..=1000000"),
+            ("colony.geometry_interval", "0", "it must lie in 1..=100000"),
+            ("run.max_cells", "0", "it must lie in 1..=10000000"),
             (
                 "run.failure_strain",
                 "1",
                 "it must lie in (0, 1): a bond compressed by 1 has length 0",
             ),
-            ("cell.birth_length", "1", "it must exceed cell.diameter = 1.4 µm"),
+            (
+                "cell.birth_length",
+                "1",
+                "it must exceed cell.diameter = 1.4 µm and be at most 50 µm (a rod cell at birth is 1–10 µm long)",
+            ),
+            (
+                "cell.birth_length",
+                "100",
+                "it must exceed cell.diameter = 1.4 µm and be at most 50 µm (a rod cell at birth is 1–10 µm long)",
+            ),
             (
                 "cell.growth_noise",
                 "0.5",
@@ -400,7 +434,7 @@ mod tests {
             (
                 "agarose.concentration",
                 "0.5",
-                "E_a = 216·C_a + -176 kPa must be positive, so C_a must exceed 0.8148 %",
+                "E_a = 216·C_a + -176 kPa must be positive, so C_a must exceed 0.8148 % (and be at most 10 %: agarose pads are 0.5–5 %)",
             ),
             ("colony.pixel_size", "1", "it must lie in (0, d/2 = 0.7] µm"),
         ];

@@ -34,6 +34,8 @@ const ORDER: &[Step] = &[
     Bound("glass.amplitude"),
     Bound("glass.wavelength"),
     Bound("glass.youngs_modulus_kpa"),
+    Bound("agarose.modulus_slope_kpa"),
+    Bound("agarose.modulus_offset_kpa"),
     Bound("agarose.concentration"),
     Bound("agarose.radial_multiplier"),
     Bound("dynamics.vertical_drag"),
