@@ -50,10 +50,10 @@ pub struct CurveArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Bootstrap resamples for the invasion time's 95 % interval (0: none).
-    #[arg(long, default_value_t = DEFAULT_BOOTSTRAP)]
+    #[arg(long, default_value_t = DEFAULT_BOOTSTRAP, allow_negative_numbers = true, value_parser = crate::values::count)]
     pub bootstrap: usize,
     /// Seed of the bootstrap.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = crate::values::seed)]
     pub seed: u64,
 }
 
@@ -63,13 +63,13 @@ pub struct ImagesArgs {
     /// Folder of frames (PNG/TIFF, natural name order) or a multi-page TIFF.
     pub input: PathBuf,
     /// Pixel edge at the sample, µm.
-    #[arg(long, value_name = "UM")]
+    #[arg(long, value_name = "UM", allow_negative_numbers = true, value_parser = crate::values::pixel_size)]
     pub pixel_size: f64,
     /// Time between frames, minutes.
-    #[arg(long, value_name = "MIN")]
+    #[arg(long, value_name = "MIN", allow_negative_numbers = true, value_parser = crate::values::positive)]
     pub interval: f64,
     /// Fixed threshold level in the frames' sample units [default: Otsu per frame].
-    #[arg(long, value_name = "LEVEL")]
+    #[arg(long, value_name = "LEVEL", allow_negative_numbers = true, value_parser = crate::values::grey_level)]
     pub threshold: Option<u16>,
     /// Which side of the threshold is colony; auto: the class touching the border less is colony.
     #[arg(long, value_enum, default_value_t = PolarityArg::Auto)]

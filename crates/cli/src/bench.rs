@@ -20,19 +20,19 @@ pub struct BenchArgs {
     #[arg(long)]
     pub json: bool,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::values::at_least_one)]
     pub threads: Option<usize>,
     /// Steps of W2 (default 2000).
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, default_value_t = 2000, allow_negative_numbers = true, value_parser = crate::values::at_least_one64)]
     pub w2_steps: u64,
     /// Cells at which W1 stops (default 500, the paper's size at invasion).
-    #[arg(long, default_value_t = 500)]
+    #[arg(long, default_value_t = 500, allow_negative_numbers = true, value_parser = crate::values::at_least_one)]
     pub w1_cells: usize,
     /// Cells of W2's colony (default 2000; smaller colonies show the cache effects).
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, default_value_t = 2000, allow_negative_numbers = true, value_parser = crate::values::at_least_one)]
     pub w2_cells: usize,
     /// Steps of each timed window of a W3 colony.
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = 50, allow_negative_numbers = true, value_parser = crate::values::at_least_one64)]
     pub w3_steps: u64,
     /// Cells of the W3 colonies (comma-separated; smaller ones make a quick check).
     #[arg(long, value_delimiter = ',', default_values_t = [1_000usize, 10_000, 100_000])]
@@ -40,7 +40,7 @@ pub struct BenchArgs {
     /// Timed windows per W3 colony, after one untimed step (the first neighbour build and the
     /// growth of the rows); the median window is reported. Five, because a window of the 1k
     /// colony lasts 20–30 ms and this host's noise comes in bursts longer than that.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = crate::values::at_least_one64)]
     pub w3_repeats: u64,
     /// Also print where the time goes, per phase of the step (ns per sphere-step).
     #[arg(long)]
@@ -53,10 +53,10 @@ pub struct BenchArgs {
     pub set: Vec<String>,
     /// Loops over fewer spheres than this run on one thread (granularity experiments; results
     /// never depend on it).
-    #[arg(long, value_name = "SPHERES", default_value_t = microcolony::parallel::SERIAL_BELOW)]
+    #[arg(long, value_name = "SPHERES", default_value_t = microcolony::parallel::SERIAL_BELOW, allow_negative_numbers = true, value_parser = crate::values::count)]
     pub serial_below: usize,
     /// Smallest parallel task, in spheres (granularity experiments).
-    #[arg(long, value_name = "SPHERES", default_value_t = microcolony::parallel::MIN_CHUNK)]
+    #[arg(long, value_name = "SPHERES", default_value_t = microcolony::parallel::MIN_CHUNK, allow_negative_numbers = true, value_parser = crate::values::at_least_one)]
     pub chunk: usize,
 }
 

@@ -9,6 +9,7 @@ mod run;
 mod snapshot;
 mod sweep;
 mod synchrony;
+mod values;
 
 use clap::{Parser, Subcommand};
 

@@ -29,46 +29,46 @@ pub struct RunArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Agarose concentration C_a (%wt).
-    #[arg(long, value_name = "PERCENT")]
+    #[arg(long, value_name = "PERCENT", allow_negative_numbers = true, value_parser = crate::values::finite)]
     pub agarose: Option<f64>,
     /// Seed of the run.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::values::seed)]
     pub seed: Option<u64>,
     /// Output folder.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::values::at_least_one)]
     pub threads: Option<usize>,
     /// One founder cell, or two colliding colonies.
     #[arg(long, value_enum)]
     pub founders: Option<FoundersArg>,
     /// Distance between the two founders (µm).
-    #[arg(long, value_name = "UM")]
+    #[arg(long, value_name = "UM", allow_negative_numbers = true, value_parser = crate::values::finite)]
     pub separation: Option<f64>,
     /// Stop when the colony has this many cells.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::values::count)]
     pub max_cells: Option<usize>,
     /// Stop at this simulated time (min).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::values::finite)]
     pub max_minutes: Option<f64>,
     /// Keep growing after the first invasion, up to a limit.
     #[arg(long)]
     pub continue_after_invasion: bool,
     /// Also render a synthetic bright-field frame every N simulated minutes into <out>/brightfield/.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::values::at_least_one64)]
     pub brightfield_every: Option<u64>,
     /// Pixel size of the bright-field frames (µm).
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = 0.2, allow_negative_numbers = true, value_parser = crate::values::pixel_size)]
     pub brightfield_pixel: f64,
     /// Width and height of the bright-field frames (px), centred on the founders.
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = 512, allow_negative_numbers = true, value_parser = crate::values::frame_side)]
     pub brightfield_size: u32,
     /// Gaussian blur of the frames (px).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true, value_parser = crate::values::non_negative)]
     pub brightfield_blur: f64,
     /// Additive noise of the frames (fraction of full scale).
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true, value_parser = crate::values::fraction)]
     pub brightfield_noise: f64,
     /// No progress bar.
     #[arg(long)]

@@ -25,13 +25,13 @@ pub struct SweepArgs {
     #[arg(long, short = 'o')]
     pub out: Option<PathBuf>,
     /// Runs at once, each on one thread (default: one per core).
-    #[arg(long, short = 'j')]
+    #[arg(long, short = 'j', allow_negative_numbers = true, value_parser = crate::values::at_least_one)]
     pub jobs: Option<usize>,
     /// Replicates per point (overrides the file).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::values::at_least_one)]
     pub replicates: Option<usize>,
     /// Sweep seed (overrides the file).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::values::seed)]
     pub seed: Option<u64>,
     /// Starting point of the base configuration: `regularized` (default) or `literal`.
     #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
@@ -70,7 +70,7 @@ pub struct ReproduceArgs {
     #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
     pub preset: Option<Preset>,
     /// Replicates per point for every set (default: the paper's, 10 and 50 for Fig. 3).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::values::at_least_one)]
     pub replicates: Option<usize>,
     /// A smaller check: 2 replicates (6 for fig3), C_a in {1.5, 2.5, 3, 4},
     /// run.max_cells = 300 (32 for fig2), run.max_minutes = 200 (≈ 1 min on 2 cores with
@@ -81,7 +81,7 @@ pub struct ReproduceArgs {
     #[arg(long, short = 'o')]
     pub out: Option<PathBuf>,
     /// Runs at once, each on one thread (default: one per core).
-    #[arg(long, short = 'j')]
+    #[arg(long, short = 'j', allow_negative_numbers = true, value_parser = crate::values::at_least_one)]
     pub jobs: Option<usize>,
     /// Change the base configuration of every set, e.g. --set surface_friction.scheme=explicit
     /// (repeatable).
@@ -239,16 +239,16 @@ pub struct CalibrateArgs {
     #[arg(long = "param", value_name = "KEY=LO:HI", required = true)]
     pub params: Vec<String>,
     /// Agarose concentration of the calibration (%wt; the paper calibrated at 1.5 %).
-    #[arg(long, default_value_t = 1.5)]
+    #[arg(long, default_value_t = 1.5, allow_negative_numbers = true, value_parser = crate::values::finite)]
     pub agarose: f64,
     /// Grid points per parameter in each stage.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = 4, allow_negative_numbers = true, value_parser = crate::values::grid)]
     pub grid: usize,
     /// Seeds per point.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true, value_parser = crate::values::at_least_one)]
     pub replicates: usize,
     /// Rounds of local refinement around the best point.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = crate::values::count)]
     pub refine: usize,
     /// Change the base configuration, e.g. --set surface_friction.scheme=regularized (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -257,7 +257,7 @@ pub struct CalibrateArgs {
     #[arg(short, long, default_value = "calibration")]
     pub out: PathBuf,
     /// Runs at once, each on one thread (default: one per core).
-    #[arg(short, long)]
+    #[arg(short, long, allow_negative_numbers = true, value_parser = crate::values::at_least_one)]
     pub jobs: Option<usize>,
     /// No progress bars.
     #[arg(long)]

@@ -21,18 +21,18 @@ pub struct SynchronyArgs {
     #[arg(long, value_enum, default_value_t = DistributionArg::Both)]
     pub distribution: DistributionArg,
     /// Width of ξ: half-width (uniform) or standard deviation (gaussian).
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true, value_parser = crate::values::non_negative)]
     pub noise: f64,
     /// Division rounds to follow (at most 20).
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, allow_negative_numbers = true, value_parser = crate::values::at_least_one)]
     pub generations: usize,
     /// Colonies (lineage trees) averaged.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, allow_negative_numbers = true, value_parser = crate::values::at_least_one)]
     pub colonies: usize,
     /// Synchrony counts as lost once the division rate's modulation falls below this.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true, value_parser = crate::values::fraction)]
     pub threshold: f64,
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = crate::values::seed)]
     pub seed: u64,
     /// Also write the table as CSV.
     #[arg(long)]

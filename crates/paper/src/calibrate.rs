@@ -124,6 +124,58 @@ fn measure_of(r: &RunRecord, measure: &str) -> Option<f64> {
     }
 }
 
+/// The most runs one stage of a calibration may ask for (grid^params × replicates).
+pub const MAX_RUNS_PER_STAGE: usize = 10_000;
+
+/// Refuses a degenerate or absurd calibration grid before any run (decision 0024): fewer than
+/// 2 points per parameter (one point is no grid, and its "best" means nothing), no replicate,
+/// a parameter named twice, a range end outside the key's own range, or more than
+/// [`MAX_RUNS_PER_STAGE`] runs per stage.
+pub fn check_grid(
+    base: &Config,
+    params: &[FreeParam],
+    grid: usize,
+    replicates: usize,
+) -> Result<()> {
+    if grid < 2 {
+        bail!("--grid {grid}: a calibration grid needs at least 2 points per parameter (the default is 4)");
+    }
+    if replicates == 0 {
+        bail!("--replicates 0: every grid point needs at least one seed");
+    }
+    for (i, p) in params.iter().enumerate() {
+        if params[..i].iter().any(|q| q.key == p.key) {
+            bail!(
+                "--param {} is given twice: give each free parameter once",
+                p.key
+            );
+        }
+        if !(p.lo.is_finite() && p.hi.is_finite() && p.lo < p.hi) {
+            bail!(
+                "--param {}={}:{}: the range must be finite with LO < HI",
+                p.key,
+                p.lo,
+                p.hi
+            );
+        }
+        for end in [p.lo, p.hi] {
+            base.with_override(&format!("{}={end}", p.key))
+                .and_then(|c| c.validate().map_err(|e| e.to_string()))
+                .map_err(|e| {
+                    anyhow!("--param {}: the range end {end} is not allowed: {e}", p.key)
+                })?;
+        }
+    }
+    let runs = (grid as f64).powi(params.len() as i32) * replicates as f64;
+    if runs > MAX_RUNS_PER_STAGE as f64 {
+        bail!(
+            "--grid {grid} with {} parameters and {replicates} replicates asks for {runs:.0} runs per stage (at most {MAX_RUNS_PER_STAGE}): use a smaller grid and --refine",
+            params.len()
+        );
+    }
+    Ok(())
+}
+
 fn grid_values(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     if n <= 1 {
         return vec![0.5 * (lo + hi)];
@@ -240,11 +292,8 @@ pub fn calibrate(
     if targets.is_empty() || params.is_empty() {
         bail!("give at least one --target and one --param");
     }
+    check_grid(base, params, grid, replicates)?;
     let started = std::time::Instant::now();
-    for p in params {
-        base.with_override(&format!("{}={}", p.key, p.lo))
-            .map_err(|e| anyhow!("--param {}: {e}", p.key))?;
-    }
     let mut ranges: Vec<(f64, f64)> = params.iter().map(|p| (p.lo, p.hi)).collect();
     let mut all = Vec::new();
     for stage in 0..=refine {
@@ -490,5 +539,32 @@ mod tests {
         assert_eq!((p.lo, p.hi), (0.2, 1.4));
         assert!(parse_param("k0=2:1").is_err());
         assert_eq!(grid_values(0.0, 1.0, 3), vec![0.0, 0.5, 1.0]);
+    }
+
+    #[test]
+    fn degenerate_grids_are_refused() {
+        let base = Config::default();
+        let k0 = parse_param("surface_friction.k0=0.3:1.2").unwrap();
+        let e = |grid, reps, params: &[FreeParam]| {
+            check_grid(&base, params, grid, reps)
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(e(0, 3, &[k0.clone()]).contains("at least 2 points"));
+        assert!(e(1, 3, &[k0.clone()]).contains("at least 2 points"));
+        assert!(e(4, 0, &[k0.clone()]).contains("at least one seed"));
+        assert!(e(4, 3, &[k0.clone(), k0.clone()]).contains("given twice"));
+        let outside = parse_param("surface_friction.k0=-1:1").unwrap();
+        assert!(e(4, 3, &[outside]).contains("surface_friction.k0"));
+        let params: Vec<FreeParam> = [
+            "cell.youngs_modulus_kpa=100:500",
+            "surface_friction.k0=0.3:1.2",
+            "dynamics.vertical_drag=0.05:0.2",
+        ]
+        .iter()
+        .map(|p| parse_param(p).unwrap())
+        .collect();
+        assert!(e(64, 3, &params).contains("runs per stage"));
+        assert!(check_grid(&base, &[k0], 4, 3).is_ok());
     }
 }

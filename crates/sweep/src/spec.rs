@@ -224,6 +224,7 @@ impl SweepSpec {
         if self.name.trim().is_empty() {
             bail!("the sweep has no name; add `name = \"...\"` at the top of the sweep file");
         }
+        check_file_name(&self.name)?;
         if self.replicates == 0 {
             bail!("`replicates` is 0; set it to at least 1");
         }
@@ -538,6 +539,24 @@ pub fn task_for(sweep_seed: u64, pi: usize, p: &Point, r: usize) -> RunTask {
 }
 
 /// Short name of a key for run ids (`agarose.concentration` → `Ca`).
+/// A sweep's name names its output folder (`runs/NAME`): it must be one file name, not a path
+/// (decision 0024: `../x` wrote outside the output folder).
+fn check_file_name(name: &str) -> Result<()> {
+    let bad = name.contains(['/', '\\', ':'])
+        || name == "."
+        || name == ".."
+        || name.starts_with('.')
+        || name.chars().any(char::is_control)
+        || name.len() > 100;
+    if bad {
+        bail!(
+            "the sweep name `{}` is not a file name: it names the sweep's output folder, so use letters, digits, `-`, `_` and `.` (not leading), without `/`, `\\` or `..`, at most 100 characters",
+            name.escape_debug()
+        );
+    }
+    Ok(())
+}
+
 fn short_id_name(key: &str) -> String {
     let last = key.rsplit('.').next().unwrap_or(key);
     match key {
@@ -700,6 +719,21 @@ impl<'de> Visitor<'de> for NodeVisitor {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sweep_names_are_file_names() {
+        for bad in ["../x", "a/b", "..", ".hidden", "a\\b", "c:d", "x\ny"] {
+            let text = format!("name = {bad:?}\n[axes]\n\"agarose.concentration\" = [1.5]\n");
+            let e = SweepSpec::from_toml_str(&text).and_then(|s| s.check());
+            let e = e.expect_err(bad).to_string();
+            assert!(e.contains("not a file name"), "{bad}: {e}");
+        }
+        let ok = SweepSpec::from_toml_str(
+            "name = \"fig4-b_2.1\"\n[axes]\n\"agarose.concentration\" = [1.5]\n",
+        )
+        .unwrap();
+        ok.check().unwrap();
+    }
 
     #[test]
     fn document_order_is_kept_and_dotted_keys_flatten() {
