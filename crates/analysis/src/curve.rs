@@ -29,6 +29,12 @@ pub const MIN_SIDE: usize = 3;
 pub const DEFAULT_BOOTSTRAP: usize = 200;
 /// Default bootstrap seed.
 pub const DEFAULT_SEED: u64 = 1;
+/// The ΔBIC from which the two-segment model counts as a break (10: "very strong" evidence on
+/// the scale of Kass & Raftery 1995; decision 0024).
+pub const BREAK_MIN_DELTA_BIC: f64 = 10.0;
+/// The residual floor of the model comparison (relative area, RMS): below it two fits are
+/// equally good (a noise-free exponential would otherwise compare rounding errors).
+pub const RESIDUAL_FLOOR: f64 = 1e-4;
 
 /// Result of the two-segment fit. Times and rates are in the unit of the input
 /// times (rates per time unit).
@@ -55,6 +61,25 @@ pub struct CurveFit {
     pub ci_high: Option<f64>,
     /// Number of bootstrap resamples used (0: no interval).
     pub bootstrap_samples: usize,
+    /// Whether the data show a break: the two-segment model beats one straight line through
+    /// ln(area) by the Bayesian information criterion, ΔBIC = BIC(line) − BIC(two segments)
+    /// ≥ [`BREAK_MIN_DELTA_BIC`] (decision 0024). Without it `invasion_time` is only where
+    /// the best hinge happens to sit, not a transition.
+    #[serde(default)]
+    pub break_found: bool,
+    /// ΔBIC = BIC(one line) − BIC(two segments), BIC = n·ln(RSS/n) + k·ln n, k = 2 and 4.
+    #[serde(default)]
+    pub delta_bic: f64,
+    /// Slope of one straight line through all of ln(area) (per time unit), and `ln 2` over it:
+    /// the doubling time to use when there is no break.
+    #[serde(default)]
+    pub line_rate: f64,
+    #[serde(default)]
+    pub line_doubling_time: f64,
+    /// Whether the area grows: both the one-line slope and the slope before the crossover
+    /// are positive. A constant or shrinking area has no doubling time.
+    #[serde(default)]
+    pub growing: bool,
 }
 
 impl CurveFit {
@@ -338,7 +363,16 @@ pub fn fit_curve(
         (None, None)
     };
 
+    let (line_rate, line_rss) = straight_line(times, &y);
+    let floor = n as f64 * RESIDUAL_FLOOR * RESIDUAL_FLOOR;
+    let bic = |rss: f64, k: f64| n as f64 * (rss.max(floor) / n as f64).ln() + k * (n as f64).ln();
+    let delta_bic = bic(line_rss, 2.0) - bic(best.rss, 4.0);
     Ok(CurveFit {
+        break_found: delta_bic >= BREAK_MIN_DELTA_BIC,
+        delta_bic,
+        line_rate,
+        line_doubling_time: std::f64::consts::LN_2 / line_rate,
+        growing: line_rate > 0.0 && best.b1 > 0.0,
         invasion_time: best.tc,
         pre_rate: best.b1,
         post_rate: best.b2,
@@ -350,6 +384,53 @@ pub fn fit_curve(
         ci_high,
         bootstrap_samples: opts.bootstrap,
     })
+}
+
+/// Least-squares line through (t, y): its slope and residual sum of squares.
+fn straight_line(t: &[f64], y: &[f64]) -> (f64, f64) {
+    let n = t.len() as f64;
+    let mt = t.iter().sum::<f64>() / n;
+    let my = y.iter().sum::<f64>() / n;
+    let sxx: f64 = t.iter().map(|x| (x - mt).powi(2)).sum();
+    let sxy: f64 = t.iter().zip(y).map(|(x, v)| (x - mt) * (v - my)).sum();
+    let b = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    let rss = t
+        .iter()
+        .zip(y)
+        .map(|(x, v)| (v - my - b * (x - mt)).powi(2))
+        .sum();
+    (b, rss)
+}
+
+impl CurveFit {
+    /// Refuses a fit of an area that does not grow (constant or shrinking): it has no doubling
+    /// time, and its crossover means nothing.
+    pub fn require_growth(&self) -> Result<(), AnalysisError> {
+        if self.growing {
+            Ok(())
+        } else {
+            Err(AnalysisError::NotGrowing {
+                line_rate: self.line_rate,
+                pre_rate: self.pre_rate,
+            })
+        }
+    }
+
+    /// One sentence on the fit: the break and the doubling time before it, or "no break" and
+    /// the doubling time of one line. `unit` is the time unit.
+    pub fn describe(&self, unit: &str) -> String {
+        if self.break_found {
+            format!(
+                "break at {:.1} {unit} (two segments beat one line: ΔBIC = {:.1} ≥ {BREAK_MIN_DELTA_BIC}), doubling time {:.1} {unit} before it",
+                self.invasion_time, self.delta_bic, self.doubling_time
+            )
+        } else {
+            format!(
+                "no break (one line fits as well: ΔBIC = {:.1} < {BREAK_MIN_DELTA_BIC}), doubling time {:.1} {unit} from one line",
+                self.delta_bic, self.line_doubling_time
+            )
+        }
+    }
 }
 
 /// Convenience for simulated series: fit with `bootstrap` resamples and `seed`.

@@ -24,6 +24,12 @@ pub enum AnalysisError {
     )]
     NonPositiveArea { row: usize, value: f64 },
 
+    /// A constant or shrinking area: no doubling time, no break.
+    #[error(
+        "the area does not grow (slope of ln area {line_rate:.3e} per time unit over the series, {pre_rate:.3e} before the fitted crossover): a constant or shrinking area has no doubling time; check that the area column and the time order are right"
+    )]
+    NotGrowing { line_rate: f64, pre_rate: f64 },
+
     /// A NaN or infinite value.
     #[error("data row {row}: {column} is {value}, not a finite number; fix or remove the row")]
     NotFinite {
@@ -62,12 +68,12 @@ pub enum AnalysisError {
     #[error("{}: {message}", path.display())]
     Csv { path: PathBuf, message: String },
 
-    /// An error found in a particular file (wraps a series error with its file).
-    #[error("{}: {source}", path.display())]
+    /// An error found in a particular file (wraps a series error with its file). Its message
+    /// already holds the inner one, so it is not also a `source` (printed twice otherwise).
+    #[error("{}: {inner}", path.display())]
     InFile {
         path: PathBuf,
-        #[source]
-        source: Box<AnalysisError>,
+        inner: Box<AnalysisError>,
     },
 
     /// The input folder holds no frames.
@@ -118,7 +124,7 @@ impl AnalysisError {
     pub fn in_file(self, path: impl Into<PathBuf>) -> Self {
         AnalysisError::InFile {
             path: path.into(),
-            source: Box::new(self),
+            inner: Box::new(self),
         }
     }
 

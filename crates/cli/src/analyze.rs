@@ -107,11 +107,27 @@ pub fn format_summary(fit: &CurveFit, time_unit: &str) -> String {
         ),
         _ => String::new(),
     };
+    let verdict = format!("verdict:         {}", fit.describe(u));
+    if !fit.break_found {
+        return format!(
+            "points:          {}\n\
+             {verdict}\n\
+             one line:        rate {:.5} /{u}, doubling time {:.2} {u}\n\
+             (best hinge at {:.2} {u}, not a break)\n\
+             residual (rms):  {:.4} in ln(area)",
+            fit.n_points,
+            fit.line_rate,
+            fit.line_doubling_time,
+            fit.invasion_time,
+            fit.residual_rms
+        );
+    }
     format!(
         "points:          {}\n\
-         invasion time:   {:.2} {u}{ci}\n\
-         pre-invasion:    rate {:.5} /{u}, doubling time {:.2} {u}\n\
-         post-invasion:   rate {:.5} /{u}\n\
+         {verdict}\n\
+         break (fitted):  {:.2} {u}{ci}\n\
+         before break:    rate {:.5} /{u}, doubling time {:.2} {u}\n\
+         after break:     rate {:.5} /{u}\n\
          residual (rms):  {:.4} in ln(area)",
         fit.n_points,
         fit.invasion_time,
@@ -142,6 +158,7 @@ pub fn run_curve(args: &CurveArgs) -> Result<CurveFit, AnalysisError> {
         },
     )
     .map_err(|e| e.in_file(&args.file))?;
+    fit.require_growth().map_err(|e| e.in_file(&args.file))?;
     println!(
         "{}: columns '{}' and '{}'",
         args.file.display(),

@@ -30,9 +30,16 @@ pub struct Summary {
     pub friction_coefficient: f64,
     pub invasion: Option<Invasion>,
     /// The experimental analysis (two-segment fit of ln area) applied to this run's own
-    /// timeseries: fitted invasion time and doubling time (min), to set beside the true ones.
+    /// timeseries, only where it can find a transition: the run invaded and grew on for
+    /// `MIN_POST_INVASION_SAMPLES` samples (the sweeps' rule, `fit_growth`). Its
+    /// `invasion_time` is the fitted break, not the simulated invasion: `curve_fit_meaning`.
     pub curve_fit: Option<microcolony_analysis::CurveFit>,
     pub curve_fit_error: Option<String>,
+    /// What each fitted time means (decision 0024).
+    pub curve_fit_meaning: String,
+    /// The growth fit of the sweeps' run records (`fit_growth`): the doubling time by one rule.
+    pub growth_fit: Option<microcolony_analysis::GrowthFit>,
+    pub growth_fit_error: Option<String>,
     pub final_time_min: f64,
     pub final_cells: usize,
     pub steps: u64,
@@ -94,12 +101,11 @@ impl Summary {
     ) -> Self {
         let times: Vec<f64> = samples.iter().map(|s| s.time_min).collect();
         let areas: Vec<f64> = samples.iter().map(|s| s.area_um2).collect();
-        let (curve_fit, curve_fit_error) =
-            match microcolony_analysis::fit_series(&times, &areas, 200, sim.config.seed) {
-                Ok(f) => (Some(f), None),
-                Err(e) => (None, Some(e.to_string())),
-            };
         let inv = outcome.invasion.clone();
+        let t_inv = inv.as_ref().map(|i| i.t_inv_min);
+        let (curve_fit, curve_fit_error) = curve_fit_of(&times, &areas, t_inv, sim.config.seed);
+        let (growth_fit, growth_fit_error) =
+            microcolony_analysis::fit_growth(&times, &areas, t_inv, sim.config.seed);
         let g = {
             let mut g = microcolony::geometry::Geometry::default();
             g.refresh(&sim.state, sim.geometry_params());
@@ -132,6 +138,9 @@ impl Summary {
             invasion: inv,
             curve_fit,
             curve_fit_error,
+            curve_fit_meaning: CURVE_FIT_MEANING.into(),
+            growth_fit,
+            growth_fit_error,
             final_time_min: sim.minutes(),
             final_cells: sim.state.cells(),
             steps: outcome.steps,
@@ -171,19 +180,22 @@ impl Summary {
         }
         if self.stop_reason == StopReason::NumericalFailure {
             s.push_str("  growth curve    (not fitted: the run failed numerically)\n");
-        } else if self.stop_reason == StopReason::Invasion {
-            // Without post-invasion samples the hinge fit can only find a start-up kink.
-            s.push_str("  growth curve    (stopped at invasion: --continue-after-invasion gives the two-segment fit of ln area)\n");
         } else if let Some(f) = &self.curve_fit {
-            // Without an invasion the best hinge is the start-up kink of ln area, not a transition.
-            let what = if self.invaded {
-                "two-segment fit of ln area"
+            s.push_str(&format!(
+                "  growth curve    {} (two-segment fit of ln area after the invasion; the break is the experiment's estimate, t_inv above is the simulated one)\n",
+                f.describe("min")
+            ));
+        } else if let Some(g) = &self.growth_fit {
+            // Without samples after an invasion the best hinge is the start-up kink of ln area,
+            // not a transition: no break is reported.
+            let why = if self.invaded {
+                "stopped at invasion: --continue-after-invasion gives the two-segment fit"
             } else {
-                "two-segment fit of ln area; no invasion, so not a transition"
+                "no invasion, so no break is fitted"
             };
             s.push_str(&format!(
-                "  growth curve    fitted break at {:.1} min, doubling time {:.1} min ({what})\n",
-                f.invasion_time, f.doubling_time
+                "  growth curve    doubling time {:.1} min (one line through ln area; {why})\n",
+                g.doubling_time_min
             ));
         }
         let f = &self.friction_solve;
@@ -201,6 +213,33 @@ impl Summary {
             self.wall_time_s, self.threads, self.sphere_steps_per_s, self.steps
         ));
         s
+    }
+}
+
+/// What summary.json's fitted times mean.
+pub const CURVE_FIT_MEANING: &str = "t_inv_min is the simulated invasion (the first sphere past run.invasion_gap). curve_fit is the experiment's analysis of this run's area curve, made only when the run invaded and grew on for at least 4 samples: curve_fit.invasion_time is where two fitted lines of ln(area) cross, a break only when curve_fit.break_found (the two segments beat one line by delta_bic >= 10, BIC), otherwise the best hinge of a curve without a break; curve_fit.doubling_time is ln 2 over the slope before it, curve_fit.line_doubling_time over one line. growth_fit is the fit of the sweeps' run records (the same rule): its crossover_min is that same fitted break, never the simulated invasion.";
+
+/// The two-segment fit of the run's area curve, only where it can find a transition: after an
+/// invasion with samples after it (the rule of `fit_growth`), of an area that grows.
+fn curve_fit_of(
+    times: &[f64],
+    areas: &[f64],
+    t_inv: Option<f64>,
+    seed: u64,
+) -> (Option<microcolony_analysis::CurveFit>, Option<String>) {
+    let need = microcolony_analysis::curve::MIN_POST_INVASION_SAMPLES;
+    let Some(t) = t_inv else {
+        return (None, Some("no invasion: a break of ln(area) would be the start-up kink, not a transition (growth_fit has the doubling time)".into()));
+    };
+    let post = times.iter().filter(|&&x| x > t).count();
+    if post < need {
+        return (None, Some(format!("{post} sample(s) after the invasion, the two-segment fit needs {need} (--continue-after-invasion); growth_fit has the doubling time")));
+    }
+    match microcolony_analysis::fit_series(times, areas, 200, seed)
+        .and_then(|f| f.require_growth().map(|_| f))
+    {
+        Ok(f) => (Some(f), None),
+        Err(e) => (None, Some(e.to_string())),
     }
 }
 
