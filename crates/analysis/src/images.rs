@@ -21,7 +21,9 @@ use crate::error::AnalysisError;
 use crate::frame::GrayFrame;
 use crate::report::write_fit_outputs;
 use crate::segment::{boundary_pixels, measure, Region};
-use crate::threshold::{binarize, level_for, resolve_polarity, Polarity, ThresholdMethod};
+use crate::threshold::{
+    binarize, otsu_with_separability, resolve_polarity, Polarity, ThresholdMethod,
+};
 
 /// File extensions read as frames (case-insensitive).
 pub const FRAME_EXTENSIONS: [&str; 3] = ["png", "tif", "tiff"];
@@ -291,13 +293,47 @@ pub fn analyze_series(
         )));
     }
     let meta = fs::metadata(input).map_err(|e| AnalysisError::io(input, e))?;
+    // Pass 1: the clearest frame (largest Otsu separability) fixes the level (Otsu) and the
+    // polarity (Auto) of the whole series: per frame, Otsu cuts the background noise of frames
+    // whose colony has a few pixels, and the polarity then flips (decision 0024).
+    let mut clearest: Option<(f64, u16, Polarity, String)> = None;
+    if opts.threshold == ThresholdMethod::Otsu || opts.polarity == Polarity::Auto {
+        for_each_input_frame(input, meta.is_dir(), |label, frame| {
+            let (otsu, eta) = otsu_with_separability(&frame.data);
+            let level = match opts.threshold {
+                ThresholdMethod::Otsu => otsu,
+                ThresholdMethod::Fixed(l) => l,
+            };
+            if clearest.as_ref().is_none_or(|c| eta > c.0) {
+                let p = resolve_polarity(&frame, level, opts.polarity);
+                clearest = Some((eta, level, p, label));
+            }
+            Ok(())
+        })?;
+    }
+    let (level, polarity) = match (&clearest, opts.threshold) {
+        (Some(c), ThresholdMethod::Otsu) => (c.1, c.2),
+        (Some(c), ThresholdMethod::Fixed(l)) => (l, c.2),
+        (None, ThresholdMethod::Fixed(l)) => (l, opts.polarity),
+        (None, ThresholdMethod::Otsu) => (0, opts.polarity),
+    };
+    if let Some((eta, _, _, label)) = &clearest {
+        if *eta < MIN_SEPARABILITY {
+            return Err(AnalysisError::InvalidArgument(format!(
+                "no frame separates a colony from the background: the clearest, {label}, has an Otsu separability of {eta:.2} (at least {MIN_SEPARABILITY} needed); check the frames, or give --threshold LEVEL and --polarity"
+            )));
+        }
+    }
     let mut out = SeriesResult {
         measurements: Vec::new(),
-        polarity: opts.polarity,
+        polarity,
         size: (0, 0),
         skipped: Vec::new(),
     };
-    let mut process = |label: String, frame: GrayFrame| -> Result<(), AnalysisError> {
+    let mut process = |out: &mut SeriesResult,
+                       label: String,
+                       frame: GrayFrame|
+     -> Result<(), AnalysisError> {
         let named = || PathBuf::from(&label);
         if out.measurements.is_empty() {
             out.size = (frame.width, frame.height);
@@ -310,9 +346,19 @@ pub fn analyze_series(
                 want_h: out.size.1,
             });
         }
-        let level = level_for(&frame, opts.threshold);
-        if out.polarity == Polarity::Auto {
-            out.polarity = resolve_polarity(&frame, level, Polarity::Auto);
+        let mask = binarize(&frame, level, out.polarity);
+        // The colony must not fill the frame's border: then the level or the polarity is wrong
+        // for this frame (the whole frame would be measured as the colony).
+        let border = border_share(&mask);
+        if border > MAX_BORDER_SHARE {
+            return Err(AnalysisError::InvalidArgument(format!(
+                "{label}: the threshold (level {level}, colony {}) marks {:.0} % of the frame's border as colony, so the frame's area would be measured, not the colony's; the series' level or polarity does not fit this frame: give --threshold LEVEL and --polarity dark|bright",
+                match out.polarity {
+                    Polarity::Bright => "bright",
+                    _ => "dark",
+                },
+                100.0 * border
+            )));
         }
         let (region, nums) = measure_frame(&frame, level, out.polarity, opts.pixel_size_um)
             .ok_or_else(|| AnalysisError::NoColony {
@@ -335,26 +381,60 @@ pub fn analyze_series(
         out.measurements.push(m);
         Ok(())
     };
-    if meta.is_dir() {
+    out.skipped = for_each_input_frame(input, meta.is_dir(), |label, frame| {
+        process(&mut out, label, frame)
+    })?;
+    Ok(out)
+}
+
+/// The least Otsu separability of the clearest frame for a series to be measured.
+pub const MIN_SEPARABILITY: f64 = 0.5;
+/// The largest share of a frame's one-pixel border the colony mask may cover.
+pub const MAX_BORDER_SHARE: f64 = 0.5;
+
+/// Share of the mask's one-pixel border that is set.
+fn border_share(mask: &crate::segment::Mask) -> f64 {
+    let (w, h) = (mask.width, mask.height);
+    let (mut set, mut total) = (0usize, 0usize);
+    for y in 0..h {
+        for x in 0..w {
+            if x == 0 || y == 0 || x + 1 == w || y + 1 == h {
+                total += 1;
+                set += mask.data[(y as usize) * (w as usize) + x as usize] as usize;
+            }
+        }
+    }
+    set as f64 / total.max(1) as f64
+}
+
+/// Every frame of `input` (a folder of frames, a multi-page TIFF or one image), in order, with
+/// its label; returns the folder's files that were not frames.
+fn for_each_input_frame(
+    input: &Path,
+    is_dir: bool,
+    mut f: impl FnMut(String, GrayFrame) -> Result<(), AnalysisError>,
+) -> Result<Vec<PathBuf>, AnalysisError> {
+    if is_dir {
         let (frames, skipped) = list_frames(input)?;
         for p in &frames {
             let frame = read_frame(p)?;
-            process(p.display().to_string(), frame)?;
+            f(p.display().to_string(), frame)?;
         }
-        out.skipped = skipped;
+        Ok(skipped)
     } else if input
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "tif" | "tiff"))
     {
         for_each_tiff_page(input, |page, frame| {
-            process(format!("{} (page {})", input.display(), page + 1), frame)
+            f(format!("{} (page {})", input.display(), page + 1), frame)
         })?;
+        Ok(Vec::new())
     } else {
         let frame = read_frame(input)?;
-        process(input.display().to_string(), frame)?;
+        f(input.display().to_string(), frame)?;
+        Ok(Vec::new())
     }
-    Ok(out)
 }
 
 /// What [`analyze_to_dir`] produced.

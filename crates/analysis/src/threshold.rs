@@ -24,7 +24,9 @@ pub enum Polarity {
 /// How the level is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ThresholdMethod {
-    /// Otsu's method on each frame.
+    /// Otsu's method on the clearest frame of the series (largest separability, see
+    /// [`otsu_with_separability`]), that level used for every frame (decision 0024: Otsu on
+    /// each frame fails on the first, tiny colonies and cuts their background noise instead).
     Otsu,
     /// A fixed level for every frame (samples `<= level` are the dark class).
     Fixed(u16),
@@ -82,6 +84,36 @@ pub fn otsu_level(samples: &[u16]) -> u16 {
     let k = (first + last) / 2;
     // Upper sample value of bin k.
     (lo as usize + (k + 1) * width - 1).min(hi as usize - 1) as u16
+}
+
+/// Otsu's level and its separability η = σ²_between / σ²_total in [0, 1] (Otsu 1979): near 1
+/// when the histogram has two clear classes, small when the cut only splits noise (a frame with
+/// a colony of a few pixels, or none). The clearest frame of a series is the one of largest η.
+pub fn otsu_with_separability(samples: &[u16]) -> (u16, f64) {
+    let level = otsu_level(samples);
+    let n = samples.len() as f64;
+    if samples.is_empty() {
+        return (level, 0.0);
+    }
+    let (mut n0, mut s0, mut s1, mut sq) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for &v in samples {
+        let x = v as f64;
+        sq += x * x;
+        if v <= level {
+            n0 += 1.0;
+            s0 += x;
+        } else {
+            s1 += x;
+        }
+    }
+    let n1 = n - n0;
+    let mean = (s0 + s1) / n;
+    let total = sq / n - mean * mean;
+    if n0 == 0.0 || n1 == 0.0 || total <= 0.0 {
+        return (level, 0.0);
+    }
+    let between = (n0 / n) * (n1 / n) * (s0 / n0 - s1 / n1).powi(2);
+    (level, (between / total).clamp(0.0, 1.0))
 }
 
 /// The level for a frame under a method.
