@@ -667,6 +667,34 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_break_is_reported_only_where_two_segments_beat_one_line() {
+        let t: Vec<f64> = (0..60).map(|k| k as f64).collect();
+        let exp: Vec<f64> = t
+            .iter()
+            .map(|x| (x * 0.035).exp() * (1.0 + 1e-3 * (x * 7.3).sin()))
+            .collect();
+        let f = fit_series(&t, &exp, 0, 1).unwrap();
+        assert!(!f.break_found && f.growing, "{f:?}");
+        assert!((f.line_doubling_time - std::f64::consts::LN_2 / 0.035).abs() < 0.1);
+        assert!(f.describe("min").starts_with("no break"));
+        let hinge: Vec<f64> = t
+            .iter()
+            .map(|&x| (0.035 * x.min(30.0) + 0.01 * (x - 30.0).max(0.0)).exp())
+            .collect();
+        let f = fit_series(&t, &hinge, 0, 1).unwrap();
+        assert!(f.break_found && f.delta_bic >= BREAK_MIN_DELTA_BIC, "{f:?}");
+        assert!((f.invasion_time - 30.0).abs() < 0.5);
+        let flat = vec![100.0; 60];
+        let f = fit_series(&t, &flat, 0, 1).unwrap();
+        assert!(f.require_growth().is_err());
+        let down: Vec<f64> = t.iter().map(|x| 100.0 - x).collect();
+        assert!(fit_series(&t, &down, 0, 1)
+            .unwrap()
+            .require_growth()
+            .is_err());
+    }
+
+    #[test]
     fn solve3_identity() {
         let x = solve3(
             [[2.0, 0.0, 0.0], [0.0, 4.0, 0.0], [0.0, 0.0, 8.0]],
