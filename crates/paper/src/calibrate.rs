@@ -550,9 +550,9 @@ mod tests {
                 .unwrap_err()
                 .to_string()
         };
-        assert!(e(0, 3, &[k0.clone()]).contains("at least 2 points"));
-        assert!(e(1, 3, &[k0.clone()]).contains("at least 2 points"));
-        assert!(e(4, 0, &[k0.clone()]).contains("at least one seed"));
+        assert!(e(0, 3, std::slice::from_ref(&k0)).contains("at least 2 points"));
+        assert!(e(1, 3, std::slice::from_ref(&k0)).contains("at least 2 points"));
+        assert!(e(4, 0, std::slice::from_ref(&k0)).contains("at least one seed"));
         assert!(e(4, 3, &[k0.clone(), k0.clone()]).contains("given twice"));
         let outside = parse_param("surface_friction.k0=-1:1").unwrap();
         assert!(e(4, 3, &[outside]).contains("surface_friction.k0"));
