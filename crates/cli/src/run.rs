@@ -33,46 +33,46 @@ pub struct RunArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Agarose concentration C_a (%wt).
-    #[arg(long, value_name = "PERCENT")]
+    #[arg(long, value_name = "PERCENT", allow_negative_numbers = true, value_parser = crate::values::finite)]
     pub agarose: Option<f64>,
     /// Seed of the run.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::values::seed)]
     pub seed: Option<u64>,
     /// Output folder.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::values::at_least_one)]
     pub threads: Option<usize>,
     /// One founder cell, or two colliding colonies.
     #[arg(long, value_enum)]
     pub founders: Option<FoundersArg>,
     /// Distance between the two founders (µm).
-    #[arg(long, value_name = "UM")]
+    #[arg(long, value_name = "UM", allow_negative_numbers = true, value_parser = crate::values::finite)]
     pub separation: Option<f64>,
     /// Stop when the colony has this many cells.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::values::count)]
     pub max_cells: Option<usize>,
     /// Stop at this simulated time (min).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::values::finite)]
     pub max_minutes: Option<f64>,
     /// Keep growing after the first invasion, up to a limit.
     #[arg(long)]
     pub continue_after_invasion: bool,
     /// Also render a synthetic bright-field frame every N simulated minutes into <out>/brightfield/.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = crate::values::at_least_one64)]
     pub brightfield_every: Option<u64>,
     /// Pixel size of the bright-field frames (µm).
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = 0.2, allow_negative_numbers = true, value_parser = crate::values::pixel_size)]
     pub brightfield_pixel: f64,
     /// Width and height of the bright-field frames (px), centred on the founders.
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = 512, allow_negative_numbers = true, value_parser = crate::values::frame_side)]
     pub brightfield_size: u32,
     /// Gaussian blur of the frames (px).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true, value_parser = crate::values::non_negative)]
     pub brightfield_blur: f64,
     /// Additive noise of the frames (fraction of full scale).
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true, value_parser = crate::values::fraction)]
     pub brightfield_noise: f64,
     /// No progress bar.
     #[arg(long)]
@@ -521,10 +521,8 @@ fn go_on(
         .unwrap_or_else(|| measure::snapshot(&sim));
     let summary = output::Summary::new(&sim, &outcome, &obs.samples, wall, threads);
     let frames = std::mem::take(&mut obs.frames);
-    // Positions that are not finite cannot be drawn.
-    let drawable = snapshot
-        .iter()
-        .all(|r| r.x.is_finite() && r.y.is_finite() && r.z.is_finite());
+    // Positions that are not finite, or flung far out, cannot be drawn.
+    let drawable = snapshot::drawable_frame(&snapshot, sim.config.sphere_radius()).is_some();
     let pixel = settings.brightfield_pixel;
     output::write_all(out, &summary, &obs.samples, &snapshot, |dir| {
         if drawable {
@@ -537,6 +535,9 @@ fn go_on(
         }
         if !frames.is_empty() {
             write_frames(&dir.join("brightfield"), &frames, pixel)?;
+        }
+        if let Some(good) = &outcome.last_good {
+            write_last_good(&dir.join("last_good_cells.csv"), good)?;
         }
         Ok(())
     })
@@ -631,6 +632,38 @@ fn brightfield_options(
         }
         None => None,
     })
+}
+
+/// A numerical failure's last sampled state within bounds, as cells.csv with its time and
+/// cell count on every row (so that the file says which state it is).
+fn write_last_good(path: &std::path::Path, good: &microcolony::run::LastGood) -> Result<()> {
+    let mut w = csv::Writer::from_path(path)?;
+    w.write_record([
+        "time_min",
+        "cells",
+        "cell_id",
+        "sphere",
+        "x",
+        "y",
+        "z",
+        "gap",
+        "peripheral",
+    ])?;
+    for r in &good.rows {
+        w.write_record([
+            good.time_min.to_string(),
+            good.cells.to_string(),
+            r.cell_id.to_string(),
+            r.sphere.to_string(),
+            r.x.to_string(),
+            r.y.to_string(),
+            r.z.to_string(),
+            r.gap.to_string(),
+            r.peripheral.to_string(),
+        ])?;
+    }
+    w.flush()?;
+    Ok(())
 }
 
 /// The bright-field frames and their index, brightfield/frames.csv.

@@ -1,6 +1,7 @@
 //! The experimental pipeline on simulated colonies: frames rendered by `run --brightfield-every`
 //! go through `analyze images`; the areas must match the simulated footprint and the fitted break
-//! of ln(area) the one fitted on the simulation's own area series.
+//! of ln(area) the one fitted on the simulation's own area series (`analyze curve` on
+//! timeseries.csv).
 
 mod common;
 use common::{bin, read_json};
@@ -83,12 +84,32 @@ fn simulated_frames_recover_the_footprint_and_the_break() {
             "frame {k}: {m} vs {t} µm² (bound {tol:.3})"
         );
     }
+    // The break of the simulation's own area series, fitted by the same analysis (summary.json
+    // fits it only after a simulated invasion, which this colony need not reach).
+    let simfit = tmp.path().join("simfit");
+    let st = bin()
+        .args(["analyze", "curve"])
+        .arg(sim_out.join("timeseries.csv"))
+        .args(["--time-col", "time_min", "--area-col", "area_um2", "--out"])
+        .arg(&simfit)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     let fit = read_json(&ana.join("fit.json"));
-    let summary = read_json(&sim_out.join("summary.json"));
+    let own = read_json(&simfit.join("fit.json"));
+    assert_eq!(fit["break_found"], own["break_found"]);
     let from_images = fit["invasion_time"].as_f64().unwrap();
-    let from_sim = summary["curve_fit"]["invasion_time"].as_f64().unwrap();
+    let from_sim = own["invasion_time"].as_f64().unwrap();
     assert!(
         (from_images - from_sim).abs() <= 2.0,
         "break at {from_images} vs {from_sim} min"
     );
+    let summary = read_json(&sim_out.join("summary.json"));
+    if summary["t_inv_min"].is_null() {
+        assert!(summary["curve_fit"].is_null());
+    }
 }
