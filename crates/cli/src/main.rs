@@ -47,6 +47,8 @@ enum Command {
 }
 
 fn main() {
+    // A sweep runs each run in a child process of this program (decision 0022).
+    microcolony_sweep::serve_child_if_asked();
     let cli = Cli::parse();
     let result = match cli.command.unwrap_or(Command::Run(run::RunArgs::default())) {
         Command::Run(args) => run::run(&args),

@@ -134,6 +134,7 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<PathBuf> {
                 rerun_changed: opts.rerun_changed,
                 aggregate: true,
                 figures: Some(crate::figures::draw_all),
+                ..SweepOptions::default()
             },
         )?;
         let (points, recs, warnings) = collect(&dir)?;

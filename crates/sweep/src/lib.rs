@@ -28,15 +28,21 @@
 
 pub mod aggregate;
 pub mod hash;
+pub mod isolate;
 pub mod record;
 pub mod runner;
+pub mod shard;
+pub mod slurm;
 pub mod spec;
+pub mod status;
 
 pub use aggregate::{aggregate, MeasureStats, PointStats, ProfileStats};
 pub use record::{RunRecord, Series, Status};
 pub use runner::{
     failed_record, run_sweep, run_sweep_with, DrawFigures, SweepOptions, SweepSummary,
 };
+pub use isolate::{serve_child_if_asked, Isolation};
+pub use shard::Shard;
 pub use spec::{FigureKind, Point, RunTask, SweepSpec, Variant};
 
 /// Result type of this crate (errors are sentences that say what to do).

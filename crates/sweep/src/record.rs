@@ -94,15 +94,70 @@ pub fn record_path(out: &Path, id: &str) -> PathBuf {
     runs_dir(out).join(format!("{id}.json"))
 }
 
+/// This machine's name (for claims and temporary files of processes on several nodes), with
+/// every character but letters, digits, `-` and `_` replaced by `_` so it fits in a file name.
+pub fn hostname() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| {
+            h.trim()
+                .chars()
+                .map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' })
+                .collect::<String>()
+        })
+        .ok()
+        .filter(|h| !h.is_empty())
+        .unwrap_or_else(|| "localhost".into())
+}
+
+/// `PID@HOST` of this process: names its temporary files, so that a sweep on one node can tell
+/// a live writer's file from a dead one's without touching another node's.
+pub fn writer_tag() -> String {
+    format!("{}@{}", std::process::id(), hostname())
+}
+
+/// True when the process `pid` runs on this machine.
+pub fn pid_alive(pid: u32) -> bool {
+    Path::new("/proc").join(pid.to_string()).exists()
+}
+
+/// A temporary file left by a writer that is gone: its `PID[@HOST]` names a dead process of
+/// this machine, or (another machine's) it is older than an hour, far longer than any write.
+pub fn is_stale_temporary(path: &Path) -> bool {
+    let Some(name) = path.file_name().map(|n| n.to_string_lossy().to_string()) else {
+        return false;
+    };
+    let stem = name.trim_end_matches(".tmp");
+    let tag = stem.rsplit('.').next().unwrap_or("");
+    let (pid, host) = match tag.split_once('@') {
+        Some((p, h)) => (p, Some(h)),
+        None => (tag, None),
+    };
+    let Ok(pid) = pid.parse::<u32>() else {
+        return true;
+    };
+    match host {
+        Some(h) if h != hostname() => std::fs::metadata(path)
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .is_some_and(|age| age.as_secs() > 3600),
+        _ => pid != std::process::id() && !pid_alive(pid),
+    }
+}
+
 /// Writes `bytes` to `path` atomically: a uniquely named temporary file in the same folder,
 /// flushed to disk, then renamed over `path` (a killed process leaves at most a `.tmp` file).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    static SERIAL: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let dir = path.parent().unwrap_or(Path::new("."));
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_else(|| "file".into());
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    // The serial keeps two threads of this process apart (two writes of one file are never
+    // concurrent here, but cheap insurance); PID@HOST keeps processes and nodes apart.
+    let n = SERIAL.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".{name}.{n}.{}.tmp", writer_tag()));
     {
         let mut f = std::fs::File::create(&tmp)
             .with_context(|| format!("could not create {}", tmp.display()))?;

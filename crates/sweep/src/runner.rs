@@ -1,9 +1,13 @@
-//! Running a sweep: every missing run, `jobs` at a time, each on one thread, each result written
-//! atomically to `<out>/runs/<id>.json`; failures (invalid configuration, non-finite numerics,
-//! panics) are recorded, never fatal.
+//! Running a sweep: every missing run (of one shard, if asked), `jobs` at a time, each on one
+//! thread and by default in a child process of its own ([`crate::isolate`]), each claimed first
+//! ([`crate::shard`]) and its result written atomically to `<out>/runs/<id>.json`; failures
+//! (invalid configuration, non-finite numerics, panics, aborts, out of memory) are recorded,
+//! never fatal.
 
 use crate::aggregate::{self, PointStats};
+use crate::isolate::{self, ChildCommand, ChildEnd, Isolation};
 use crate::record::{self, RunRecord, Series, Status, RECORD_FORMAT};
+use crate::shard::{self, Shard};
 use crate::spec::{plain, Point, RunTask, SweepSpec};
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -12,9 +16,9 @@ use microcolony::{Observer, Simulation, StopReason};
 use microcolony_analysis::curve::fit_growth;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Instant, SystemTime};
 
 /// How to run a sweep.
 #[derive(Clone, Debug)]
@@ -34,6 +38,18 @@ pub struct SweepOptions {
     /// engine draws none itself; the paper's are `microcolony_paper::figures::draw_all`).
     /// A failure is a warning, not an error: the results are already written.
     pub figures: Option<DrawFigures>,
+    /// Where each run executes (default: a child process when this executable serves them).
+    pub isolation: Isolation,
+    /// Address-space limit of each child run, bytes: None gives 90 % of the memory this process
+    /// may use (machine or cgroup) shared by the jobs, at least 1 GiB; Some(0) gives none.
+    pub run_memory: Option<u64>,
+    /// Run only this shard's runs (and do not write `sweep.toml` if another process did).
+    pub shard: Option<Shard>,
+    /// When this becomes true, no new run is started; running ones finish and are recorded
+    /// (the hook of Slurm's warning signal before a time limit: see `slurm::stop_on_signal`).
+    pub stop: Option<Arc<AtomicBool>>,
+    /// Print `done <id> ok|failed <seconds> s` to stdout as each run finishes (batch logs).
+    pub log_runs: bool,
 }
 
 /// Draws the figures of a sweep folder and returns the files written.
@@ -48,6 +64,11 @@ impl Default for SweepOptions {
             rerun_changed: false,
             aggregate: true,
             figures: None,
+            isolation: Isolation::Auto,
+            run_memory: None,
+            shard: None,
+            stop: None,
+            log_runs: false,
         }
     }
 }
@@ -67,6 +88,10 @@ pub struct SweepSummary {
     pub failed: Vec<(String, String)>,
     /// Leftover temporary files of an interrupted earlier call, removed.
     pub stray_temporaries: usize,
+    /// Runs to do that another process had claimed or finished meanwhile (left to it).
+    pub elsewhere: usize,
+    /// Runs not started because `stop` was raised (they remain missing).
+    pub not_started: usize,
     pub wall_time_s: f64,
     /// Aggregated statistics (empty when aggregation was switched off).
     pub points: Vec<PointStats>,
@@ -108,12 +133,13 @@ pub fn run_sweep_with(spec: &SweepSpec, out: &Path, opts: &SweepOptions) -> Resu
     })
 }
 
-/// The runner with a replaceable executor (tests force panics through it).
+/// The runner with a replaceable in-process executor (tests force panics through it; it is
+/// used when the runs are not isolated in child processes).
 pub(crate) fn run_sweep_using(
     spec: &SweepSpec,
     out: &Path,
     opts: &SweepOptions,
-    exec: &(dyn Fn(&RunTask, &Point, &str) -> RunRecord + Sync),
+    exec: &InProcess,
 ) -> Result<SweepSummary> {
     let start = Instant::now();
     spec.check()?;
@@ -124,17 +150,29 @@ pub(crate) fn run_sweep_using(
             runs.display()
         )
     })?;
-    let _lock = Lock::take(out)?;
-    record::write_atomic(&out.join("sweep.toml"), spec.to_toml_string().as_bytes())?;
+    write_sweep_file(spec, out, opts.shard.is_some())?;
     let stray = remove_temporaries(&runs)?;
 
     let points = spec.points();
-    let tasks = spec.tasks();
+    let all_tasks = spec.tasks();
+    let tasks: Vec<RunTask> = match opts.shard {
+        Some(s) => all_tasks
+            .into_iter()
+            .filter(|t| s.contains(t, points.len()))
+            .collect(),
+        None => all_tasks,
+    };
     let (mut pending, skipped) = pending_tasks(&tasks, out, opts)?;
     // Replicate-major order: an interrupted sweep has covered every point a few times.
-    pending.sort_by_key(|t| (t.replicate, t.point));
+    pending.sort_by_key(|(t, _)| (t.replicate, t.point));
 
     let jobs = effective_jobs(opts.jobs).min(pending.len().max(1));
+    let child = opts.isolation.resolve()?;
+    let memory_limit = match opts.run_memory {
+        Some(0) => None,
+        Some(b) => Some(b),
+        None => isolate::default_memory_limit(jobs),
+    };
     if opts.progress && skipped > 0 {
         eprintln!(
             "{}: {skipped} of {} runs already done in {}, {} to run on {jobs} job(s)",
@@ -151,11 +189,20 @@ pub(crate) fn run_sweep_using(
         sweep: &spec.name,
         out,
         exec,
+        child: child.as_ref(),
+        memory_limit,
+        stop: opts.stop.as_deref(),
+        log_runs: opts.log_runs,
         bar: &bar,
     };
     let done = workers.run(jobs);
     bar.finish();
-    let (ran, failed) = done?;
+    let Done {
+        ran,
+        failed,
+        elsewhere,
+        not_started,
+    } = done?;
     let points_stats = if opts.aggregate {
         let stats = aggregate::aggregate(out)?;
         if let Some(draw) = opts.figures {
@@ -175,6 +222,8 @@ pub(crate) fn run_sweep_using(
         ran,
         failed,
         stray_temporaries: stray,
+        elsewhere,
+        not_started,
         wall_time_s: start.elapsed().as_secs_f64(),
         points: points_stats,
     })
@@ -187,30 +236,33 @@ fn pending_tasks<'t>(
     tasks: &'t [RunTask],
     out: &Path,
     opts: &SweepOptions,
-) -> Result<(Vec<&'t RunTask>, usize)> {
+) -> Result<(Vec<Pending<'t>>, usize)> {
     let runs = record::runs_dir(out);
-    let mut pending: Vec<&RunTask> = Vec::new();
+    let mut pending: Vec<Pending> = Vec::new();
     let mut changed: Vec<&str> = Vec::new();
     let mut skipped = 0;
     for t in tasks {
         let path = record::record_path(out, &t.id);
-        if !path.exists() {
-            pending.push(t);
+        let state = file_state(&path);
+        if state.is_none() {
+            pending.push((t, state));
             continue;
         }
         match record::read_record(&path) {
             Ok(rec) if rec.config_fingerprint != t.fingerprint => {
                 if opts.rerun_changed {
-                    pending.push(t);
+                    pending.push((t, state));
                 } else {
                     changed.push(&t.id);
                 }
             }
-            Ok(rec) if rec.status == Status::Failed && opts.retry_failed => pending.push(t),
+            Ok(rec) if rec.status == Status::Failed && opts.retry_failed => {
+                pending.push((t, state))
+            }
             Ok(_) => skipped += 1,
             Err(e) => {
                 eprintln!("warning: {e:#}; running it again");
-                pending.push(t);
+                pending.push((t, state));
             }
         }
     }
@@ -223,6 +275,33 @@ fn pending_tasks<'t>(
         );
     }
     Ok((pending, skipped))
+}
+
+/// A run to do and the state of its record file when that was decided.
+type Pending<'t> = (&'t RunTask, Option<FileState>);
+
+/// Length and modification time of a file: if it changed after a run was found missing, another
+/// process did the run meanwhile.
+type FileState = (u64, SystemTime);
+
+fn file_state(path: &Path) -> Option<FileState> {
+    let m = std::fs::metadata(path).ok()?;
+    Some((m.len(), m.modified().ok()?))
+}
+
+/// Writes `<out>/sweep.toml` unless it already says the same. A shard finding another sweep
+/// there stops: its runs would be mixed with that one's.
+fn write_sweep_file(spec: &SweepSpec, out: &Path, shard: bool) -> Result<()> {
+    let path = out.join("sweep.toml");
+    let text = spec.to_toml_string();
+    match std::fs::read_to_string(&path) {
+        Ok(old) if old == text => Ok(()),
+        Ok(_) if shard => bail!(
+            "{} describes another sweep than this shard's; every shard must run the same sweep (give them the folder's own sweep.toml), or use another --out",
+            path.display()
+        ),
+        _ => record::write_atomic(&path, text.as_bytes()),
+    }
 }
 
 /// The progress bar over `pending` runs (hidden without progress or with nothing to run).
@@ -247,94 +326,203 @@ fn progress_bar(name: &str, pending: usize, opts: &SweepOptions) -> ProgressBar 
 /// (id, message) of the failed runs.
 type Failures = Vec<(String, String)>;
 
+/// Runs one task in this process (the engine's [`run_one`], or a test's replacement).
+pub(crate) type InProcess = dyn Fn(&RunTask, &Point, &str) -> RunRecord + Sync;
+
+/// What the workers did.
+struct Done {
+    ran: Vec<String>,
+    failed: Failures,
+    elsewhere: usize,
+    not_started: usize,
+}
+
 /// What the worker threads share: the tasks, where to write, how to run one.
 struct Workers<'a> {
-    pending: &'a [&'a RunTask],
+    pending: &'a [Pending<'a>],
     points: &'a [Point],
     sweep: &'a str,
     out: &'a Path,
-    exec: &'a (dyn Fn(&RunTask, &Point, &str) -> RunRecord + Sync),
+    exec: &'a InProcess,
+    /// Run each task in a child process started so (None: in this process).
+    child: Option<&'a ChildCommand>,
+    memory_limit: Option<u64>,
+    stop: Option<&'a AtomicBool>,
+    log_runs: bool,
     bar: &'a ProgressBar,
+}
+
+/// The state the worker threads share.
+#[derive(Default)]
+struct Shared {
+    next: AtomicUsize,
+    ran: Mutex<Vec<String>>,
+    failed: Mutex<Failures>,
+    elsewhere: AtomicUsize,
+    fatal: Mutex<Option<anyhow::Error>>,
+    /// Claims held now (touched by the heartbeat).
+    held: Mutex<Vec<PathBuf>>,
+    finished: AtomicBool,
 }
 
 impl Workers<'_> {
     /// Runs the pending tasks on `jobs` threads, each with a one-thread rayon pool, writing each
-    /// record as it finishes. Returns the ids run and (id, message) of the failed ones; an
-    /// error (a record that could not be written) stops every worker.
-    fn run(&self, jobs: usize) -> Result<(Vec<String>, Failures)> {
-        let next = AtomicUsize::new(0);
-        let ran: Mutex<Vec<String>> = Mutex::new(Vec::new());
-        let failed: Mutex<Failures> = Mutex::new(Vec::new());
-        let fatal: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    /// record as it finishes, while a heartbeat thread touches the claims held. An error (a
+    /// record that could not be written, an interruption) stops every worker.
+    fn run(&self, jobs: usize) -> Result<Done> {
+        let shared = Shared::default();
         std::thread::scope(|scope| {
-            for _ in 0..jobs {
-                scope.spawn(|| self.work(&next, &ran, &failed, &fatal));
+            let workers: Vec<_> = (0..jobs)
+                .map(|_| scope.spawn(|| self.work(&shared)))
+                .collect();
+            scope.spawn(|| heartbeat(&shared));
+            for w in workers {
+                let _ = w.join();
             }
+            shared.finished.store(true, Ordering::SeqCst);
         });
-        if let Some(e) = fatal.into_inner().unwrap() {
+        if let Some(e) = shared.fatal.into_inner().unwrap() {
             return Err(e.context("the sweep stopped; rerun the same command to continue"));
         }
-        Ok((ran.into_inner().unwrap(), failed.into_inner().unwrap()))
+        let started = shared.next.into_inner().min(self.pending.len());
+        Ok(Done {
+            ran: shared.ran.into_inner().unwrap(),
+            failed: shared.failed.into_inner().unwrap(),
+            elsewhere: shared.elsewhere.into_inner(),
+            not_started: self.pending.len() - started,
+        })
     }
 
-    /// One worker: takes the next task until none is left or another worker failed.
-    fn work(
-        &self,
-        next: &AtomicUsize,
-        ran: &Mutex<Vec<String>>,
-        failed: &Mutex<Failures>,
-        fatal: &Mutex<Option<anyhow::Error>>,
-    ) {
-        let (pending, points, exec, bar) = (self.pending, self.points, self.exec, self.bar);
+    /// One worker: takes the next task until none is left, another worker failed or the stop
+    /// flag is raised.
+    fn work(&self, shared: &Shared) {
         let pool = match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
             Ok(p) => p,
             Err(e) => {
-                *fatal.lock().unwrap() = Some(anyhow!("could not start a worker: {e}"));
+                *shared.fatal.lock().unwrap() = Some(anyhow!("could not start a worker: {e}"));
                 return;
             }
         };
         loop {
-            if fatal.lock().unwrap().is_some() {
+            if shared.fatal.lock().unwrap().is_some()
+                || self.stop.is_some_and(|s| s.load(Ordering::SeqCst))
+            {
                 return;
             }
-            let i = next.fetch_add(1, Ordering::SeqCst);
-            let Some(task) = pending.get(i) else {
+            let i = shared.next.fetch_add(1, Ordering::SeqCst);
+            let Some((task, before)) = self.pending.get(i) else {
                 return;
             };
-            let point = &points[task.point];
-            let t0 = Instant::now();
-            let rec = match catch_unwind(AssertUnwindSafe(|| {
-                pool.install(|| exec(task, point, self.sweep))
-            })) {
-                Ok(r) => r,
-                Err(payload) => {
-                    let msg = panic_message(&payload);
-                    let mut r = failed_record(
-                        task,
-                        point,
-                        self.sweep,
-                        format!("the simulation panicked: {msg}"),
-                    );
-                    r.wall_time_s = t0.elapsed().as_secs_f64();
-                    r
+            if let Err(e) = self.one(task, before, &pool, shared) {
+                *shared.fatal.lock().unwrap() = Some(e);
+                return;
+            }
+        }
+    }
+
+    /// Claims, runs and records one task (or leaves it to the process that has it).
+    fn one(
+        &self,
+        task: &RunTask,
+        before: &Option<FileState>,
+        pool: &rayon::ThreadPool,
+        shared: &Shared,
+    ) -> Result<()> {
+        let Some(claim) = shard::try_claim(self.out, &task.id)? else {
+            shared.elsewhere.fetch_add(1, Ordering::SeqCst);
+            self.bar.inc(1);
+            return Ok(());
+        };
+        // Done by another process between the scan and the claim.
+        if file_state(&record::record_path(self.out, &task.id)) != *before {
+            shared.elsewhere.fetch_add(1, Ordering::SeqCst);
+            self.bar.inc(1);
+            return Ok(());
+        }
+        shared
+            .held
+            .lock()
+            .unwrap()
+            .push(claim.path().to_path_buf());
+        let point = &self.points[task.point];
+        let rec = match self.child {
+            Some(cmd) => {
+                match isolate::run_in_child(
+                    cmd,
+                    task,
+                    point,
+                    self.sweep,
+                    self.out,
+                    self.memory_limit,
+                ) {
+                    Ok(ChildEnd::Record(r)) => Ok(*r),
+                    Ok(ChildEnd::Interrupted(why)) => Err(anyhow!("{why}")),
+                    Err(e) => Err(e),
                 }
-            };
-            if let Err(e) = record::write_record(self.out, &rec) {
-                *fatal.lock().unwrap() = Some(e);
-                return;
             }
-            if rec.status == Status::Failed {
-                let mut f = failed.lock().unwrap();
-                f.push((rec.id.clone(), rec.message.clone().unwrap_or_default()));
-                bar.set_message(format!("{} failed", f.len()));
+            None => Ok(self.in_process(task, point, pool)),
+        };
+        let rec = rec.and_then(|rec| record::write_record(self.out, &rec).map(|()| rec));
+        shared
+            .held
+            .lock()
+            .unwrap()
+            .retain(|p| p != claim.path());
+        drop(claim);
+        let rec = rec?;
+        if self.log_runs {
+            use std::io::Write;
+            let status = if rec.status == Status::Ok { "ok" } else { "failed" };
+            let mut o = std::io::stdout().lock();
+            let _ = writeln!(o, "done {} {status} {:.1} s", rec.id, rec.wall_time_s);
+            let _ = o.flush();
+        }
+        if rec.status == Status::Failed {
+            let mut f = shared.failed.lock().unwrap();
+            f.push((rec.id.clone(), rec.message.clone().unwrap_or_default()));
+            self.bar.set_message(format!("{} failed", f.len()));
+        }
+        shared.ran.lock().unwrap().push(rec.id.clone());
+        self.bar.inc(1);
+        Ok(())
+    }
+
+    /// Runs a task on this thread's pool, a panic becoming a failed record.
+    fn in_process(&self, task: &RunTask, point: &Point, pool: &rayon::ThreadPool) -> RunRecord {
+        let t0 = Instant::now();
+        match catch_unwind(AssertUnwindSafe(|| {
+            pool.install(|| (self.exec)(task, point, self.sweep))
+        })) {
+            Ok(r) => r,
+            Err(payload) => {
+                let msg = panic_message(&payload);
+                let mut r = failed_record(
+                    task,
+                    point,
+                    self.sweep,
+                    format!("the simulation panicked: {msg}"),
+                );
+                r.wall_time_s = t0.elapsed().as_secs_f64();
+                r
             }
-            ran.lock().unwrap().push(rec.id.clone());
-            bar.inc(1);
         }
     }
 }
 
-fn panic_message(payload: &Box<dyn std::any::Any + Send>) -> String {
+/// Touches the claims held every [`shard::HEARTBEAT`] until the workers are done.
+fn heartbeat(shared: &Shared) {
+    let mut last = Instant::now();
+    while !shared.finished.load(Ordering::SeqCst) {
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        if last.elapsed() >= shard::HEARTBEAT {
+            let held = shared.held.lock().unwrap().clone();
+            shard::touch(&held);
+            last = Instant::now();
+        }
+    }
+}
+
+pub(crate) fn panic_message(payload: &Box<dyn std::any::Any + Send>) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
         s.to_string()
     } else if let Some(s) = payload.downcast_ref::<String>() {
@@ -344,74 +532,21 @@ fn panic_message(payload: &Box<dyn std::any::Any + Send>) -> String {
     }
 }
 
-/// Removes `*.tmp` files left by an interrupted write.
+/// Removes `*.tmp` files left by an interrupted write (of a process that is gone: other
+/// shards may be writing theirs right now).
 fn remove_temporaries(runs: &Path) -> Result<usize> {
     let mut n = 0;
     for e in
         std::fs::read_dir(runs).with_context(|| format!("could not list {}", runs.display()))?
     {
         let p = e?.path();
-        if record::is_temporary(&p) {
+        if record::is_temporary(&p) && record::is_stale_temporary(&p) {
             std::fs::remove_file(&p)
                 .with_context(|| format!("could not remove the stale file {}", p.display()))?;
             n += 1;
         }
     }
     Ok(n)
-}
-
-/// `<out>/.lock`: one sweep process per folder.
-struct Lock(PathBuf);
-
-impl Lock {
-    fn take(out: &Path) -> Result<Lock> {
-        let path = out.join(".lock");
-        for _ in 0..2 {
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&path)
-            {
-                Ok(mut f) => {
-                    use std::io::Write;
-                    let _ = write!(f, "{}", std::process::id());
-                    return Ok(Lock(path));
-                }
-                Err(_) => {
-                    let pid = std::fs::read_to_string(&path).unwrap_or_default();
-                    let pid = pid.trim();
-                    let alive = !pid.is_empty()
-                        && pid != std::process::id().to_string()
-                        && Path::new("/proc").join(pid).exists();
-                    if alive {
-                        bail!(
-                            "another sweep (process {pid}) is writing to {}; wait for it to finish, or use another --out folder",
-                            out.display()
-                        );
-                    }
-                    if pid == std::process::id().to_string() {
-                        bail!(
-                            "{} is already in use by this process (two sweeps into one folder at once); use separate folders",
-                            out.display()
-                        );
-                    }
-                    // Stale lock of a killed process.
-                    let _ = std::fs::remove_file(&path);
-                }
-            }
-        }
-        bail!(
-            "could not lock {}; remove {} if no sweep is running",
-            out.display(),
-            path.display()
-        )
-    }
-}
-
-impl Drop for Lock {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.0);
-    }
 }
 
 /// Collects the (time, cells, area) series.
