@@ -97,7 +97,12 @@ pub struct SweepArgs {
     pub shards: Option<usize>,
     /// With --slurm: Slurm's warning this many seconds before the time limit (USR1): the task
     /// then starts no new run and is requeued for the rest.
-    #[arg(long, requires = "slurm", value_name = "SECONDS", default_value_t = 300)]
+    #[arg(
+        long,
+        requires = "slurm",
+        value_name = "SECONDS",
+        default_value_t = 300
+    )]
     pub warn_before: u64,
 }
 
@@ -193,9 +198,9 @@ pub fn run_sweep_cmd(args: &SweepArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("sweeps").join(&spec.name));
     let run_memory = match args.run_memory {
-        Some(g) if !(g.is_finite() && g >= 0.0) => bail!(
-            "--run-memory {g} is not a size in GiB (a number >= 0; 0 means no limit)"
-        ),
+        Some(g) if !(g.is_finite() && g >= 0.0) => {
+            bail!("--run-memory {g} is not a size in GiB (a number >= 0; 0 means no limit)")
+        }
         Some(g) => Some((g * (1u64 << 30) as f64) as u64),
         None => None,
     };
@@ -211,7 +216,10 @@ pub fn run_sweep_cmd(args: &SweepArgs) -> Result<()> {
             spec.replicates,
             spec.run_count(),
             args.shard
-                .map(|s| format!(" (shard {s}: {} of them)", slurm::sizes(&spec, s.count)[s.index - 1]))
+                .map(|s| format!(
+                    " (shard {s}: {} of them)",
+                    slurm::sizes(&spec, s.count)[s.index - 1]
+                ))
                 .unwrap_or_default(),
             out.display()
         );
@@ -246,7 +254,9 @@ pub fn run_sweep_cmd(args: &SweepArgs) -> Result<()> {
     println!(
         "{}{}: {} runs, {} already done, {} run now ({} failed){} in {:.1} s; {}",
         summary.name,
-        args.shard.map(|s| format!(" shard {s}")).unwrap_or_default(),
+        args.shard
+            .map(|s| format!(" shard {s}"))
+            .unwrap_or_default(),
         summary.total,
         summary.skipped,
         summary.ran.len(),
@@ -258,7 +268,10 @@ pub fn run_sweep_cmd(args: &SweepArgs) -> Result<()> {
         },
         summary.wall_time_s,
         if sharded {
-            format!("aggregate with `microcolony aggregate {}` when every shard is done", out.display())
+            format!(
+                "aggregate with `microcolony aggregate {}` when every shard is done",
+                out.display()
+            )
         } else {
             format!("results in {}", out.join("points.csv").display())
         }
@@ -279,12 +292,20 @@ pub fn run_sweep_cmd(args: &SweepArgs) -> Result<()> {
 }
 
 /// `microcolony sweep … --slurm`: writes the job scripts, prints or submits them.
-fn slurm_cmd(args: &SweepArgs, spec: &microcolony_sweep::SweepSpec, out: &std::path::Path) -> Result<()> {
+fn slurm_cmd(
+    args: &SweepArgs,
+    spec: &microcolony_sweep::SweepSpec,
+    out: &std::path::Path,
+) -> Result<()> {
     if args.shard.is_some() {
         bail!("--slurm makes its own shards (--shards N); leave out --shard");
     }
-    std::fs::create_dir_all(out)
-        .map_err(|e| anyhow::anyhow!("could not create {}: {e}; choose another --out", out.display()))?;
+    std::fs::create_dir_all(out).map_err(|e| {
+        anyhow::anyhow!(
+            "could not create {}: {e}; choose another --out",
+            out.display()
+        )
+    })?;
     let out = std::fs::canonicalize(out)?;
     let program = std::fs::canonicalize(std::env::current_exe()?)?;
     let mut sweep_args = Vec::new();
@@ -334,7 +355,11 @@ fn slurm_cmd(args: &SweepArgs, spec: &microcolony_sweep::SweepSpec, out: &std::p
     if plan.array.is_empty() {
         println!(
             "nothing to submit: no run is missing{}. Aggregate with: {} aggregate {}",
-            if args.retry_failed { "" } else { " (failed runs count as done; --retry-failed redoes them)" },
+            if args.retry_failed {
+                ""
+            } else {
+                " (failed runs count as done; --retry-failed redoes them)"
+            },
             std::env::current_exe()?.display(),
             out.display()
         );
@@ -355,8 +380,11 @@ fn slurm_cmd(args: &SweepArgs, spec: &microcolony_sweep::SweepSpec, out: &std::p
             out.display()
         );
     } else {
-        println!("submit with:
-{}", plan.commands());
+        println!(
+            "submit with:
+{}",
+            plan.commands()
+        );
     }
     Ok(())
 }

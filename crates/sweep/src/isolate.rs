@@ -52,6 +52,8 @@ pub enum Isolation {
 pub struct ChildCommand {
     pub program: PathBuf,
     pub args: Vec<String>,
+    /// More environment for the child (tests inject faults so).
+    pub env: Vec<(String, String)>,
 }
 
 impl Isolation {
@@ -64,6 +66,7 @@ impl Isolation {
                 program: std::env::current_exe()
                     .context("could not find this program's own executable to run sweep runs in child processes")?,
                 args: vec!["sweep-run".into()],
+                env: Vec::new(),
             }),
             Isolation::Auto => None,
         })
@@ -92,8 +95,15 @@ struct Job {
 /// Call first in `main`: in child mode, runs the one run on stdin and exits; otherwise marks
 /// this executable as able to serve children (so [`Isolation::Auto`] uses them) and returns.
 pub fn serve_child_if_asked() {
+    serve_child_only();
+    SERVES.store(true, Ordering::SeqCst);
+}
+
+/// In child mode, runs the one run on stdin and exits; otherwise returns without marking this
+/// executable as a server of children (for test binaries that start themselves as children
+/// through an explicit [`Isolation::Child`]).
+pub fn serve_child_only() {
     if std::env::var_os(CHILD_ENV).is_none() {
-        SERVES.store(true, Ordering::SeqCst);
         return;
     }
     match serve() {
@@ -293,6 +303,7 @@ pub fn run_in_child(
     let input = serde_json::to_vec(&job).context("could not serialise a run for its child")?;
     let mut child = Command::new(&cmd.program)
         .args(&cmd.args)
+        .envs(cmd.env.iter().map(|(k, v)| (k, v)))
         .env(CHILD_ENV, "1")
         .stdin(Stdio::piped())
         .stdout(Stdio::null())
@@ -334,7 +345,10 @@ pub fn run_in_child(
             )))
         }
         (_, Some(sig)) => {
-            let mut s = format!("the run's process died of signal {sig} ({})", signal_name(sig));
+            let mut s = format!(
+                "the run's process died of signal {sig} ({})",
+                signal_name(sig)
+            );
             if stderr.contains("memory allocation of") {
                 s += &format!(
                     ": out of memory (limit {} per run; raise it with --run-memory)",

@@ -37,11 +37,11 @@ pub mod spec;
 pub mod status;
 
 pub use aggregate::{aggregate, MeasureStats, PointStats, ProfileStats};
+pub use isolate::{serve_child_if_asked, Isolation};
 pub use record::{RunRecord, Series, Status};
 pub use runner::{
     failed_record, run_sweep, run_sweep_with, DrawFigures, SweepOptions, SweepSummary,
 };
-pub use isolate::{serve_child_if_asked, Isolation};
 pub use shard::Shard;
 pub use spec::{FigureKind, Point, RunTask, SweepSpec, Variant};
 

@@ -439,11 +439,7 @@ impl Workers<'_> {
             self.bar.inc(1);
             return Ok(());
         }
-        shared
-            .held
-            .lock()
-            .unwrap()
-            .push(claim.path().to_path_buf());
+        shared.held.lock().unwrap().push(claim.path().to_path_buf());
         let point = &self.points[task.point];
         let rec = match self.child {
             Some(cmd) => {
@@ -463,16 +459,16 @@ impl Workers<'_> {
             None => Ok(self.in_process(task, point, pool)),
         };
         let rec = rec.and_then(|rec| record::write_record(self.out, &rec).map(|()| rec));
-        shared
-            .held
-            .lock()
-            .unwrap()
-            .retain(|p| p != claim.path());
+        shared.held.lock().unwrap().retain(|p| p != claim.path());
         drop(claim);
         let rec = rec?;
         if self.log_runs {
             use std::io::Write;
-            let status = if rec.status == Status::Ok { "ok" } else { "failed" };
+            let status = if rec.status == Status::Ok {
+                "ok"
+            } else {
+                "failed"
+            };
             let mut o = std::io::stdout().lock();
             let _ = writeln!(o, "done {} {status} {:.1} s", rec.id, rec.wall_time_s);
             let _ = o.flush();

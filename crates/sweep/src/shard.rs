@@ -238,10 +238,7 @@ mod tests {
 
     #[test]
     fn shards_parse_and_refuse_nonsense() {
-        assert_eq!(
-            Shard::parse("2/5").unwrap(),
-            Shard { index: 2, count: 5 }
-        );
+        assert_eq!(Shard::parse("2/5").unwrap(), Shard { index: 2, count: 5 });
         for bad in ["0/3", "4/3", "1/0", "x/2", "3", "-1/2"] {
             let e = Shard::parse(bad).unwrap_err().to_string();
             assert!(e.contains("I/N"), "{bad}: {e}");
@@ -267,9 +264,10 @@ mod tests {
         };
         std::fs::write(claim_path(out, "r2"), serde_json::to_vec(&dead).unwrap()).unwrap();
         assert!(inspect(&claim_path(out, "r2")).unwrap().stale);
-        let c = try_claim(out, "r2").unwrap().expect("stale claim taken over");
-        let now: ClaimInfo =
-            serde_json::from_slice(&std::fs::read(c.path()).unwrap()).unwrap();
+        let c = try_claim(out, "r2")
+            .unwrap()
+            .expect("stale claim taken over");
+        let now: ClaimInfo = serde_json::from_slice(&std::fs::read(c.path()).unwrap()).unwrap();
         assert_eq!(now.pid, std::process::id());
         // A fresh claim of another host is respected.
         let other = ClaimInfo {

@@ -334,7 +334,10 @@ mod tests {
         assert_eq!(parse_time("01:02:03").unwrap(), 3723);
         assert_eq!(parse_time("2-00:00:10").unwrap(), 2 * 86400 + 10);
         for bad in ["1:2", "00:61:00", "00:00:00", "x", "1-2"] {
-            assert!(parse_time(bad).unwrap_err().to_string().contains("HH:MM:SS"));
+            assert!(parse_time(bad)
+                .unwrap_err()
+                .to_string()
+                .contains("HH:MM:SS"));
         }
         assert_eq!(array_ranges(&[1, 2, 3, 5, 7, 8]), "1-3,5,7-8");
         assert_eq!(array_ranges(&[4]), "4");

@@ -16,7 +16,9 @@ pub enum RunState {
     /// Claimed by a live process (none: the claim is unreadable, being written).
     Running(Option<ClaimInfo>),
     /// No result; `stale_claim` when a dead process left its claim (the next sweep takes it).
-    Missing { stale_claim: bool },
+    Missing {
+        stale_claim: bool,
+    },
 }
 
 /// One point's counts.
