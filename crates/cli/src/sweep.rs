@@ -331,14 +331,21 @@ fn slurm_cmd(
         },
     )?;
     let sizes = slurm::sizes(spec, plan.shards);
+    let (lo, hi) = (
+        *sizes.iter().min().unwrap_or(&0),
+        *sizes.iter().max().unwrap_or(&0),
+    );
+    let count = |n: usize| sizes.iter().filter(|&&s| s == n).count();
     println!(
-        "sweep {}: {} runs in {} shards of {}–{} runs, {} C = {} runs at once per task",
+        "sweep {}: {} runs in {} shards ({}), {} at once in each task",
         spec.name,
         spec.run_count(),
         plan.shards,
-        sizes.iter().min().unwrap_or(&0),
-        sizes.iter().max().unwrap_or(&0),
-        "each on",
+        if lo == hi {
+            format!("{hi} runs each")
+        } else {
+            format!("{} of {hi} runs, {} of {lo}", count(hi), count(lo))
+        },
         args.cpus_per_task
     );
     println!(

@@ -111,7 +111,10 @@ fn slurm_scripts_name_the_shards_the_limits_and_the_warning() {
         ],
         &[],
     );
-    assert!(text.contains("6 runs in 4 shards of 1–2 runs"), "{text}");
+    assert!(
+        text.contains("6 runs in 4 shards (2 of 2 runs, 2 of 1), 2 at once in each task"),
+        "{text}"
+    );
     assert!(text.contains("sbatch --dependency=afterany:$jid"), "{text}");
     let out = d.join("cluster");
     let script = std::fs::read_to_string(out.join("slurm/sweep.sbatch")).unwrap();

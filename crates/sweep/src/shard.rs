@@ -10,7 +10,9 @@
 //! `create_new` (`O_CREAT|O_EXCL`, atomic on local disks and on NFS v3 and later); whoever
 //! creates it does the run, writes the record, then removes the claim. A claim names its host,
 //! process and Slurm job, and is touched every minute while the run lasts. A claim is stale when
-//! its process is gone (same host) or it has not been touched for [`STALE_AFTER`] (another host);
+//! its process is gone (same host), when it was made by an earlier life of the same Slurm task
+//! (requeued), when `squeue` says its job no longer runs, or when it has not been touched for
+//! [`STALE_AFTER`] (another host, no Slurm);
 //! a stale claim is taken over by renaming it away (atomic: one process wins) and claiming anew.
 
 use crate::record::{self, hostname, pid_alive};
@@ -153,11 +155,36 @@ pub fn inspect(path: &Path) -> Option<Found> {
     let info: Option<ClaimInfo> = std::fs::read(path)
         .ok()
         .and_then(|b| serde_json::from_slice(&b).ok());
+    let me = ClaimInfo::mine();
     let stale = match &info {
-        Some(i) if i.host == hostname() => i.pid != std::process::id() && !pid_alive(i.pid),
+        Some(i) if i.host == me.host => i.pid != me.pid && !pid_alive(i.pid),
+        // An earlier life of this very Slurm task (requeued, maybe onto another node).
+        Some(i) if i.job.is_some() && i.job == me.job => true,
+        Some(ClaimInfo { job: Some(j), .. }) => age > STALE_AFTER || slurm_job_gone(j),
         _ => age > STALE_AFTER,
     };
     Some(Found { info, age, stale })
+}
+
+/// True when Slurm says the job `id` no longer runs (false when squeue cannot tell).
+fn slurm_job_gone(id: &str) -> bool {
+    let Ok(out) = std::process::Command::new("squeue")
+        .args(["-h", "-o", "%T", "-j", id])
+        .output()
+    else {
+        return false;
+    };
+    if !out.status.success() {
+        // squeue refuses ids it has forgotten; any other error (no controller) tells nothing.
+        return String::from_utf8_lossy(&out.stderr).contains("Invalid job id");
+    }
+    let state = String::from_utf8_lossy(&out.stdout);
+    !state.lines().any(|l| {
+        matches!(
+            l.trim(),
+            "RUNNING" | "COMPLETING" | "CONFIGURING" | "SUSPENDED"
+        )
+    })
 }
 
 /// Claims the run `id`: Some(claim) when this process may do it, None when a live process has it.
