@@ -327,6 +327,10 @@ pub fn run_in_child(
     let last_words = last_lines(&stderr, 3);
     let status = output.status;
     if status.success() {
+        // What the run said (warnings), as it would have said it in process.
+        if !stderr.trim().is_empty() {
+            eprint!("{stderr}");
+        }
         let rec = record::read_record(&result);
         let _ = std::fs::remove_file(&result);
         return Ok(ChildEnd::Record(Box::new(rec.with_context(|| {
