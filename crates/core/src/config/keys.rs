@@ -183,20 +183,20 @@ declare_config! {
             scheme: Scheme = Scheme::Inertial, "inertial|overdamped";
             /// overdamped: largest time step
             dt_max: f64 = 2f64.powi(-9), "h",
-                (|c, v| v > 0.0 && v >= c.dynamics.dt_min,
-                    "it must be positive and at least dynamics.dt_min = {} h", c.dynamics.dt_min);
+                (|c, v| v >= c.dynamics.dt_min && v <= 0.1,
+                    "it must be at least dynamics.dt_min = {} h and at most 0.1 h (6 min: a colony doubles in 20)", c.dynamics.dt_min);
             /// overdamped: smallest time step (a step that needs less is a numerical failure); the run starts with it
-            dt_min: f64 = 2f64.powi(-22), "h", (v > 0);
+            dt_min: f64 = 2f64.powi(-22), "h", (0 < v <= 0.1, " h");
             /// overdamped: largest displacement of a sphere in one step, as a fraction of the sphere radius a (sets the step)
             step_displacement: f64 = 0.05, "-", (0 < v <= 0.5);
             /// overdamped: a sphere whose position moved less than this in a Newton iteration has converged whatever its velocity change (quasi-static jumps at short steps)
-            position_tolerance: f64 = 1e-5, "µm", (v > 0);
+            position_tolerance: f64 = 1e-5, "µm", (0 < v <= 0.1, " µm: a tenth of a micron is no longer a converged position");
             /// overdamped: Newton iterations at most per step (more: the step is retried at dt/2)
-            newton_max_iterations: u32 = 40, "-", (v >= 1);
+            newton_max_iterations: u32 = 40, "-", (1 <= v <= 10000);
             /// overdamped: relative residual of the inner conjugate-gradient solve of each Newton iteration
             cg_tolerance: f64 = 1e-3, "-", (0 < v < 1);
             /// overdamped: conjugate-gradient iterations at most per Newton iteration
-            cg_max_iterations: u32 = 400, "-", (v >= 1);
+            cg_max_iterations: u32 = 400, "-", (1 <= v <= 100000);
         }
 
         [start] StartConfig {
