@@ -5,6 +5,7 @@
 mod analyze;
 mod bench;
 mod output;
+mod render;
 mod run;
 mod snapshot;
 mod sweep;
@@ -44,6 +45,8 @@ enum Command {
     /// The experimental side: colony area from bright-field frames, invasion time from the growth curve.
     #[command(subcommand)]
     Analyze(analyze::AnalyzeCommand),
+    /// Draw a run's saved frames (run --frames-every) as top and side views, and a movie.
+    Render(render::RenderArgs),
 }
 
 fn main() {
@@ -58,6 +61,7 @@ fn main() {
         Command::Reproduce(args) => sweep::run_reproduce_cmd(&args),
         Command::Calibrate(args) => sweep::run_calibrate_cmd(&args),
         Command::Analyze(cmd) => analyze::run(&cmd).map_err(anyhow::Error::from),
+        Command::Render(args) => render::render(&args),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -70,6 +70,17 @@ pub struct RunArgs {
     /// Additive noise of the frames (fraction of full scale).
     #[arg(long, default_value_t = 0.01)]
     pub brightfield_noise: f64,
+    /// Also write a ParaView frame (VTK XML PolyData) every N simulated minutes and at the
+    /// stop: <out>/vtk/frame_NNNNN.vtp and the time series <out>/colony.pvd (docs/paraview.md).
+    #[arg(long, value_name = "MINUTES")]
+    pub vtk_every: Option<f64>,
+    /// Write the VTK arrays inline as base64 instead of appended raw binary (for strict readers).
+    #[arg(long)]
+    pub vtk_base64: bool,
+    /// Also save a compact state every N simulated minutes and at the stop into <out>/frames/,
+    /// for `microcolony render <out>`.
+    #[arg(long, value_name = "MINUTES")]
+    pub frames_every: Option<f64>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -99,6 +110,9 @@ impl Default for RunArgs {
             brightfield_size: 512,
             brightfield_blur: 1.0,
             brightfield_noise: 0.01,
+            vtk_every: None,
+            vtk_base64: false,
+            frames_every: None,
             quiet: false,
             serial_below: None,
         }
@@ -157,6 +171,8 @@ struct RunObserver {
     bar: ProgressBar,
     brightfield: Option<(u64, RenderOptions)>,
     frames: Vec<(f64, GrayFrame)>,
+    /// ParaView and render frames (--vtk-every, --frames-every).
+    viz: microcolony_viz::Recorder,
 }
 
 impl Observer for RunObserver {
@@ -180,6 +196,7 @@ impl Observer for RunObserver {
                     .push((s.time_min, render_colony(&shapes, &o).frame));
             }
         }
+        self.viz.on_sample(sim);
         self.bar.set_position(s.time_min.floor() as u64);
         self.bar
             .set_message(format!("{} cells, {} spheres", s.cells, s.spheres));
@@ -220,17 +237,20 @@ pub fn run(args: &RunArgs) -> Result<()> {
     }
     let bar = progress_bar(args, &config);
     let brightfield = brightfield_options(args, &sim, config.seed)?;
+    let viz = crate::render::recorder(args)?;
     let mut obs = RunObserver {
         samples: Vec::new(),
         invasion_snapshot: None,
         bar,
         brightfield,
         frames: Vec::new(),
+        viz,
     };
     let started = Instant::now();
     let outcome = pool.install(|| sim.run(&mut obs));
     let wall = started.elapsed().as_secs_f64();
     obs.bar.finish_and_clear();
+    obs.viz.finish(&sim);
     let snapshot = obs
         .invasion_snapshot
         .take()
@@ -241,7 +261,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let drawable = snapshot
         .iter()
         .all(|r| r.x.is_finite() && r.y.is_finite() && r.z.is_finite());
+    let mut viz_written = None;
     output::write_all(&args.out, &summary, &obs.samples, &snapshot, |dir| {
+        viz_written = Some(crate::render::write_recorded(&obs.viz, dir, args)?);
         if drawable {
             snapshot::colony_png(
                 &dir.join("colony.png"),
@@ -261,6 +283,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
         args.out.display(),
         if drawable { ", colony.png" } else { "" }
     );
+    if let Some(w) = &viz_written {
+        crate::render::report_written(&args.out, w);
+    }
     if let Some(f) = &outcome.failure {
         return Err(NumericalFailure(f.message()).into());
     }

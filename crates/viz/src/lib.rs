@@ -15,6 +15,8 @@
 pub mod frame;
 pub mod movie;
 pub mod render;
+pub mod series;
 pub mod vtk;
 
 pub use frame::{CellRecord, Frame, Lineage, Recorder};
+pub use series::{render_run, write_recorded, Rendered, Written};

@@ -484,8 +484,9 @@ fn annotate(
     let (w, h) = img.dimensions();
     let e = |e: DrawingAreaErrorKind<_>| anyhow!("drawing the labels failed: {e}");
     let root = BitMapBackend::with_buffer(img.as_mut(), (w, h)).into_drawing_area();
-    let font = ("sans-serif", 18).into_font().color(&BLACK);
+    let font = ("sans-serif", 16).into_font().color(&BLACK);
     let small = ("sans-serif", 14).into_font().color(&BLACK);
+    let title = format!("{title} · colour: {}", style.colour.legend());
     root.draw(&Text::new(title, (MARGIN_LEFT as i32, 12), font.clone()))
         .map_err(e)?;
     // Scale bar, bottom left.
@@ -503,14 +504,9 @@ fn annotate(
     .map_err(e)?;
     // Colour scale, right.
     let bx = (MARGIN_LEFT + style.field_px + 14) as i32;
-    let (by0, by1) = (MARGIN_TOP as i32 + 24, MARGIN_TOP as i32 + 224);
-    root.draw(&Text::new(
-        style.colour.legend(),
-        (bx - 4, MARGIN_TOP as i32 + 2),
-        ("sans-serif", 11).into_font().color(&BLACK),
-    ))
-    .map_err(e)?;
-    if style.colour != Colour::Lineage {
+    let by0 = MARGIN_TOP as i32 + 4;
+    let by1 = (by0 + 200).min(h as i32 - MARGIN_BOTTOM as i32);
+    if style.colour != Colour::Lineage && by1 > by0 + 30 {
         for yy in by0..by1 {
             let t = (by1 - yy) as f64 / (by1 - by0) as f64;
             let c = match style.colour {
