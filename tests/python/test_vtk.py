@@ -144,3 +144,32 @@ def test_inline_base64_reads_to_the_same_data(runs):
         assert pa.GetNumberOfPoints() == pb.GetNumberOfPoints()
         for name in POINT_ARRAYS:
             assert np.array_equal(point_array(pa, name), point_array(pb, name)), name
+
+
+def test_spheres_glyphed_as_in_docs_paraview_have_their_true_size(runs):
+    """docs/paraview.md and examples/paraview/colony.py draw a Sphere glyph (radius 0.5) scaled
+    by 2 × `radius`: done with VTK's vtkGlyph3D (what ParaView's Glyph filter runs), the spheres
+    must reach the glass (z = 0 within the indentation) and be 2a wide."""
+    from vtkmodules.vtkFiltersCore import vtkGlyph3D
+    from vtkmodules.vtkFiltersSources import vtkSphereSource
+
+    raw, _ = runs
+    _, first = collection(raw)[0]
+    poly = read(first)
+    poly.GetPointData().SetActiveScalars("radius")
+    sphere = vtkSphereSource()
+    sphere.SetRadius(0.5)
+    sphere.SetThetaResolution(32)
+    sphere.SetPhiResolution(32)
+    glyph = vtkGlyph3D()
+    glyph.SetInputData(poly)
+    glyph.SetSourceConnection(sphere.GetOutputPort())
+    glyph.SetScaleModeToScaleByScalar()
+    glyph.SetScaleFactor(2.0)
+    glyph.OrientOff()
+    glyph.Update()
+    xmin, xmax, ymin, ymax, zmin, zmax = glyph.GetOutput().GetBounds()
+    pts = vtk_to_numpy(poly.GetPoints().GetData())
+    assert zmin == pytest.approx((pts[:, 2] - 0.7).min(), abs=1e-3)
+    assert zmin == pytest.approx(0.0, abs=0.05)
+    assert zmax - zmin == pytest.approx(1.4, abs=0.05)  # one flat founder: one sphere high

@@ -86,6 +86,12 @@ pub fn report_written(out: &Path, w: &Written) {
             out.display()
         );
     }
+    if w.vtk_frames + w.state_frames > 0 {
+        println!(
+            "frames cost {:.3} s capturing during the run and {:.3} s writing",
+            w.observe_s, w.write_s
+        );
+    }
 }
 
 pub fn render(args: &RenderArgs) -> Result<()> {
@@ -110,7 +116,8 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         field_px: args.size,
     };
     let out = args.out.clone().unwrap_or_else(|| args.dir.join("render"));
-    let r = microcolony_viz::render_run(&args.dir, &out, &style, !args.no_movie, args.fps, !args.gif)?;
+    let r =
+        microcolony_viz::render_run(&args.dir, &out, &style, !args.no_movie, args.fps, !args.gif)?;
     println!(
         "rendered {} frames into {} (top_NNNNN.png, side_NNNNN.png; colour: {}, heights × {} in the side view, {:.3} µm per pixel) in {:.2} s ({:.3} s per frame)",
         r.frames,

@@ -6,7 +6,15 @@ use std::path::Path;
 
 fn run(out: &Path, extra: &[&str]) {
     let st = bin()
-        .args(["run", "--quiet", "--max-cells", "12", "--threads", "1", "--out"])
+        .args([
+            "run",
+            "--quiet",
+            "--max-cells",
+            "12",
+            "--threads",
+            "1",
+            "--out",
+        ])
         .arg(out)
         .args(extra)
         .output()
@@ -54,7 +62,14 @@ fn frames_and_vtk_are_observation_only_and_render_draws_them() {
     let rows: Vec<&str> = index.lines().skip(1).collect();
     let expected = (t_end / 7.0).floor() as usize + 1 + usize::from(t_end % 7.0 > 1e-6);
     assert_eq!(rows.len(), expected, "{index}");
-    let last_t: f64 = rows.last().unwrap().split(',').nth(2).unwrap().parse().unwrap();
+    let last_t: f64 = rows
+        .last()
+        .unwrap()
+        .split(',')
+        .nth(2)
+        .unwrap()
+        .parse()
+        .unwrap();
     assert_eq!(last_t, t_end, "the last frame is the stop");
     assert!(rows.last().unwrap().ends_with(&format!(",12,{}", {
         let cells = std::fs::read_to_string(seen.join("cells.csv")).unwrap();
@@ -67,7 +82,11 @@ fn frames_and_vtk_are_observation_only_and_render_draws_them() {
         .arg(&seen)
         .output()
         .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     let text = String::from_utf8_lossy(&st.stdout);
     assert!(text.contains("an animated GIF"), "{text}");
     let dir = seen.join("render");

@@ -22,10 +22,14 @@ fn main() -> anyhow::Result<()> {
     let mut f = Frame {
         time_min: summary["final_time_min"].as_f64().unwrap(),
         sphere_radius: a,
-        invader: summary["invasion"]["invader"]["cell_id"].as_u64().map(|id| {
-            let k = summary["invasion"]["invader"]["sphere_index"].as_u64().unwrap();
-            (id, k as u32)
-        }),
+        invader: summary["invasion"]["invader"]["cell_id"]
+            .as_u64()
+            .map(|id| {
+                let k = summary["invasion"]["invader"]["sphere_index"]
+                    .as_u64()
+                    .unwrap();
+                (id, k as u32)
+            }),
         cells: vec![],
         x: vec![],
         y: vec![],
@@ -68,7 +72,15 @@ fn main() -> anyhow::Result<()> {
         f.y.push(p(3));
         f.z.push(p(4));
         f.gap.push(p(5));
-        for v in [&mut f.vx, &mut f.vy, &mut f.vz, &mut f.fx, &mut f.fy, &mut f.fz, &mut f.load] {
+        for v in [
+            &mut f.vx,
+            &mut f.vy,
+            &mut f.vz,
+            &mut f.fx,
+            &mut f.fy,
+            &mut f.fz,
+            &mut f.load,
+        ] {
             v.push(0.0);
         }
     }

@@ -254,8 +254,8 @@ impl Frame {
 
     fn columns(&self) -> [&Vec<f32>; 11] {
         [
-            &self.x, &self.y, &self.z, &self.gap, &self.vx, &self.vy, &self.vz, &self.fx,
-            &self.fy, &self.fz, &self.load,
+            &self.x, &self.y, &self.z, &self.gap, &self.vx, &self.vy, &self.vz, &self.fx, &self.fy,
+            &self.fz, &self.load,
         ]
     }
 
@@ -315,7 +315,10 @@ impl Frame {
             first += count;
         }
         if first as usize != h.spheres {
-            bail!("its cells hold {first} spheres, its header says {}", h.spheres);
+            bail!(
+                "its cells hold {first} spheres, its header says {}",
+                h.spheres
+            );
         }
         let mut col = || -> Result<Vec<f32>> {
             (0..h.spheres)
@@ -326,7 +329,10 @@ impl Frame {
         let (vx, vy, vz) = (col()?, col()?, col()?);
         let (fx, fy, fz, load) = (col()?, col()?, col()?, col()?);
         if r.at != bytes.len() {
-            bail!("{} bytes left over after the last column", bytes.len() - r.at);
+            bail!(
+                "{} bytes left over after the last column",
+                bytes.len() - r.at
+            );
         }
         Ok(Frame {
             time_min: h.time_min,
@@ -380,6 +386,8 @@ pub struct Recorder {
     lineage: Lineage,
     /// Each frame, and whether it goes to the VTK series and to the frame files.
     pub frames: Vec<(Frame, bool, bool)>,
+    /// Wall time spent observing (lineage and capture), s: what the outputs cost the run.
+    pub observe_s: f64,
 }
 
 impl Recorder {
@@ -401,6 +409,7 @@ impl Recorder {
         if !self.active() {
             return;
         }
+        let started = std::time::Instant::now();
         self.lineage.observe(&sim.state);
         let t = sim.minutes();
         let due = |every: Option<f64>, next: &mut f64| match every {
@@ -417,6 +426,7 @@ impl Recorder {
         if v || f {
             self.frames.push((Frame::capture(sim, &self.lineage), v, f));
         }
+        self.observe_s += started.elapsed().as_secs_f64();
     }
 
     /// At the stop: the last frame is always recorded (into both series that are on).
@@ -424,6 +434,7 @@ impl Recorder {
         if !self.active() {
             return;
         }
+        let started = std::time::Instant::now();
         self.lineage.observe(&sim.state);
         let (v, f) = (self.vtk_every.is_some(), self.frames_every.is_some());
         match self.frames.last_mut() {
@@ -431,10 +442,9 @@ impl Recorder {
                 last.1 |= v;
                 last.2 |= f;
             }
-            _ => self
-                .frames
-                .push((Frame::capture(sim, &self.lineage), v, f)),
+            _ => self.frames.push((Frame::capture(sim, &self.lineage), v, f)),
         }
+        self.observe_s += started.elapsed().as_secs_f64();
     }
 }
 

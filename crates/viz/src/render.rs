@@ -210,7 +210,11 @@ fn viridis(t: f64) -> [f64; 3] {
         [143.0, 215.0, 68.0],
         [253.0, 231.0, 37.0],
     ];
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let x = t * 6.0;
     let k = (x.floor() as usize).min(5);
     let u = x - k as f64;
@@ -304,9 +308,8 @@ fn rasterise(img: &mut RgbImage, clip: (u32, u32, u32, u32), cells: &[Vec<Dot>],
                     }
                     zbuf[k] = depth;
                     let shade = 0.5 + 0.5 * bulge;
-                    let c = [0, 1, 2].map(|j| {
-                        ((a.rgb[j] + t * (b.rgb[j] - a.rgb[j])) * shade).round() as u8
-                    });
+                    let c = [0, 1, 2]
+                        .map(|j| ((a.rgb[j] + t * (b.rgb[j] - a.rgb[j])) * shade).round() as u8);
                     img.put_pixel(px, py, Rgb(c));
                 }
             }
@@ -318,8 +321,14 @@ fn rasterise(img: &mut RgbImage, clip: (u32, u32, u32, u32), cells: &[Vec<Dot>],
 fn ring(img: &mut RgbImage, u: f64, v: f64, radius: f64, width: f64) {
     let (w, h) = img.dimensions();
     let outer = radius + width;
-    let (x0, x1) = ((u - outer).floor().max(0.0), (u + outer).ceil().min(w as f64 - 1.0));
-    let (y0, y1) = ((v - outer).floor().max(0.0), (v + outer).ceil().min(h as f64 - 1.0));
+    let (x0, x1) = (
+        (u - outer).floor().max(0.0),
+        (u + outer).ceil().min(w as f64 - 1.0),
+    );
+    let (y0, y1) = (
+        (v - outer).floor().max(0.0),
+        (v + outer).ceil().min(h as f64 - 1.0),
+    );
     if !(x0 <= x1 && y0 <= y1) {
         return;
     }
@@ -385,16 +394,25 @@ pub fn top_view(f: &Frame, field: &Field, style: &Style) -> Result<RgbImage> {
         .collect();
     let r = f.sphere_radius / field.pixel;
     rasterise(&mut img, top_field_rect(style), &cells, r);
-    let invader = f.invader_sphere().map(|i| to_px(f.x[i] as f64, f.y[i] as f64));
+    let invader = f
+        .invader_sphere()
+        .map(|i| to_px(f.x[i] as f64, f.y[i] as f64));
     if let Some((u, v)) = invader {
         ring(&mut img, u, v, r + 2.0, 3.0);
     }
+    let n = f.cells.len();
     let title = format!(
-        "top view · t = {:.1} min · {} cells",
+        "top view · t = {:.1} min · {n} {}",
         f.time_min,
-        f.cells.len()
+        if n == 1 { "cell" } else { "cells" }
     );
-    annotate(&mut img, style, field, &title, invader.map(|(u, v)| (u, v, r)))?;
+    annotate(
+        &mut img,
+        style,
+        field,
+        &title,
+        invader.map(|(u, v)| (u, v, r)),
+    )?;
     Ok(img)
 }
 
@@ -445,7 +463,12 @@ pub fn side_view(f: &Frame, field: &Field, style: &Style) -> Result<RgbImage> {
         })
         .collect();
     let r = a / field.pixel;
-    let clip = (MARGIN_LEFT, MARGIN_TOP, MARGIN_LEFT + style.field_px, glass_top as u32);
+    let clip = (
+        MARGIN_LEFT,
+        MARGIN_TOP,
+        MARGIN_LEFT + style.field_px,
+        glass_top as u32,
+    );
     rasterise(&mut img, clip, &cells, r);
     let invader = f
         .invader_sphere()
@@ -457,7 +480,13 @@ pub fn side_view(f: &Frame, field: &Field, style: &Style) -> Result<RgbImage> {
         "side view (x–z) · heights above the glass × {e} · t = {:.1} min",
         f.time_min
     );
-    annotate(&mut img, style, field, &title, invader.map(|(u, v)| (u, v, r)))?;
+    annotate(
+        &mut img,
+        style,
+        field,
+        &title,
+        invader.map(|(u, v)| (u, v, r)),
+    )?;
     Ok(img)
 }
 
@@ -494,8 +523,11 @@ fn annotate(
     let len_px = (len / field.pixel).round() as i32;
     let y = h as i32 - 30;
     let x = MARGIN_LEFT as i32 + 10;
-    root.draw(&Rectangle::new([(x, y), (x + len_px, y + 6)], BLACK.filled()))
-        .map_err(e)?;
+    root.draw(&Rectangle::new(
+        [(x, y), (x + len_px, y + 6)],
+        BLACK.filled(),
+    ))
+    .map_err(e)?;
     root.draw(&Text::new(
         format!("{len} µm"),
         (x + len_px + 8, y - 5),

@@ -22,11 +22,18 @@ pub struct Written {
     pub vtk_bytes: u64,
     pub state_frames: usize,
     pub state_bytes: u64,
+    /// Wall time of capturing during the run and of writing the files (s).
+    pub observe_s: f64,
+    pub write_s: f64,
 }
 
 /// Writes the recorder's frames into `dir` (the run's output folder).
 pub fn write_recorded(rec: &Recorder, dir: &Path, encoding: Encoding) -> Result<Written> {
-    let mut out = Written::default();
+    let started = Instant::now();
+    let mut out = Written {
+        observe_s: rec.observe_s,
+        ..Written::default()
+    };
     let vtk_frames: Vec<&Frame> = rec.frames.iter().filter(|f| f.1).map(|f| &f.0).collect();
     if !vtk_frames.is_empty() {
         let sub = dir.join("vtk");
@@ -68,6 +75,7 @@ pub fn write_recorded(rec: &Recorder, dir: &Path, encoding: Encoding) -> Result<
         index.flush()?;
         out.state_frames = state_frames.len();
     }
+    out.write_s = started.elapsed().as_secs_f64();
     Ok(out)
 }
 

@@ -82,7 +82,10 @@ fn a_colony_of_known_geometry_covers_its_capsules_area() {
     let expected = n as f64 * capsule / (field.pixel * field.pixel);
     // Pixel-centre sampling of a boundary of ~60 px perimeter per capsule: well under 1 %.
     let err = (covered - expected).abs() / expected;
-    assert!(err < 0.01, "covered {covered} px, expected {expected:.0} px ({err:.4})");
+    assert!(
+        err < 0.01,
+        "covered {covered} px, expected {expected:.0} px ({err:.4})"
+    );
 }
 
 #[test]
