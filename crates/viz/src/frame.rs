@@ -113,7 +113,7 @@ impl Lineage {
             } else if let Some(&(g, clone)) = self.known.get(&s.parent[c]) {
                 if g < 0 {
                     (-1, NO_PARENT)
-                } else if g + 1 <= CLONE_GENERATION {
+                } else if g < CLONE_GENERATION {
                     (g + 1, id)
                 } else {
                     (g + 1, clone)

@@ -497,8 +497,7 @@ pub fn scale_bar_um(span: f64) -> f64 {
     [1.0, 2.0, 5.0, 10.0]
         .into_iter()
         .map(|m| m * p)
-        .filter(|&l| l <= target)
-        .last()
+        .rfind(|&l| l <= target)
         .unwrap_or(p)
 }
 
