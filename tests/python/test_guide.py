@@ -31,6 +31,13 @@ def blocks():
     return out
 
 
+def documented_names():
+    """Every inline `code` name of the guide's prose and tables (fenced blocks left out)."""
+    prose = re.sub(r"^```.*?^```$", "", GUIDE.read_text(), flags=re.S | re.M)
+    named = set(re.findall(r"`([^`\n]+)`", prose))
+    return named | {n.strip() for group in named for n in group.split(",")}
+
+
 def binary():
     exe = Path(os.environ.get("MICROCOLONY_BIN", ROOT / "target" / "release" / "microcolony"))
     if not exe.exists():
@@ -60,9 +67,7 @@ def test_every_command_of_the_guide_runs_and_every_output_column_is_documented(t
         ran += 1
     assert ran == len(found) - 2
 
-    text = GUIDE.read_text()
-    named = set(re.findall(r"`([^`]+)`", text))
-    named |= {n.strip() for group in list(named) for n in group.split(",")}
+    named = documented_names()
 
     def documented(name):
         return name in named

@@ -100,6 +100,45 @@ fn frames_and_vtk_are_observation_only_and_render_draws_them() {
         }
     }
     assert!(dir.join("top.gif").exists());
+
+    // Without --gif: an MP4 of every frame when ffmpeg runs here, else a GIF that says why.
+    let mp4_dir = seen.join("render-mp4");
+    let st = bin()
+        .args(["render", "--size", "200", "--fps", "4", "--out"])
+        .arg(&mp4_dir)
+        .arg(&seen)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let text = String::from_utf8_lossy(&st.stdout);
+    let ffmpeg = std::process::Command::new("ffmpeg")
+        .arg("-version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if ffmpeg {
+        assert!(text.contains("an MP4 through ffmpeg"), "{text}");
+        let probe = std::process::Command::new("ffprobe")
+            .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+            .args(["-show_entries", "stream=nb_read_frames", "-of", "csv=p=0"])
+            .arg(mp4_dir.join("top.mp4"))
+            .output()
+            .unwrap();
+        let n: usize = String::from_utf8_lossy(&probe.stdout)
+            .trim()
+            .parse()
+            .unwrap();
+        assert_eq!(n, rows.len(), "one movie frame per saved frame");
+    } else {
+        assert!(
+            text.contains("ffmpeg is not on the PATH, so a GIF"),
+            "{text}"
+        );
+        assert!(mp4_dir.join("top.gif").exists());
+    }
 }
 
 #[test]
