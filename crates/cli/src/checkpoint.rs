@@ -48,6 +48,8 @@ pub struct Checkpoint {
     pub next_checkpoint_min: Option<f64>,
     /// Wall-clock seconds the run had taken before this checkpoint (summed over resumes).
     pub wall_s: f64,
+    /// The ParaView and render frames recorded so far (written at the end of the run).
+    pub viz: microcolony_viz::Recorder,
 }
 
 /// A bright-field frame rendered so far (`GrayFrame`'s fields).
@@ -71,6 +73,7 @@ pub struct CheckpointRef<'a> {
     pub settings: &'a Settings,
     pub next_checkpoint_min: Option<f64>,
     pub wall_s: f64,
+    pub viz: &'a microcolony_viz::Recorder,
 }
 
 /// [`Frame`], borrowed.
@@ -94,6 +97,9 @@ pub struct Settings {
     pub checkpoint_every_min: Option<f64>,
     pub checkpoint_wall_min: Option<f64>,
     pub serial_below: Option<usize>,
+    pub vtk_every: Option<f64>,
+    pub vtk_base64: bool,
+    pub frames_every: Option<f64>,
 }
 
 /// Why a checkpoint file cannot be used: a sentence that names the file.
@@ -382,6 +388,11 @@ mod tests {
             settings: Settings::default(),
             next_checkpoint_min: Some(2.0),
             wall_s: 0.5,
+            viz: {
+                let mut r = microcolony_viz::Recorder::new(Some(1.0), Some(1.0));
+                r.on_sample(&sim);
+                r
+            },
         }
     }
 
@@ -410,6 +421,7 @@ mod tests {
             settings: &c.settings,
             next_checkpoint_min: c.next_checkpoint_min,
             wall_s: c.wall_s,
+            viz: &c.viz,
         })
         .unwrap()
     }

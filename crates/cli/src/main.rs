@@ -7,6 +7,7 @@ mod bench;
 mod checkpoint;
 mod exit;
 mod output;
+mod render;
 mod run;
 mod snapshot;
 mod sweep;
@@ -50,6 +51,8 @@ enum Command {
     /// The experimental side: colony area from bright-field frames, invasion time from the growth curve.
     #[command(subcommand)]
     Analyze(analyze::AnalyzeCommand),
+    /// Draw a run's saved frames (run --frames-every) as top and side views, and a movie.
+    Render(render::RenderArgs),
 }
 
 fn main() {
@@ -67,6 +70,7 @@ fn main() {
         Command::Reproduce(args) => sweep::run_reproduce_cmd(&args),
         Command::Calibrate(args) => sweep::run_calibrate_cmd(&args),
         Command::Analyze(cmd) => analyze::run(&cmd).map_err(anyhow::Error::from),
+        Command::Render(args) => render::render(&args),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

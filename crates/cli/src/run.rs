@@ -74,6 +74,17 @@ pub struct RunArgs {
     /// Additive noise of the frames (fraction of full scale).
     #[arg(long, default_value_t = 0.01, allow_negative_numbers = true, value_parser = crate::values::fraction)]
     pub brightfield_noise: f64,
+    /// Also write a ParaView frame (VTK XML PolyData) every N simulated minutes and at the
+    /// stop: <out>/vtk/frame_NNNNN.vtp and the time series <out>/colony.pvd (docs/paraview.md).
+    #[arg(long, value_name = "MINUTES")]
+    pub vtk_every: Option<f64>,
+    /// Write the VTK arrays inline as base64 instead of appended raw binary (for strict readers).
+    #[arg(long)]
+    pub vtk_base64: bool,
+    /// Also save a compact state every N simulated minutes and at the stop into <out>/frames/,
+    /// for `microcolony render <out>`.
+    #[arg(long, value_name = "MINUTES")]
+    pub frames_every: Option<f64>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -130,6 +141,9 @@ impl Default for RunArgs {
             brightfield_size: 512,
             brightfield_blur: 1.0,
             brightfield_noise: 0.01,
+            vtk_every: None,
+            vtk_base64: false,
+            frames_every: None,
             quiet: false,
             serial_below: None,
             checkpoint_every: None,
@@ -193,6 +207,8 @@ struct RunObserver {
     brightfield: Option<(u64, RenderOptions)>,
     frames: Vec<(f64, GrayFrame)>,
     checkpoints: Checkpoints,
+    /// ParaView and render frames (--vtk-every, --frames-every).
+    viz: microcolony_viz::Recorder,
 }
 
 /// When to write checkpoints, and what happened: the interrupt flag that SIGINT and SIGTERM
@@ -231,6 +247,7 @@ impl RunObserver {
             samples: &self.samples,
             invasion_snapshot: self.invasion_snapshot.as_deref(),
             frames: &frames,
+            viz: &self.viz,
             settings: &c.settings,
             next_checkpoint_min: c.next_min,
             wall_s,
@@ -260,6 +277,7 @@ impl Observer for RunObserver {
                     .push((s.time_min, render_colony(&shapes, &o).frame));
             }
         }
+        self.viz.on_sample(sim);
         self.bar.set_position(s.time_min.floor() as u64);
         self.bar
             .set_message(format!("{} cells, {} spheres", s.cells, s.spheres));
@@ -336,6 +354,9 @@ fn settings_of(args: &RunArgs) -> Result<checkpoint::Settings> {
         checkpoint_every_min: args.checkpoint_every,
         checkpoint_wall_min: args.checkpoint_wall,
         serial_below: args.serial_below,
+        vtk_every: args.vtk_every,
+        vtk_base64: args.vtk_base64,
+        frames_every: args.frames_every,
     })
 }
 
@@ -360,6 +381,8 @@ struct Carried {
     settings: checkpoint::Settings,
     next_checkpoint_min: Option<f64>,
     wall_before: f64,
+    /// The ParaView and render frames recorded so far.
+    viz: microcolony_viz::Recorder,
 }
 
 pub fn run(args: &RunArgs) -> Result<()> {
@@ -371,6 +394,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     } else {
         output::Mode::Fresh
     };
+    let viz = crate::render::recorder(&settings)?;
     // Before any simulation: an output folder that cannot be used stops here.
     output::prepare(&args.out, mode)?;
     let sim = Simulation::new(config)?;
@@ -379,6 +403,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         invasion_snapshot: None,
         frames: Vec::new(),
         next_checkpoint_min: settings.checkpoint_every_min,
+        viz,
         settings,
         wall_before: 0.0,
     };
@@ -407,6 +432,7 @@ pub fn resume(args: &ResumeArgs) -> Result<()> {
                 settings,
                 next_checkpoint_min,
                 wall_s,
+                viz,
             } = c;
             let sim = Simulation::restore(snapshot)
                 .map_err(|e| format!("its state cannot be restored: {e}"))?;
@@ -429,6 +455,7 @@ pub fn resume(args: &ResumeArgs) -> Result<()> {
                 settings,
                 next_checkpoint_min,
                 wall_before: wall_s,
+                viz,
             };
             Ok((sim, carried))
         },
@@ -493,6 +520,7 @@ fn go_on(
             error: None,
             interrupt_at_step,
         },
+        viz: carried.viz,
     };
     let outcome = pool.install(|| sim.run(&mut obs));
     let wall = carried.wall_before + started.elapsed().as_secs_f64();
@@ -515,6 +543,7 @@ fn go_on(
         ))
         .into());
     }
+    obs.viz.finish(&sim);
     let snapshot = obs
         .invasion_snapshot
         .take()
@@ -524,7 +553,13 @@ fn go_on(
     // Positions that are not finite, or flung far out, cannot be drawn.
     let drawable = snapshot::drawable_frame(&snapshot, sim.config.sphere_radius()).is_some();
     let pixel = settings.brightfield_pixel;
+    let mut viz_written = None;
     output::write_all(out, &summary, &obs.samples, &snapshot, |dir| {
+        viz_written = Some(crate::render::write_recorded(
+            &obs.viz,
+            dir,
+            settings.vtk_base64,
+        )?);
         if drawable {
             snapshot::colony_png(
                 &dir.join("colony.png"),
@@ -563,6 +598,9 @@ fn go_on(
         out.display(),
         if drawable { ", colony.png" } else { "" }
     );
+    if let Some(w) = &viz_written {
+        crate::render::report_written(out, w);
+    }
     if let Some(f) = &outcome.failure {
         return Err(NumericalFailure(f.message()).into());
     }

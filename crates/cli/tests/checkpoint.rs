@@ -442,3 +442,47 @@ fn bright_field_frames_survive_a_resume() {
     assert!(a == b, "the frames differ after a resume");
     assert!(results(&out) == results(&whole));
 }
+
+/// The ParaView and render frames recorded before an interrupt travel in the checkpoint too:
+/// the resumed run writes the same VTK series and frame files, byte for byte.
+#[test]
+fn vtk_and_render_frames_survive_a_resume() {
+    let tmp = tempfile::tempdir().unwrap();
+    let flags = ["--vtk-every", "10", "--frames-every", "10"];
+    let whole = tmp.path().join("whole");
+    ok(&run_cmd(&whole).args(flags).output().unwrap());
+    let steps = read_json(&whole.join("summary.json"))["steps"]
+        .as_u64()
+        .unwrap();
+    let out = tmp.path().join("stopped");
+    let o = run_cmd(&out)
+        .args(flags)
+        .args(["--interrupt-at-step", &(steps / 2).to_string()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(130));
+    ok(&resume_cmd(&out).output().unwrap());
+    let listing = |d: &Path| {
+        let mut v: Vec<(String, Vec<u8>)> = ["vtk", "frames"]
+            .iter()
+            .flat_map(|sub| std::fs::read_dir(d.join(sub)).unwrap().flatten())
+            .map(|e| {
+                let name = e.file_name().to_string_lossy().to_string();
+                (name, std::fs::read(e.path()).unwrap())
+            })
+            .collect();
+        v.push((
+            "colony.pvd".into(),
+            std::fs::read(d.join("colony.pvd")).unwrap(),
+        ));
+        v.sort();
+        v
+    };
+    let (a, b) = (listing(&whole), listing(&out));
+    assert!(a.len() >= 5, "{} files", a.len());
+    let names = |v: &[(String, Vec<u8>)]| v.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&a), names(&b));
+    for (x, y) in a.iter().zip(&b) {
+        assert!(x.1 == y.1, "{} differs after a resume", x.0);
+    }
+}

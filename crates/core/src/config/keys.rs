@@ -181,12 +181,12 @@ declare_config! {
             guard_compression: f64 = 0.6, "-", (0 <= v < 0.9);
             /// time-stepping scheme: Newton's equations with the mass m (symplectic Euler) or their m → 0 limit solved implicitly (backward Euler, adaptive step, no mass)
             scheme: Scheme = Scheme::Inertial, "inertial|overdamped";
+            /// overdamped: smallest time step (a step that needs less is a numerical failure); the run starts with it
+            dt_min: f64 = 2f64.powi(-22), "h", (0 < v <= 0.1, " h");
             /// overdamped: largest time step
             dt_max: f64 = 2f64.powi(-9), "h",
                 (|c, v| v >= c.dynamics.dt_min && v <= 0.1,
                     "it must be at least dynamics.dt_min = {} h and at most 0.1 h (6 min: a colony doubles in 20)", c.dynamics.dt_min);
-            /// overdamped: smallest time step (a step that needs less is a numerical failure); the run starts with it
-            dt_min: f64 = 2f64.powi(-22), "h", (0 < v <= 0.1, " h");
             /// overdamped: largest displacement of a sphere in one step, as a fraction of the sphere radius a (sets the step)
             step_displacement: f64 = 0.05, "-", (0 < v <= 0.5);
             /// overdamped: a sphere whose position moved less than this in a Newton iteration has converged whatever its velocity change (quasi-static jumps at short steps)
