@@ -5,11 +5,10 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use microcolony::config::{Config, Founders, Preset, DOCS};
-use microcolony::measure::{self, Invasion, Sample, SphereRow};
+use microcolony::measure::{Invasion, Sample};
 use microcolony::{Observer, Simulation};
 use microcolony_analysis::{render_colony, CellShape, GrayFrame, ImageSize, RenderOptions};
 use std::path::PathBuf;
-use std::time::Instant;
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 pub enum FoundersArg {
@@ -151,9 +150,10 @@ pub fn resolve_config(args: &RunArgs) -> Result<Config> {
     Ok(config)
 }
 
+/// What the command line adds to the driver's run: the progress bar and the bright-field frames.
 struct RunObserver {
-    samples: Vec<Sample>,
-    invasion_snapshot: Option<Vec<SphereRow>>,
+    /// Samples seen so far (the bright-field frames are every N-th).
+    seen: u64,
     bar: ProgressBar,
     brightfield: Option<(u64, RenderOptions)>,
     frames: Vec<(f64, GrayFrame)>,
@@ -162,7 +162,7 @@ struct RunObserver {
 impl Observer for RunObserver {
     fn on_sample(&mut self, sim: &Simulation, s: &Sample) {
         if let Some((every, opts)) = &self.brightfield {
-            if (self.samples.len() as u64).is_multiple_of(*every) {
+            if self.seen.is_multiple_of(*every) {
                 let st = &sim.state;
                 let centres: Vec<[f64; 3]> = (0..st.spheres())
                     .map(|i| [st.x[i], st.y[i], st.z[i]])
@@ -183,11 +183,10 @@ impl Observer for RunObserver {
         self.bar.set_position(s.time_min.floor() as u64);
         self.bar
             .set_message(format!("{} cells, {} spheres", s.cells, s.spheres));
-        self.samples.push(s.clone());
+        self.seen += 1;
     }
 
-    fn on_invasion(&mut self, sim: &Simulation, inv: &Invasion) {
-        self.invasion_snapshot = Some(measure::snapshot(sim));
+    fn on_invasion(&mut self, _sim: &Simulation, inv: &Invasion) {
         self.bar.println(format!(
             "invasion at {:.1} min with {} cells (d_inv = {:.2})",
             inv.t_inv_min, inv.cells, inv.d_inv
@@ -221,27 +220,21 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let bar = progress_bar(args, &config);
     let brightfield = brightfield_options(args, &sim, config.seed)?;
     let mut obs = RunObserver {
-        samples: Vec::new(),
-        invasion_snapshot: None,
+        seen: 0,
         bar,
         brightfield,
         frames: Vec::new(),
     };
-    let started = Instant::now();
-    let outcome = pool.install(|| sim.run(&mut obs));
-    let wall = started.elapsed().as_secs_f64();
+    let run = pool.install(|| microcolony_driver::run(&mut sim, threads, &mut obs));
     obs.bar.finish_and_clear();
-    let snapshot = obs
-        .invasion_snapshot
-        .take()
-        .unwrap_or_else(|| measure::snapshot(&sim));
-    let summary = output::Summary::new(&sim, &outcome, &obs.samples, wall, threads);
+    let (outcome, samples, snapshot, summary) =
+        (run.outcome, run.samples, run.snapshot, run.summary);
     let frames = std::mem::take(&mut obs.frames);
     // Positions that are not finite cannot be drawn.
     let drawable = snapshot
         .iter()
         .all(|r| r.x.is_finite() && r.y.is_finite() && r.z.is_finite());
-    output::write_all(&args.out, &summary, &obs.samples, &snapshot, |dir| {
+    output::write_all(&args.out, &summary, &samples, &snapshot, |dir| {
         if drawable {
             snapshot::colony_png(
                 &dir.join("colony.png"),

@@ -10,6 +10,12 @@ pub trait Observer {
     fn on_sample(&mut self, _sim: &Simulation, _sample: &Sample) {}
     /// Called once, at the first invasion.
     fn on_invasion(&mut self, _sim: &Simulation, _invasion: &Invasion) {}
+    /// Asked before every step; `true` ends the run with [`StopReason::Interrupted`] on the
+    /// state reached (a caller's Ctrl-C, or a stepping caller's target). Observation only: it
+    /// never changes the trajectory, only where it ends.
+    fn stop_requested(&mut self, _sim: &Simulation) -> bool {
+        false
+    }
 }
 
 impl Observer for () {}
@@ -23,6 +29,8 @@ pub enum StopReason {
     MaxMinutes,
     /// The state left physical bounds ([`Failure`]): a numerical failure, never a result.
     NumericalFailure,
+    /// The observer asked to stop ([`Observer::stop_requested`]).
+    Interrupted,
 }
 
 /// A state that left physical bounds: what, where and when (decision 0013).
@@ -128,6 +136,9 @@ impl Simulation {
             }
             if self.state.time >= max_h {
                 return self.outcome(StopReason::MaxMinutes);
+            }
+            if observer.stop_requested(self) {
+                return self.outcome(StopReason::Interrupted);
             }
             self.advance();
         }

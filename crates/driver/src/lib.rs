@@ -1,0 +1,265 @@
+//! The run driver shared by the command line and the Python bindings: one colony run to its
+//! stop, collecting what a run reports (the summary of MODEL.md M9, the time series, the
+//! spheres at the stop). No file is written here; `microcolony run` writes these as
+//! summary.json, timeseries.csv and cells.csv, and `microcolony.run` returns them as arrays, so
+//! both give the same numbers for the same seed and configuration.
+
+use microcolony::config::Config;
+use microcolony::measure::{self, Invasion, Sample, SphereRow};
+use microcolony::{Failure, Observer, Outcome, Simulation, StopReason};
+use serde::Serialize;
+use std::time::Instant;
+
+/// What one run produced.
+#[derive(Debug, Clone)]
+pub struct Finished {
+    pub outcome: Outcome,
+    /// One row per `run.sample_interval_min` of simulated time (timeseries.csv).
+    pub samples: Vec<Sample>,
+    /// Every sphere at the first invasion, or at the stop without one (cells.csv).
+    pub snapshot: Vec<SphereRow>,
+    pub summary: Summary,
+}
+
+/// Collects samples and the invasion snapshot, and passes every call on to `inner`.
+struct Collector<'a> {
+    samples: Vec<Sample>,
+    invasion_snapshot: Option<Vec<SphereRow>>,
+    inner: &'a mut dyn Observer,
+}
+
+impl Observer for Collector<'_> {
+    fn on_sample(&mut self, sim: &Simulation, s: &Sample) {
+        self.inner.on_sample(sim, s);
+        self.samples.push(s.clone());
+    }
+
+    fn on_invasion(&mut self, sim: &Simulation, inv: &Invasion) {
+        self.invasion_snapshot = Some(measure::snapshot(sim));
+        self.inner.on_invasion(sim, inv);
+    }
+
+    fn stop_requested(&mut self, sim: &Simulation) -> bool {
+        self.inner.stop_requested(sim)
+    }
+}
+
+/// Runs `sim` to its stop (on the caller's rayon pool, of `threads` threads: recorded in the
+/// summary, never a cause of different numbers) and collects what it reports. `observer` sees
+/// every sample and the invasion as they happen (progress, frames) and may ask to stop.
+pub fn run(sim: &mut Simulation, threads: usize, observer: &mut dyn Observer) -> Finished {
+    let mut obs = Collector {
+        samples: Vec::new(),
+        invasion_snapshot: None,
+        inner: observer,
+    };
+    let started = Instant::now();
+    let outcome = sim.run(&mut obs);
+    let wall = started.elapsed().as_secs_f64();
+    let snapshot = obs
+        .invasion_snapshot
+        .take()
+        .unwrap_or_else(|| measure::snapshot(sim));
+    let summary = Summary::new(sim, &outcome, &obs.samples, wall, threads);
+    Finished {
+        outcome,
+        samples: obs.samples,
+        snapshot,
+        summary,
+    }
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct Summary {
+    pub t_inv_min: Option<f64>,
+    pub cells: usize,
+    pub area_um2: f64,
+    pub d_inv: Option<f64>,
+    pub density_per_um2: f64,
+    pub invaded: bool,
+    pub stop_reason: StopReason,
+    /// Why the run stopped as a numerical failure (then nothing here is a result).
+    pub failure: Option<Failure>,
+    pub failure_message: Option<String>,
+    /// The friction solve over the run (decision 0012).
+    pub friction_solve: FrictionSummary,
+    pub seed: u64,
+    /// The low-speed friction law and the other M13 choices that produced this result.
+    pub variant: String,
+    pub agarose_modulus_kpa: f64,
+    pub friction_coefficient: f64,
+    pub invasion: Option<Invasion>,
+    /// The experimental analysis (two-segment fit of ln area) applied to this run's own
+    /// timeseries: fitted invasion time and doubling time (min), to set beside the true ones.
+    pub curve_fit: Option<microcolony_analysis::CurveFit>,
+    pub curve_fit_error: Option<String>,
+    pub final_time_min: f64,
+    pub final_cells: usize,
+    pub steps: u64,
+    pub sphere_steps: u64,
+    pub wall_time_s: f64,
+    pub sphere_steps_per_s: f64,
+    pub threads: usize,
+    pub version: String,
+    pub config: Config,
+}
+
+/// The friction solves of a run, from the samples' per-interval statistics.
+#[derive(Serialize, Debug, Clone, Default)]
+pub struct FrictionSummary {
+    /// dynamics.friction_tolerance (µm/h) and dynamics.friction_relative_tolerance: a sphere's
+    /// solve is converged when its last change is below tolerance + relative_tolerance·|v|.
+    pub tolerance: f64,
+    pub relative_tolerance: f64,
+    /// Mean and largest Gauss–Seidel sweeps per step (after the first sweep, only the spheres
+    /// still moving by more than the tolerance are swept).
+    pub mean_sweeps: f64,
+    pub most_sweeps: u32,
+    /// The largest final residual of a step (µm/h), and the steps that ended above the
+    /// tolerance at dynamics.friction_max_sweeps.
+    pub largest_residual: f64,
+    pub unconverged_steps: u64,
+}
+
+impl FrictionSummary {
+    pub fn of(samples: &[Sample], tolerance: f64, relative_tolerance: f64, steps: u64) -> Self {
+        let mut f = FrictionSummary {
+            tolerance,
+            relative_tolerance,
+            ..Default::default()
+        };
+        let mut weighted = 0.0;
+        let mut prev_t = 0.0;
+        for s in samples {
+            f.most_sweeps = f.most_sweeps.max(s.friction_sweeps_max);
+            f.largest_residual = f.largest_residual.max(s.friction_residual_max);
+            f.unconverged_steps += s.friction_unconverged_steps;
+            weighted += s.friction_sweeps_mean * (s.time_min - prev_t);
+            prev_t = s.time_min;
+        }
+        if prev_t > 0.0 && steps > 0 {
+            f.mean_sweeps = weighted / prev_t;
+        }
+        f
+    }
+}
+
+impl Summary {
+    pub fn new(
+        sim: &Simulation,
+        outcome: &Outcome,
+        samples: &[Sample],
+        wall: f64,
+        threads: usize,
+    ) -> Self {
+        let times: Vec<f64> = samples.iter().map(|s| s.time_min).collect();
+        let areas: Vec<f64> = samples.iter().map(|s| s.area_um2).collect();
+        let (curve_fit, curve_fit_error) =
+            match microcolony_analysis::fit_series(&times, &areas, 200, sim.config.seed) {
+                Ok(f) => (Some(f), None),
+                Err(e) => (None, Some(e.to_string())),
+            };
+        let inv = outcome.invasion.clone();
+        let g = {
+            let mut g = microcolony::geometry::Geometry::default();
+            g.refresh(&sim.state, sim.geometry_params());
+            g
+        };
+        let (cells, area) = match &inv {
+            Some(i) => (i.cells, i.area_um2),
+            None => (sim.state.cells(), g.area),
+        };
+        Self {
+            t_inv_min: inv.as_ref().map(|i| i.t_inv_min),
+            cells,
+            area_um2: area,
+            d_inv: inv.as_ref().map(|i| i.d_inv),
+            density_per_um2: cells as f64 / area,
+            invaded: inv.is_some(),
+            stop_reason: outcome.stop,
+            failure: outcome.failure.clone(),
+            failure_message: outcome.failure.as_ref().map(|f| f.message()),
+            friction_solve: FrictionSummary::of(
+                samples,
+                sim.config.dynamics.friction_tolerance,
+                sim.config.dynamics.friction_relative_tolerance,
+                outcome.steps,
+            ),
+            seed: sim.config.seed,
+            variant: sim.config.variant(),
+            agarose_modulus_kpa: sim.agarose_modulus(),
+            friction_coefficient: sim.friction_coefficient(),
+            invasion: inv,
+            curve_fit,
+            curve_fit_error,
+            final_time_min: sim.minutes(),
+            final_cells: sim.state.cells(),
+            steps: outcome.steps,
+            sphere_steps: outcome.sphere_steps,
+            wall_time_s: wall,
+            sphere_steps_per_s: outcome.sphere_steps as f64 / wall.max(1e-9),
+            threads,
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            config: sim.config.clone(),
+        }
+    }
+
+    pub fn readable(&self) -> String {
+        let mut s = String::new();
+        let c = &self.config;
+        s.push_str(&format!(
+            "microcolony: C_a = {} % (E_a = {:.0} kPa, k = {:.3}, α = {}), seed {}\nvariant: {}\n",
+            c.agarose.concentration,
+            self.agarose_modulus_kpa,
+            self.friction_coefficient,
+            c.surface_friction.alpha,
+            self.seed,
+            self.variant
+        ));
+        if let Some(m) = &self.failure_message {
+            s.push_str(&format!("  NUMERICAL FAILURE: {m}\n"));
+        }
+        match &self.invasion {
+            Some(i) => s.push_str(&format!(
+                "  invasion        yes, at t_inv = {:.1} min\n  cells           {}\n  area            {:.1} µm²\n  d_inv           {:.3}\n  density         {:.4} cells/µm²\n",
+                i.t_inv_min, i.cells, i.area_um2, i.d_inv, i.density_per_um2
+            )),
+            None => s.push_str(&format!(
+                "  invasion        no (stopped: {:?} at {:.1} min)\n  cells           {}\n  area            {:.1} µm²\n  density         {:.4} cells/µm²\n",
+                self.stop_reason, self.final_time_min, self.cells, self.area_um2, self.density_per_um2
+            )),
+        }
+        if self.stop_reason == StopReason::NumericalFailure {
+            s.push_str("  growth curve    (not fitted: the run failed numerically)\n");
+        } else if self.stop_reason == StopReason::Invasion {
+            // Without post-invasion samples the hinge fit can only find a start-up kink.
+            s.push_str("  growth curve    (stopped at invasion: --continue-after-invasion gives the two-segment fit of ln area)\n");
+        } else if let Some(f) = &self.curve_fit {
+            // Without an invasion the best hinge is the start-up kink of ln area, not a transition.
+            let what = if self.invaded {
+                "two-segment fit of ln area"
+            } else {
+                "two-segment fit of ln area; no invasion, so not a transition"
+            };
+            s.push_str(&format!(
+                "  growth curve    fitted break at {:.1} min, doubling time {:.1} min ({what})\n",
+                f.invasion_time, f.doubling_time
+            ));
+        }
+        let f = &self.friction_solve;
+        s.push_str(&format!(
+            "  friction solve  {:.1} sweeps per step on average, {} at most; largest residual {:.3} µm/h (tolerance {} µm/h + {} % of the sphere's speed); {} steps unconverged\n",
+            f.mean_sweeps,
+            f.most_sweeps,
+            f.largest_residual,
+            f.tolerance,
+            100.0 * f.relative_tolerance,
+            f.unconverged_steps
+        ));
+        s.push_str(&format!(
+            "  wall time       {:.2} s on {} thread(s)\n  speed           {:.3e} sphere-steps/s ({} steps)",
+            self.wall_time_s, self.threads, self.sphere_steps_per_s, self.steps
+        ));
+        s
+    }
+}
