@@ -108,8 +108,9 @@ def test_arrays_have_the_documented_columns_dtypes_and_units(py_run):
         assert ts[col].dtype == np.int64, col
     for col in set(ts) - {"cells", "spheres", "friction_sweeps_max", "friction_unconverged_steps"}:
         assert ts[col].dtype == np.float64, col
-    # Minutes: one row per run.sample_interval_min (1 min) from 0.
-    assert ts["time_min"][0] == 0.0 and np.allclose(np.diff(ts["time_min"]), 1.0)
+    # Minutes: one row per run.sample_interval_min (1 min) from 0, at the first step after it
+    # (a step is dt = 2^-18 h = 2.3e-4 min).
+    assert ts["time_min"][0] == 0.0 and np.allclose(np.diff(ts["time_min"]), 1.0, atol=1e-3)
     assert ts["cells"][-1] <= CELLS and ts["area_um2"][-1] > ts["area_um2"][0] > 0
     m = len(cells["x"])
     assert cells["cell_id"].dtype == np.int64 and cells["peripheral"].dtype == np.bool_
@@ -232,7 +233,7 @@ def test_analyze_curve_equals_the_cli(tmp_path):
     with open(f, "w") as h:
         h.write("time_min,area_um2\n")
         for a, b in zip(t, area):
-            h.write(f"{a!r},{b!r}\n")
+            h.write(f"{float(a)!r},{float(b)!r}\n")
     cli("analyze", "curve", f, "--out", tmp_path / "fit")
     want = json.loads((tmp_path / "fit" / "fit.json").read_text())
     got = mc.analyze_curve(t, area)

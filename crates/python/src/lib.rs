@@ -20,9 +20,11 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use pythonize::pythonize;
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::time::Duration;
 
-/// How often a long call takes the GIL back to look for Ctrl-C (and to draw progress).
+/// How often a long call takes the GIL back to look for Ctrl-C.
 const SIGNAL_INTERVAL: Duration = Duration::from_millis(50);
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
@@ -202,23 +204,23 @@ fn config_keys() -> Vec<(&'static str, &'static str, &'static str)> {
     microcolony::config::DOCS.to_vec()
 }
 
-/// What a Python caller adds to a run: Ctrl-C every [`SIGNAL_INTERVAL`], the progress callback
-/// on every sample, and a stepping target.
-struct PyObserver {
+/// What a Python caller adds to a run: the stop flag that [`interruptible`] raises on Ctrl-C,
+/// the progress callback on every sample, and a stepping target.
+struct PyObserver<'a> {
+    stop: &'a AtomicBool,
     progress: Option<Py<PyAny>>,
-    last_check: Instant,
-    /// The Python exception that stopped the run (KeyboardInterrupt, or the callback's).
+    /// The exception the progress callback raised (it stops the run).
     error: Option<PyErr>,
     /// Stop before the step that would pass this step count or this simulated time (h).
     until_step: Option<u64>,
     until_hours: Option<f64>,
 }
 
-impl PyObserver {
-    fn new(progress: Option<Py<PyAny>>) -> Self {
+impl<'a> PyObserver<'a> {
+    fn new(stop: &'a AtomicBool, progress: Option<Py<PyAny>>) -> Self {
         Self {
+            stop,
             progress,
-            last_check: Instant::now(),
             error: None,
             until_step: None,
             until_hours: None,
@@ -226,7 +228,7 @@ impl PyObserver {
     }
 }
 
-impl Observer for PyObserver {
+impl Observer for PyObserver<'_> {
     fn on_sample(&mut self, _sim: &Simulation, s: &Sample) {
         if self.error.is_some() {
             return;
@@ -243,23 +245,48 @@ impl Observer for PyObserver {
     }
 
     fn stop_requested(&mut self, sim: &Simulation) -> bool {
-        if self.error.is_some() {
-            return true;
-        }
-        if self.until_step.is_some_and(|n| sim.step_count >= n)
+        self.error.is_some()
+            || self.stop.load(Ordering::Relaxed)
+            || self.until_step.is_some_and(|n| sim.step_count >= n)
             || self.until_hours.is_some_and(|h| sim.state.time >= h)
-        {
-            return true;
-        }
-        if self.last_check.elapsed() >= SIGNAL_INTERVAL {
-            self.last_check = Instant::now();
-            if let Err(e) = Python::attach(|py| py.check_signals()) {
-                self.error = Some(e);
-                return true;
-            }
-        }
-        false
     }
+}
+
+/// Runs `work` on another thread with the GIL released, while this thread (Python's main
+/// thread, the only one where Python runs signal handlers) looks for Ctrl-C every
+/// [`SIGNAL_INTERVAL`]; on KeyboardInterrupt it raises `stop` (which `work` must heed) and
+/// returns the exception beside `work`'s result.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    stop: &AtomicBool,
+    work: impl FnOnce() -> T + Send,
+) -> (T, Option<PyErr>) {
+    py.detach(|| {
+        std::thread::scope(|s| {
+            let (tx, rx) = mpsc::channel();
+            let handle = s.spawn(move || {
+                let _ = tx.send(work());
+            });
+            let mut err = None;
+            loop {
+                match rx.recv_timeout(SIGNAL_INTERVAL) {
+                    Ok(v) => return (v, err),
+                    Err(mpsc::RecvTimeoutError::Timeout) => {
+                        if err.is_none() {
+                            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                                err = Some(e);
+                                stop.store(true, Ordering::Relaxed);
+                            }
+                        }
+                    }
+                    Err(mpsc::RecvTimeoutError::Disconnected) => match handle.join() {
+                        Err(panic) => std::panic::resume_unwind(panic),
+                        Ok(()) => unreachable!("the worker sends before it ends"),
+                    },
+                }
+            }
+        })
+    })
 }
 
 fn thread_pool(threads: Option<usize>) -> PyResult<(rayon::ThreadPool, usize)> {
@@ -291,10 +318,12 @@ fn run_native<'py>(
 ) -> PyResult<Bound<'py, PyTuple>> {
     let (pool, threads) = thread_pool(threads)?;
     let mut sim = Simulation::new(config.inner.clone()).map_err(value_error)?;
-    let mut obs = PyObserver::new(progress);
-    let finished =
-        py.detach(|| pool.install(|| microcolony_driver::run(&mut sim, threads, &mut obs)));
-    if let Some(e) = obs.error {
+    let stop = AtomicBool::new(false);
+    let mut obs = PyObserver::new(&stop, progress);
+    let (finished, interrupt) = interruptible(py, &stop, || {
+        pool.install(|| microcolony_driver::run(&mut sim, threads, &mut obs))
+    });
+    if let Some(e) = interrupt.or(obs.error) {
         return Err(e);
     }
     PyTuple::new(
@@ -317,15 +346,22 @@ struct PySimulation {
 }
 
 impl PySimulation {
-    fn go(&mut self, py: Python<'_>, mut obs: PyObserver) -> PyResult<u64> {
+    /// Runs the core loop until `until_step` or `until_hours` (or the run's own stop).
+    fn go(
+        &mut self,
+        py: Python<'_>,
+        until_step: Option<u64>,
+        until_hours: Option<f64>,
+    ) -> PyResult<u64> {
         let before = self.sim.step_count;
+        let stop = AtomicBool::new(false);
+        let mut obs = PyObserver::new(&stop, None);
+        obs.until_step = until_step;
+        obs.until_hours = until_hours;
         let sim = &mut self.sim;
         let pool = &self.pool;
-        let (outcome, obs) = py.detach(move || {
-            let outcome = pool.install(|| sim.run(&mut obs));
-            (outcome, obs)
-        });
-        if let Some(e) = obs.error {
+        let (outcome, interrupt) = interruptible(py, &stop, || pool.install(|| sim.run(&mut obs)));
+        if let Some(e) = interrupt {
             return Err(e);
         }
         self.stop = Some(outcome.stop);
@@ -362,17 +398,13 @@ impl PySimulation {
     /// failure; ``stop_reason`` says which). Returns the steps taken.
     #[pyo3(signature = (n=1))]
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<u64> {
-        let mut obs = PyObserver::new(None);
-        obs.until_step = Some(self.sim.step_count + n);
-        self.go(py, obs)
+        self.go(py, Some(self.sim.step_count + n), None)
     }
 
     /// Advances until the simulated time reaches ``minutes`` (or the run stops first, as for
     /// ``step``). Returns the steps taken.
     fn advance_to(&mut self, py: Python<'_>, minutes: f64) -> PyResult<u64> {
-        let mut obs = PyObserver::new(None);
-        obs.until_hours = Some(minutes / 60.0);
-        self.go(py, obs)
+        self.go(py, None, Some(minutes / 60.0))
     }
 
     /// Why the last ``step`` / ``advance_to`` ended: ``"interrupted"`` when it reached its
@@ -590,21 +622,22 @@ fn analyze_images_native<'py>(
         polarity,
     };
     let fit_opts = FitOptions { bootstrap, seed };
-    let (series, fit) = py.detach(|| match &out {
-        Some(dir) => analyze_to_dir(&path, &opts, dir, overlays, &fit_opts, "min")
-            .map(|r| (r.series, r.fit)),
-        None => analyze_series(&path, &opts, |_, _, _| Ok(())).and_then(|s| {
-            let times: Vec<f64> = s.measurements.iter().map(|m| m.time).collect();
-            let areas: Vec<f64> = s.measurements.iter().map(|m| m.area_um2).collect();
-            let fit = if times.len() >= MIN_POINTS {
-                Some(fit_curve(&times, &areas, &fit_opts)?)
-            } else {
-                None
-            };
-            Ok((s, fit))
-        }),
-    })
-    .map_err(value_error)?;
+    let (series, fit) = py
+        .detach(|| match &out {
+            Some(dir) => analyze_to_dir(&path, &opts, dir, overlays, &fit_opts, "min")
+                .map(|r| (r.series, r.fit)),
+            None => analyze_series(&path, &opts, |_, _, _| Ok(())).and_then(|s| {
+                let times: Vec<f64> = s.measurements.iter().map(|m| m.time).collect();
+                let areas: Vec<f64> = s.measurements.iter().map(|m| m.area_um2).collect();
+                let fit = if times.len() >= MIN_POINTS {
+                    Some(fit_curve(&times, &areas, &fit_opts)?)
+                } else {
+                    None
+                };
+                Ok((s, fit))
+            }),
+        })
+        .map_err(value_error)?;
     let polarity = match series.polarity {
         Polarity::Dark => "dark",
         Polarity::Bright => "bright",
