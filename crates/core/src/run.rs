@@ -132,8 +132,16 @@ impl Simulation {
     /// Runs until invasion (or past it, see `run.stop_at_invasion`) or a limit.
     pub fn run(&mut self, observer: &mut dyn Observer) -> Outcome {
         let sample_h = self.config.run.sample_interval_min / 60.0;
-        // A restored simulation goes on with the schedule it was snapshotted with.
-        let mut next_sample = self.resume_next_sample.take().unwrap_or(self.state.time);
+        // A restored simulation goes on with the schedule it was snapshotted with, one whose
+        // run an observer stopped (stepping in pieces) with its own; a new one samples now.
+        let mut next_sample = self
+            .resume_next_sample
+            .take()
+            .unwrap_or(if self.step_count > 0 {
+                self.next_sample_h
+            } else {
+                self.state.time
+            });
         let max_h = self.config.run.max_minutes / 60.0;
         let gap_limit = self.config.run.invasion_gap;
         let check_every = self.config.colony.geometry_interval as u64;
