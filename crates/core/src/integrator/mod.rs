@@ -7,6 +7,7 @@
 //! friction solved to convergence, then the drift) and [`overdamped`] (the m → 0 limit:
 //! backward Euler, a convex potential minimised by Newton's method, an adaptive step).
 
+pub mod forces;
 pub mod inertial;
 pub mod overdamped;
 

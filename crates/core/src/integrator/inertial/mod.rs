@@ -9,13 +9,13 @@
 
 pub mod friction_solve;
 
+use super::forces::ForceBuffers;
 use super::{Carried, Colony, FrictionStats, Integrator, Model, Motion};
 use crate::config::{Config, FrictionDirection};
-use crate::laws::cell::{CellLoad, CellLoadParams};
+use crate::laws::cell::CellLoad;
 use crate::laws::friction::LawParams;
-use crate::laws::{hertz, ForceContext};
 use crate::neighbour::NeighbourList;
-use crate::passes::{self, cells};
+use crate::passes;
 use crate::profile::Clock;
 use crate::state::State;
 use friction_solve::{FrictionSolver, Inputs, Report, Settings};
@@ -24,16 +24,9 @@ use glam::DVec3;
 /// The inertial integrator and the buffers of its passes.
 #[derive(Clone, Debug, Default)]
 pub struct Inertial {
-    /// Per cell: the loads of the last force pass.
-    cell_loads: Vec<CellLoad>,
-    /// Per sphere: the surface-friction cap.
-    friction_cap: Vec<f64>,
-    /// Per pair of the half list: [unit normal from j to i, Hertz force] (force 0: no contact).
-    pair_nf: Vec<[f64; 4]>,
-    /// Kicked velocities u = v + (dt/m)·F (force pass), read by the friction solve.
-    ux: Vec<f64>,
-    uy: Vec<f64>,
-    uz: Vec<f64>,
+    /// The force pass's buffers; its kicked velocities u = v + (dt/m)·F are read by the
+    /// friction solve.
+    forces: ForceBuffers,
     /// The friction solve's output velocities (swapped into the state).
     wx: Vec<f64>,
     wy: Vec<f64>,
@@ -94,10 +87,10 @@ impl Inertial {
         }
         let inputs = Inputs {
             neighbours: c.neighbours,
-            pair_nf: &self.pair_nf,
-            u: [&self.ux, &self.uy, &self.uz],
+            pair_nf: &self.forces.pair_nf,
+            u: [&self.forces.ux, &self.forces.uy, &self.forces.uz],
             v_old: [&s.vx, &s.vy, &s.vz],
-            caps: &self.friction_cap,
+            caps: &self.forces.friction_cap,
         };
         let r = self.friction.solve(
             &settings,
@@ -114,58 +107,9 @@ impl Inertial {
 
 impl Integrator for Inertial {
     fn evaluate(&mut self, m: &Model, c: &Colony, s: &mut State, clock: &mut Clock) -> f64 {
-        let ex = m.execution;
-        let a = m.config.sphere_radius();
-        let pre = hertz::prefactor(m.cell_e_star, a);
-        passes::pairs::hertz(
-            ex,
-            &mut self.pair_nf,
-            c.neighbours,
-            [&s.x, &s.y, &s.z],
-            2.0 * a,
-            pre,
-        );
-        clock.lap(1);
-        let mut fx = std::mem::take(&mut s.fx);
-        let mut fy = std::mem::take(&mut s.fy);
-        let mut fz = std::mem::take(&mut s.fz);
-        let summary = {
-            let kernel = cells::ForceKernel {
-                // The kernel computes each cell's loads and writes them to `cell_loads`; the
-                // context's `cells` is not read.
-                ctx: ForceContext {
-                    state: s,
-                    neighbours: c.neighbours,
-                    geometry: c.geometry,
-                    cells: &[],
-                    radius: a,
-                    depth: m.config.cell.diameter,
-                    agarose_modulus: m.loading_modulus,
-                    cell_e_star: m.cell_e_star,
-                },
-                load_params: CellLoadParams::new(m.config, m.loading_modulus),
-                glass: *m.glass,
-                ext: m.external,
-                pair_nf: &self.pair_nf,
-                alpha: m.config.surface_friction.alpha,
-                k: m.friction_coefficient,
-                dtm: m.dt / m.mass,
-                avx2: ex.avx2(),
-            };
-            let out = cells::SphereOut {
-                fx: &mut fx,
-                fy: &mut fy,
-                fz: &mut fz,
-                caps: &mut self.friction_cap,
-                ux: &mut self.ux,
-                uy: &mut self.uy,
-                uz: &mut self.uz,
-            };
-            cells::force_pass(ex, &kernel, &mut self.cell_loads, out)
-        };
-        (s.fx, s.fy, s.fz) = (fx, fy, fz);
+        let gap = self.forces.evaluate(m, c, s, clock, m.dt / m.mass);
         clock.lap(2);
-        summary.gap
+        gap
     }
 
     fn advance(&mut self, m: &Model, c: &Colony, s: &mut State, clock: &mut Clock) -> Motion {
@@ -183,15 +127,7 @@ impl Integrator for Inertial {
     }
 
     fn resize(&mut self, spheres: usize, cells: usize) {
-        for v in [
-            &mut self.friction_cap,
-            &mut self.ux,
-            &mut self.uy,
-            &mut self.uz,
-        ] {
-            v.resize(spheres, 0.0);
-        }
-        self.cell_loads.resize(cells, CellLoad::default());
+        self.forces.resize(spheres, cells);
     }
 
     fn reset(&mut self) {
@@ -206,7 +142,7 @@ impl Integrator for Inertial {
         self.friction.after_rebuild(nl);
         // The pair arrays follow the list (resize keeps the capacity: it allocates only when
         // the list outgrows every earlier one).
-        self.pair_nf.resize(nl.pairs(), [0.0; 4]);
+        self.forces.pair_nf.resize(nl.pairs(), [0.0; 4]);
     }
 
     fn remap_spheres(&mut self, map: &[u32]) {
@@ -215,15 +151,15 @@ impl Integrator for Inertial {
     }
 
     fn pair_contacts(&self) -> &[[f64; 4]] {
-        &self.pair_nf
+        &self.forces.pair_nf
     }
 
     fn cell_loads(&self) -> &[CellLoad] {
-        &self.cell_loads
+        &self.forces.cell_loads
     }
 
     fn friction_cap(&self) -> &[f64] {
-        &self.friction_cap
+        &self.forces.friction_cap
     }
 
     fn friction_stats(&self) -> &FrictionStats {
@@ -262,7 +198,7 @@ impl Integrator for Inertial {
                 c.scheme
             ));
         }
-        let spheres = self.friction_cap.len();
+        let spheres = self.forces.friction_cap.len();
         let known = [PAIR_FRICTION, SURFACE_FRICTION];
         if let Some(k) = c.reals.keys().find(|k| !known.contains(&k.as_str())) {
             return Err(format!("unknown integrator array `{k}`"));
@@ -298,7 +234,7 @@ impl Integrator for Inertial {
             }
         }
         self.friction.restore_carried(pair, surface, map);
-        self.pair_nf.resize(nl.pairs(), [0.0; 4]);
+        self.forces.pair_nf.resize(nl.pairs(), [0.0; 4]);
         self.friction_stats = c.friction_stats;
         self.last_friction = c.last_friction;
         Ok(())
@@ -383,7 +319,7 @@ mod tests {
             let forces = inertial.friction.pair_forces();
             let mut checked = 0;
             for (p, &f) in forces.iter().enumerate().take(nl.pairs()) {
-                let [nx, ny, nz, fnm] = inertial.pair_nf[p];
+                let [nx, ny, nz, fnm] = inertial.forces.pair_nf[p];
                 if fnm <= 0.0 {
                     assert_eq!(f, DVec3::ZERO);
                     continue;
@@ -409,7 +345,7 @@ mod tests {
             for (i, &gi) in g.iter().enumerate().take(sim.state.spheres()) {
                 let wo = w(i) - dtm * gi;
                 let h = surface.force(
-                    inertial.friction_cap[i],
+                    inertial.forces.friction_cap[i],
                     DVec3::new(wo.x, wo.y, 0.0),
                     || vo(i),
                 );

@@ -28,14 +28,15 @@
 
 pub mod linear;
 
+use super::forces::ForceBuffers;
 use super::inertial::friction_solve::Report;
 use super::{Carried, Colony, FrictionStats, Integrator, Model, Motion};
 use crate::config::{Config, FrictionDirection, GlassForce};
-use crate::laws::cell::{CellLoad, CellLoadParams};
+use crate::laws::cell::CellLoad;
 use crate::laws::friction::{Dissipation, LawParams};
 use crate::laws::{agarose, bending, hertz, stretching, ForceContext};
 use crate::neighbour::NeighbourList;
-use crate::passes::{self, cells};
+use crate::passes;
 use crate::profile::Clock;
 use crate::state::State;
 use glam::{DMat3, DVec3};
@@ -106,21 +107,12 @@ const NEXT_DT: &str = "next_dt";
 /// The mass-free integrator and its buffers.
 #[derive(Clone, Debug, Default)]
 pub struct Overdamped {
-    /// Per cell: the loads at the start of the step.
-    cell_loads: Vec<CellLoad>,
-    /// Per sphere: the surface-friction cap at the start of the step.
-    friction_cap: Vec<f64>,
-    /// Per pair of the half list at the start of the step: [unit normal from j to i, Hertz
-    /// force] (force 0: no contact).
-    pair_nf: Vec<[f64; 4]>,
+    /// The force pass's buffers at the start of the step (run with no kick).
+    forces: ForceBuffers,
     /// Per sphere: the agarose (and external) force and the glass height under it, at the
     /// start of the step.
     frozen: Vec<DVec3>,
     height: Vec<f64>,
-    /// The force pass's kicked velocities (unused here: it runs with dt/m = 0).
-    ux: Vec<f64>,
-    uy: Vec<f64>,
-    uz: Vec<f64>,
     /// Start-of-step positions, the velocities of the solve (3 per sphere), the gradient, the
     /// Newton step and a trial point.
     x0: Vec<DVec3>,
@@ -188,7 +180,7 @@ impl Overdamped {
             } else {
                 DVec3::new(vi.x, vi.y, 0.0)
             };
-            let law = Dissipation::of(&set.surface, self.friction_cap[i])
+            let law = Dissipation::of(&set.surface, self.forces.friction_cap[i])
                 .expect("the configuration admits only laws with a dissipation potential");
             let (psi, w) = law.at(vh.length());
             let zeta = set.vertical_drag;
@@ -221,7 +213,7 @@ impl Overdamped {
         // Each cell: its bonds and bending triplets at the trial positions.
         for c in 0..s.cells() {
             let r = s.range(c);
-            let cl = &self.cell_loads[c];
+            let cl = &self.forces.cell_loads[c];
             let (ks, s0, kappa) = (cl.bond_stiffness, cl.rest_spacing, cl.bending_stiffness);
             let bond = |b: usize| {
                 let d = pos(b + 1) - pos(b);
@@ -274,7 +266,7 @@ impl Overdamped {
                 gi -= hertz::magnitude(pre, overlap) * nrm;
                 block += dt * hertz::stiffness(pre, overlap) * stretching::outer(nrm, nrm);
             }
-            let [nx, ny, nz, fn0] = self.pair_nf[p];
+            let [nx, ny, nz, fn0] = self.forces.pair_nf[p];
             if fn0 > 0.0 && set.mu > 0.0 {
                 let n0 = DVec3::new(nx, ny, nz);
                 let dv = vel(i) - vel(j);
@@ -404,7 +396,7 @@ impl Overdamped {
         self.system = sys;
         let (mut contacts, mut stuck) = (0, 0);
         for p in 0..nl.pairs() {
-            let [nx, ny, nz, fn0] = self.pair_nf[p];
+            let [nx, ny, nz, fn0] = self.forces.pair_nf[p];
             if fn0 <= 0.0 {
                 continue;
             }
@@ -460,61 +452,15 @@ fn add3(g: &mut [f64], i: usize, v: DVec3) {
 
 impl Integrator for Overdamped {
     fn evaluate(&mut self, m: &Model, c: &Colony, s: &mut State, clock: &mut Clock) -> f64 {
-        let ex = m.execution;
+        // No mass: the pass's kick is not used.
+        let gap = self.forces.evaluate(m, c, s, clock, 0.0);
         let a = m.config.sphere_radius();
-        let pre = hertz::prefactor(m.cell_e_star, a);
-        passes::pairs::hertz(
-            ex,
-            &mut self.pair_nf,
-            c.neighbours,
-            [&s.x, &s.y, &s.z],
-            2.0 * a,
-            pre,
-        );
-        clock.lap(1);
-        let mut fx = std::mem::take(&mut s.fx);
-        let mut fy = std::mem::take(&mut s.fy);
-        let mut fz = std::mem::take(&mut s.fz);
-        let summary = {
-            let kernel = cells::ForceKernel {
-                ctx: ForceContext {
-                    state: s,
-                    neighbours: c.neighbours,
-                    geometry: c.geometry,
-                    cells: &[],
-                    radius: a,
-                    depth: m.config.cell.diameter,
-                    agarose_modulus: m.loading_modulus,
-                    cell_e_star: m.cell_e_star,
-                },
-                load_params: CellLoadParams::new(m.config, m.loading_modulus),
-                glass: *m.glass,
-                ext: m.external,
-                pair_nf: &self.pair_nf,
-                alpha: m.config.surface_friction.alpha,
-                k: m.friction_coefficient,
-                // No mass: the pass's kick is not used.
-                dtm: 0.0,
-                avx2: ex.avx2(),
-            };
-            let out = cells::SphereOut {
-                fx: &mut fx,
-                fy: &mut fy,
-                fz: &mut fz,
-                caps: &mut self.friction_cap,
-                ux: &mut self.ux,
-                uy: &mut self.uy,
-                uz: &mut self.uz,
-            };
-            cells::force_pass(ex, &kernel, &mut self.cell_loads, out)
-        };
-        (s.fx, s.fy, s.fz) = (fx, fy, fz);
         // The loads that stay fixed within the step.
         let ctx = ForceContext {
             state: s,
             neighbours: c.neighbours,
             geometry: c.geometry,
-            cells: &self.cell_loads,
+            cells: &self.forces.cell_loads,
             radius: a,
             depth: m.config.cell.diameter,
             agarose_modulus: m.loading_modulus,
@@ -535,7 +481,7 @@ impl Integrator for Overdamped {
             self.x0.push(s.position(i));
         }
         clock.lap(2);
-        summary.gap
+        gap
     }
 
     fn advance(&mut self, m: &Model, c: &Colony, s: &mut State, clock: &mut Clock) -> Motion {
@@ -627,15 +573,7 @@ impl Integrator for Overdamped {
     }
 
     fn resize(&mut self, spheres: usize, cells: usize) {
-        for v in [
-            &mut self.friction_cap,
-            &mut self.ux,
-            &mut self.uy,
-            &mut self.uz,
-        ] {
-            v.resize(spheres, 0.0);
-        }
-        self.cell_loads.resize(cells, CellLoad::default());
+        self.forces.resize(spheres, cells);
     }
 
     fn reset(&mut self) {
@@ -646,7 +584,7 @@ impl Integrator for Overdamped {
     fn before_rebuild(&mut self, _nl: &NeighbourList) {}
 
     fn after_rebuild(&mut self, nl: &NeighbourList) {
-        self.pair_nf.resize(nl.pairs(), [0.0; 4]);
+        self.forces.pair_nf.resize(nl.pairs(), [0.0; 4]);
     }
 
     fn remap_spheres(&mut self, _map: &[u32]) {
@@ -654,15 +592,15 @@ impl Integrator for Overdamped {
     }
 
     fn pair_contacts(&self) -> &[[f64; 4]] {
-        &self.pair_nf
+        &self.forces.pair_nf
     }
 
     fn cell_loads(&self) -> &[CellLoad] {
-        &self.cell_loads
+        &self.forces.cell_loads
     }
 
     fn friction_cap(&self) -> &[f64] {
-        &self.friction_cap
+        &self.forces.friction_cap
     }
 
     fn friction_stats(&self) -> &FrictionStats {
