@@ -5,7 +5,7 @@
 //! checkpoint was written, `microcolony resume OUT` goes on).
 
 pub const CONFIGURATION: i32 = 2;
-pub const NUMERICAL_FAILURE: i32 = crate::run::NumericalFailure::EXIT;
+pub const NUMERICAL_FAILURE: i32 = 3;
 pub const IO_FAILURE: i32 = 4;
 pub const INTERRUPTED: i32 = 130;
 
@@ -24,6 +24,18 @@ impl std::fmt::Display for IoFailure {
 
 impl std::error::Error for IoFailure {}
 
+/// A run that stopped as a numerical failure: exit status [`NUMERICAL_FAILURE`].
+#[derive(Debug)]
+pub struct NumericalFailure(pub String);
+
+impl std::fmt::Display for NumericalFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for NumericalFailure {}
+
 /// A run stopped by SIGINT or SIGTERM: exit status [`INTERRUPTED`].
 #[derive(Debug)]
 pub struct Interrupted(pub String);
@@ -38,7 +50,7 @@ impl std::error::Error for Interrupted {}
 
 /// The exit status of an error.
 pub fn status_of(e: &anyhow::Error) -> i32 {
-    if e.downcast_ref::<crate::run::NumericalFailure>().is_some() {
+    if e.downcast_ref::<NumericalFailure>().is_some() {
         NUMERICAL_FAILURE
     } else if e.downcast_ref::<Interrupted>().is_some() {
         INTERRUPTED

@@ -15,6 +15,9 @@ use std::path::Path;
 /// share, so both report the same numbers.
 pub use microcolony_driver::Summary;
 
+/// The folder of a run's checkpoints inside its output folder (`checkpoint.rs` writes them).
+pub const CHECKPOINT_FOLDER: &str = "checkpoints";
+
 /// How a command may use its output folder.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
@@ -31,7 +34,7 @@ const RUN_FILES: [&str; 4] = [
     "summary.json",
     "timeseries.csv",
     "cells.csv",
-    crate::checkpoint::FOLDER,
+    CHECKPOINT_FOLDER,
 ];
 
 fn io_failure(msg: String) -> anyhow::Error {
@@ -59,7 +62,7 @@ pub fn prepare(out: &Path, mode: Mode) -> Result<()> {
         )));
     }
     if out.is_dir() {
-        for dir in [out.to_path_buf(), out.join(crate::checkpoint::FOLDER)] {
+        for dir in [out.to_path_buf(), out.join(CHECKPOINT_FOLDER)] {
             remove_stale(&dir, ".");
         }
         let entries: Vec<String> = std::fs::read_dir(out)
@@ -72,7 +75,7 @@ pub fn prepare(out: &Path, mode: Mode) -> Result<()> {
                 let mut names = entries.clone();
                 names.sort();
                 names.truncate(4);
-                let resumable = if out.join(crate::checkpoint::FOLDER).is_dir() {
+                let resumable = if out.join(CHECKPOINT_FOLDER).is_dir() {
                     format!(", or continue its interrupted run with `microcolony resume {shown}`")
                 } else {
                     String::new()

@@ -1,7 +1,6 @@
 //! `microcolony render` and the run's ParaView and frame outputs (`run --vtk-every`,
 //! `run --frames-every`); the work is in the `microcolony-viz` crate.
 
-use crate::checkpoint::Settings;
 use anyhow::{bail, Result};
 use clap::Args;
 use microcolony_viz::render::{Colour, Style};
@@ -47,10 +46,14 @@ fn interval(flag: &str, v: Option<f64>) -> Result<Option<f64>> {
 }
 
 /// The recorder of a run's frames, from its flags.
-pub fn recorder(settings: &Settings) -> Result<Recorder> {
-    let vtk = interval("--vtk-every", settings.vtk_every)?;
-    let frames = interval("--frames-every", settings.frames_every)?;
-    if settings.vtk_base64 && vtk.is_none() {
+pub fn recorder(
+    vtk_every: Option<f64>,
+    frames_every: Option<f64>,
+    vtk_base64: bool,
+) -> Result<Recorder> {
+    let vtk = interval("--vtk-every", vtk_every)?;
+    let frames = interval("--frames-every", frames_every)?;
+    if vtk_base64 && vtk.is_none() {
         bail!("--vtk-base64 chooses how the VTK files are written: give --vtk-every MINUTES too");
     }
     Ok(Recorder::new(vtk, frames))

@@ -1,7 +1,7 @@
 //! `microcolony run` and `microcolony config`.
 
 use crate::checkpoint::{self, Checkpoint};
-use crate::exit::{Interrupted, IoFailure};
+use crate::exit::{Interrupted, IoFailure, NumericalFailure};
 use crate::{output, snapshot};
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
@@ -394,7 +394,11 @@ pub fn run(args: &RunArgs) -> Result<()> {
     } else {
         output::Mode::Fresh
     };
-    let viz = crate::render::recorder(&settings)?;
+    let viz = crate::render::recorder(
+        settings.vtk_every,
+        settings.frames_every,
+        settings.vtk_base64,
+    )?;
     // Before any simulation: an output folder that cannot be used stops here.
     output::prepare(&args.out, mode)?;
     let sim = Simulation::new(config)?;
@@ -717,23 +721,6 @@ fn write_frames(bf: &std::path::Path, frames: &[(f64, GrayFrame)], pixel: f64) -
     index.flush()?;
     Ok(())
 }
-
-/// A run that stopped as a numerical failure: `main` exits with [`NumericalFailure::EXIT`].
-#[derive(Debug)]
-pub struct NumericalFailure(pub String);
-
-impl NumericalFailure {
-    /// The exit status of a numerical failure (2 is a usage or input error).
-    pub const EXIT: i32 = 3;
-}
-
-impl std::fmt::Display for NumericalFailure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}", self.0)
-    }
-}
-
-impl std::error::Error for NumericalFailure {}
 
 fn centre_of_founders(sim: &Simulation) -> (f64, f64) {
     let f = &sim.founder_positions;

@@ -5,13 +5,13 @@
 //! The protocol is private to one executable: the parent starts `program args…` with
 //! `MICROCOLONY_SWEEP_CHILD=1` in the environment and the run as JSON on stdin; the child's
 //! `main` calls [`serve_child_if_asked`] first, which runs the one run with the same code as in
-//! the parent ([`crate::runner::run_one`], catching panics as before), writes the record to the
+//! the parent ([`crate::one_run::run_one`], catching panics as before), writes the record to the
 //! file named in the job and exits. The configuration travels as JSON (floats round-trip
 //! exactly) and the child checks the configuration's fingerprint, so the child computes exactly
 //! what the parent would have.
 
+use crate::one_run::{failed_record, panic_message, run_one};
 use crate::record::{self, RunRecord};
-use crate::runner::{failed_record, panic_message, run_one};
 use crate::spec::{Point, RunTask};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};

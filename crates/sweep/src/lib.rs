@@ -29,6 +29,7 @@
 pub mod aggregate;
 pub mod hash;
 pub mod isolate;
+pub mod one_run;
 pub mod record;
 pub mod runner;
 pub mod shard;

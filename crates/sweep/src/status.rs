@@ -1,8 +1,8 @@
 //! `sweep status`: where a sweep folder stands, per point: done, failed, running, missing,
 //! and why the failed runs failed. Read-only; safe while shards are running.
 
+use crate::one_run::describe_point;
 use crate::record::{self, Status};
-use crate::runner::describe_point;
 use crate::shard::{self, ClaimInfo};
 use crate::spec::{RunTask, SweepSpec};
 use anyhow::{Context, Result};
