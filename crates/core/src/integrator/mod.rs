@@ -76,12 +76,20 @@ pub trait Integrator: Send + Sync {
     fn after_rebuild(&mut self, nl: &NeighbourList);
     /// Growth events renumbered the spheres: new sphere → old sphere.
     fn remap_spheres(&mut self, map: &[u32]);
+    /// The buffers of the last force evaluation ([`forces::ForceBuffers`]).
+    fn forces(&self) -> &forces::ForceBuffers;
     /// Per pair of the half list at the last evaluation: [unit normal from j to i, Hertz force].
-    fn pair_contacts(&self) -> &[[f64; 4]];
+    fn pair_contacts(&self) -> &[[f64; 4]] {
+        &self.forces().pair_nf
+    }
     /// Per-cell loads of the last evaluation.
-    fn cell_loads(&self) -> &[CellLoad];
+    fn cell_loads(&self) -> &[CellLoad] {
+        &self.forces().cell_loads
+    }
     /// Surface-friction cap per sphere of the last evaluation (nN).
-    fn friction_cap(&self) -> &[f64];
+    fn friction_cap(&self) -> &[f64] {
+        &self.forces().friction_cap
+    }
     /// The friction solves since the last [`Integrator::reset_friction_stats`].
     fn friction_stats(&self) -> &FrictionStats;
     fn reset_friction_stats(&mut self);
@@ -120,6 +128,27 @@ pub struct Carried {
     /// The friction solves since the last sample, and the last one.
     pub friction_stats: FrictionStats,
     pub last_friction: Report,
+}
+
+impl Carried {
+    /// Whether this was written by `scheme` and holds arrays of the given names only: an error
+    /// names the other scheme or the unknown array.
+    pub fn check(&self, scheme: &str, reals: &[&str], indices: &[&str]) -> Result<(), String> {
+        if self.scheme != scheme {
+            return Err(format!(
+                "the integrator state is of the scheme `{}`, this run steps with `{scheme}`",
+                self.scheme
+            ));
+        }
+        fn unknown<V>(arrays: &BTreeMap<String, V>, known: &[&str]) -> Result<(), String> {
+            match arrays.keys().find(|k| !known.contains(&k.as_str())) {
+                Some(k) => Err(format!("unknown integrator array `{k}`")),
+                None => Ok(()),
+            }
+        }
+        unknown(&self.reals, reals)?;
+        unknown(&self.indices, indices)
+    }
 }
 
 /// The friction solves of a stretch of steps, summed.

@@ -12,7 +12,6 @@ pub mod friction_solve;
 use super::forces::ForceBuffers;
 use super::{Carried, Colony, FrictionStats, Integrator, Model, Motion};
 use crate::config::{Config, FrictionDirection};
-use crate::laws::cell::CellLoad;
 use crate::laws::friction::LawParams;
 use crate::neighbour::NeighbourList;
 use crate::passes;
@@ -150,16 +149,8 @@ impl Integrator for Inertial {
         self.friction.remap_spheres(map);
     }
 
-    fn pair_contacts(&self) -> &[[f64; 4]] {
-        &self.forces.pair_nf
-    }
-
-    fn cell_loads(&self) -> &[CellLoad] {
-        &self.forces.cell_loads
-    }
-
-    fn friction_cap(&self) -> &[f64] {
-        &self.forces.friction_cap
+    fn forces(&self) -> &ForceBuffers {
+        &self.forces
     }
 
     fn friction_stats(&self) -> &FrictionStats {
@@ -192,20 +183,8 @@ impl Integrator for Inertial {
     }
 
     fn restore_carried(&mut self, c: &Carried, nl: &NeighbourList) -> Result<(), String> {
-        if c.scheme != SCHEME {
-            return Err(format!(
-                "the integrator state is of the scheme `{}`, this run steps with `{SCHEME}`",
-                c.scheme
-            ));
-        }
+        c.check(SCHEME, &[PAIR_FRICTION, SURFACE_FRICTION], &[PENDING_MAP])?;
         let spheres = self.forces.friction_cap.len();
-        let known = [PAIR_FRICTION, SURFACE_FRICTION];
-        if let Some(k) = c.reals.keys().find(|k| !known.contains(&k.as_str())) {
-            return Err(format!("unknown integrator array `{k}`"));
-        }
-        if let Some(k) = c.indices.keys().find(|k| k.as_str() != PENDING_MAP) {
-            return Err(format!("unknown integrator array `{k}`"));
-        }
         // Empty is the state after a reset (the next solve starts from zero).
         let vectors = |name: &str, items: usize| -> Result<Vec<DVec3>, String> {
             let v = c

@@ -32,7 +32,6 @@ use super::forces::ForceBuffers;
 use super::inertial::friction_solve::Report;
 use super::{Carried, Colony, FrictionStats, Integrator, Model, Motion};
 use crate::config::{Config, FrictionDirection, GlassForce};
-use crate::laws::cell::CellLoad;
 use crate::laws::friction::{Dissipation, LawParams};
 use crate::laws::{agarose, bending, hertz, stretching, ForceContext};
 use crate::neighbour::NeighbourList;
@@ -591,16 +590,8 @@ impl Integrator for Overdamped {
         // Nothing carried per sphere: the warm start is the state's velocities.
     }
 
-    fn pair_contacts(&self) -> &[[f64; 4]] {
-        &self.forces.pair_nf
-    }
-
-    fn cell_loads(&self) -> &[CellLoad] {
-        &self.forces.cell_loads
-    }
-
-    fn friction_cap(&self) -> &[f64] {
-        &self.forces.friction_cap
+    fn forces(&self) -> &ForceBuffers {
+        &self.forces
     }
 
     fn friction_stats(&self) -> &FrictionStats {
@@ -631,18 +622,7 @@ impl Integrator for Overdamped {
     }
 
     fn restore_carried(&mut self, c: &Carried, _nl: &NeighbourList) -> Result<(), String> {
-        if c.scheme != SCHEME {
-            return Err(format!(
-                "the integrator state is of the scheme `{}`, this run steps with `{SCHEME}`",
-                c.scheme
-            ));
-        }
-        if let Some(k) = c.reals.keys().find(|k| k.as_str() != NEXT_DT) {
-            return Err(format!("unknown integrator array `{k}`"));
-        }
-        if let Some(k) = c.indices.keys().next() {
-            return Err(format!("unknown integrator array `{k}`"));
-        }
+        c.check(SCHEME, &[NEXT_DT], &[])?;
         let next_dt = match c.reals.get(NEXT_DT).map(|v| v.as_slice()) {
             Some(&[dt]) if dt.is_finite() && dt >= 0.0 => dt,
             Some(v) => {
