@@ -262,6 +262,34 @@ struct Dot {
     rgb: [f64; 3],
 }
 
+/// Each cell's spheres as dots: `place` gives a sphere's pixel position and depth in the view.
+fn dots(
+    f: &Frame,
+    style: &Style,
+    field: &Field,
+    place: impl Fn(usize) -> (f64, f64, f64),
+) -> Vec<Vec<Dot>> {
+    let vals = values(f, style.colour);
+    f.cells
+        .iter()
+        .enumerate()
+        .map(|(c, cell)| {
+            (cell.first..cell.first + cell.count)
+                .map(|k| {
+                    let i = k as usize;
+                    let (u, v, depth) = place(i);
+                    Dot {
+                        u,
+                        v,
+                        depth,
+                        rgb: base_colour(f, style.colour, field, c, vals[i]),
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// Capsules of consecutive dots of each cell, radius `r` px, into `img` inside `clip`
 /// (x0, y0, x1, y1), nearer surfaces in front.
 fn rasterise(img: &mut RgbImage, clip: (u32, u32, u32, u32), cells: &[Vec<Dot>], r: f64) {
@@ -372,26 +400,10 @@ pub fn top_view(f: &Frame, field: &Field, style: &Style) -> Result<RgbImage> {
             MARGIN_TOP as f64 + half - (y - field.cy) / field.pixel,
         )
     };
-    let vals = values(f, style.colour);
-    let cells: Vec<Vec<Dot>> = f
-        .cells
-        .iter()
-        .enumerate()
-        .map(|(c, cell)| {
-            (cell.first..cell.first + cell.count)
-                .map(|k| {
-                    let i = k as usize;
-                    let (u, v) = to_px(f.x[i] as f64, f.y[i] as f64);
-                    Dot {
-                        u,
-                        v,
-                        depth: f.z[i] as f64 / field.pixel,
-                        rgb: base_colour(f, style.colour, field, c, vals[i]),
-                    }
-                })
-                .collect()
-        })
-        .collect();
+    let cells = dots(f, style, field, |i| {
+        let (u, v) = to_px(f.x[i] as f64, f.y[i] as f64);
+        (u, v, f.z[i] as f64 / field.pixel)
+    });
     let r = f.sphere_radius / field.pixel;
     rasterise(&mut img, top_field_rect(style), &cells, r);
     let invader = f
@@ -441,27 +453,11 @@ pub fn side_view(f: &Frame, field: &Field, style: &Style) -> Result<RgbImage> {
             glass_top - (gap.max(0.0) * e + a) / field.pixel,
         )
     };
-    let vals = values(f, style.colour);
-    let cells: Vec<Vec<Dot>> = f
-        .cells
-        .iter()
-        .enumerate()
-        .map(|(c, cell)| {
-            (cell.first..cell.first + cell.count)
-                .map(|k| {
-                    let i = k as usize;
-                    let (u, v) = to_px(f.x[i] as f64, f.gap[i] as f64);
-                    Dot {
-                        u,
-                        v,
-                        // Looking along +y: smaller y is nearer.
-                        depth: -(f.y[i] as f64) / field.pixel,
-                        rgb: base_colour(f, style.colour, field, c, vals[i]),
-                    }
-                })
-                .collect()
-        })
-        .collect();
+    let cells = dots(f, style, field, |i| {
+        let (u, v) = to_px(f.x[i] as f64, f.gap[i] as f64);
+        // Looking along +y: smaller y is nearer.
+        (u, v, -(f.y[i] as f64) / field.pixel)
+    });
     let r = a / field.pixel;
     let clip = (
         MARGIN_LEFT,
