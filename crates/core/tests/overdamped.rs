@@ -169,3 +169,36 @@ fn an_overdamped_colony_is_the_same_on_any_thread_count() {
     let mean_dt = t1 / steps1 as f64;
     assert!(mean_dt > 100.0 * c.dynamics.dt, "mean step {mean_dt} h");
 }
+
+/// The case that broke the scheme: at 2.5 % the daughters of the first division are pressed
+/// end to end by the agarose's edge load, slip past each other and slide to the centre in
+/// quasi-static jumps. Every step of the first hour must be taken (no solver failure), no
+/// sphere may sink into another cell's by more than a sphere radius (the inertial scheme's
+/// deepest in the same window is 0.64 µm) or into the glass, and the window must hold jumps.
+#[test]
+fn jumps_after_a_division_keep_the_cells_apart() {
+    let mut c = Preset::Overdamped.config();
+    c.run.stop_at_invasion = false;
+    let a = c.sphere_radius();
+    let mut sim = Simulation::new(c).unwrap();
+    let mut deepest = 0.0f64;
+    while sim.minutes() < 60.0 {
+        sim.step();
+        if let Some(why) = sim.integrator().solver_failure() {
+            panic!("at {:.2} min: {why}", sim.minutes());
+        }
+        let s = &sim.state;
+        for i in 0..s.spheres() {
+            assert!(s.z[i] > 0.9 * a, "sphere {i} at z = {}", s.z[i]);
+            for j in 0..i {
+                if s.owner[i] != s.owner[j] {
+                    deepest = deepest.max(2.0 * a - (s.position(i) - s.position(j)).length());
+                }
+            }
+        }
+    }
+    let jumps = sim.integrator().friction_stats().jumps;
+    assert!(sim.state.cells() >= 4, "{} cells", sim.state.cells());
+    assert!(deepest < a, "deepest overlap between cells {deepest} µm");
+    assert!(jumps > 0, "no jump in the window");
+}

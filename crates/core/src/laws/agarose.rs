@@ -97,6 +97,39 @@ pub fn force_at(x: f64, y: f64, load: f64, disk: &Disk, edge_load: Option<f64>) 
     f
 }
 
+/// Within this horizontal distance of its centre (µm) the edge load's potential is rounded
+/// into a parabola ([`edge_potential`]): the cone's tip has no gradient.
+pub const EDGE_CORE: f64 = 1e-3;
+
+/// The potential of the inward edge load of magnitude `f` (nN) at a horizontal offset
+/// (dx, dy) from the disk centre: U = f·ρ, rounded to f·(ρ²/(2ε) + ε/2) within ρ < ε =
+/// [`EDGE_CORE`]; with its gradient (−1 × the load [`force_at`] applies, for ρ ≥ ε) and
+/// Hessian (f/ρ·(I − r̂r̂ᵀ), positive semidefinite: the cone is convex). For the implicit
+/// scheme, which needs the load at positions within a step.
+#[inline]
+pub fn edge_potential(f: f64, dx: f64, dy: f64) -> (f64, [f64; 2], [[f64; 2]; 2]) {
+    let rho = (dx * dx + dy * dy).sqrt();
+    if rho < EDGE_CORE {
+        let k = f / EDGE_CORE;
+        (
+            f * (rho * rho / (2.0 * EDGE_CORE) + 0.5 * EDGE_CORE),
+            [k * dx, k * dy],
+            [[k, 0.0], [0.0, k]],
+        )
+    } else {
+        let (ux, uy) = (dx / rho, dy / rho);
+        let k = f / rho;
+        (
+            f * rho,
+            [f * ux, f * uy],
+            [
+                [k * (1.0 - ux * ux), -k * ux * uy],
+                [-k * ux * uy, k * (1.0 - uy * uy)],
+            ],
+        )
+    }
+}
+
 pub struct Agarose;
 
 impl ForceTerm for Agarose {
@@ -162,6 +195,44 @@ mod tests {
         // Deficit of the clamp shrinks like √(d/R).
         let deficit = |r: f64| (r * r - (r - 0.5 * d).powi(2)).sqrt() / (2.0 * r);
         assert!(deficit(400.0) < 0.03 && deficit(20.0) > 0.1);
+    }
+
+    /// The edge potential's gradient is minus the radial load `force_at` applies, and its
+    /// Hessian the gradient's derivative (central differences), outside and inside the core;
+    /// the energy is continuous at the core's edge.
+    #[test]
+    fn edge_potential_is_the_edge_loads() {
+        let f = 0.37;
+        let disk = Disk {
+            cx: 1.0,
+            cy: -2.0,
+            radius: 5.0,
+            area: 0.0,
+        };
+        for (dx, dy) in [(3.0, 4.0), (-0.2, 0.05), (4e-4, -3e-4), (0.0, 0.0)] {
+            let (_, g, h) = edge_potential(f, dx, dy);
+            let rho = f64::hypot(dx, dy);
+            if rho >= EDGE_CORE {
+                let load = force_at(disk.cx + dx, disk.cy + dy, 0.0, &disk, Some(f));
+                assert!((g[0] + load.x).abs() < 1e-14 && (g[1] + load.y).abs() < 1e-14);
+                assert!((f64::hypot(g[0], g[1]) - f).abs() < 1e-14);
+            }
+            let e = 1e-7;
+            for (k, (ex, ey)) in [(e, 0.0), (0.0, e)].into_iter().enumerate() {
+                let (up, gp, _) = edge_potential(f, dx + ex, dy + ey);
+                let (um, gm, _) = edge_potential(f, dx - ex, dy - ey);
+                assert!(((up - um) / (2.0 * e) - g[k]).abs() < 1e-6, "({dx}, {dy})");
+                for r in 0..2 {
+                    let fd = (gp[r] - gm[r]) / (2.0 * e);
+                    assert!(
+                        (fd - h[r][k]).abs() < 1e-5 * (1.0 + h[r][k].abs()),
+                        "({dx}, {dy})"
+                    );
+                }
+            }
+        }
+        let (inside, _, _) = edge_potential(f, EDGE_CORE * (1.0 - 1e-12), 0.0);
+        assert!((inside - f * EDGE_CORE).abs() < 1e-12);
     }
 
     #[test]

@@ -64,7 +64,7 @@ TIMESERIES_UNITS: Dict[str, str] = {
     "mean_dt_h": "h (their mean length)",
     "cg_iterations_mean": "iterations (overdamped: conjugate-gradient iterations per Newton iteration)",
     "rejected_steps": "count (overdamped: steps retried with a shorter dt)",
-    "jump_steps": "count (overdamped: steps taken as quasi-static jumps)",
+    "jump_steps": "count (overdamped: steps taken as quasi-static jumps or their substeps)",
 }
 
 #: Unit of every column of ``Result.cells`` (cells.csv): one row per sphere.

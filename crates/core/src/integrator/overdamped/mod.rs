@@ -7,9 +7,13 @@
 //!
 //! with Ψ the dissipation potential of every friction law (surface, cell–cell on the
 //! contacts' tangential relative velocity, the vertical regulariser; `laws::friction::
-//! Dissipation`), E the elastic energy (stretching, bending, Hertz between cells, the glass) and
-//! F_frozen the agarose loads (and any external load) at the start of the step, as are the
-//! friction caps k·N and μ_cc·F_n and the contact normals. Then x ← xⁿ + dt·v.
+//! Dissipation`), E the energy of the conservative forces (stretching, bending, Hertz between
+//! cells, the glass, and the agarose's inward edge load f toward its disk's centre c, whose
+//! potential is the cone f·|x − c|_horizontal) and F_frozen the vertical agarose load (and any
+//! external load) at the start of the step, as are the friction caps k·N and μ_cc·F_n, the
+//! contact normals and each edge load's magnitude and centre. Then x ← xⁿ + dt·v. With the
+//! edge load in E (not frozen), Φ is bounded below: a cell whose edge loads exceed its friction
+//! caps slides to the centre, not without end.
 //!
 //! ∇Φ = 0 is force balance. It is solved by Newton's method with each friction law's own
 //! Hessian (its zero curvature along a sliding velocity floored), the elastic Hessians
@@ -20,8 +24,14 @@
 //! changed by more than `dynamics.friction_tolerance` + `friction_relative_tolerance`·|v|
 //! (+ `position_tolerance`/dt) in the last Newton iteration and no sphere moved more than `dynamics.step_displacement`·a;
 //! otherwise it is retried with a shorter dt. dt grows again by at most ×2 per step, between
-//! `dynamics.dt_min` and `dynamics.dt_max`. A step that cannot be taken at dt_min is a
-//! numerical failure with a message.
+//! `dynamics.dt_min` and `dynamics.dt_max`.
+//!
+//! A displacement that a shorter step no longer shrinks is a quasi-static jump (the forces
+//! exceed the friction caps). It is taken whole if no sphere ends it beyond half the neighbour
+//! skin from where the list was built; else, and where Newton cannot finish a slide at dt_min,
+//! it is taken in substeps at dt_min, each with an added isotropic drag (a proximal step along
+//! the jump's viscous path) sized so that it stays within the list's reach, the list rebuilt
+//! between them. A substep that cannot be taken is a numerical failure with a message.
 
 // Index loops read as the linear algebra they are.
 #![allow(clippy::needless_range_loop)]
@@ -98,19 +108,29 @@ impl Settings {
     }
 }
 
-/// The scheme's name in [`Carried`], and what it carries: the step the next advance tries
-/// (the warm start is the state's velocities, which the snapshot holds).
+/// The most substeps one quasi-static jump may take (each up to half the neighbour skin).
+const MAX_JUMP_SUBSTEPS: u32 = 10_000;
+/// The drags a jump substep tries (each ×4 the last) before the step is a failure.
+const JUMP_DRAG_TRIES: u32 = 12;
+
+/// The scheme's name in [`Carried`], and what it carries: the step the next advance tries and
+/// the substeps of a jump under way (the warm start is the state's velocities, which the
+/// snapshot holds).
 const SCHEME: &str = "overdamped";
 const NEXT_DT: &str = "next_dt";
+const JUMP_SUBSTEPS: &str = "jump_substeps";
+const JUMP_DRAG: &str = "jump_drag";
 
 /// The mass-free integrator and its buffers.
 #[derive(Clone, Debug, Default)]
 pub struct Overdamped {
     /// The force pass's buffers at the start of the step (run with no kick).
     forces: ForceBuffers,
-    /// Per sphere: the agarose (and external) force and the glass height under it, at the
-    /// start of the step.
+    /// Per sphere: the vertical agarose (and external) force, the inward edge load's
+    /// magnitude (0 for a cell inside the colony) and centre, and the glass height under it,
+    /// at the start of the step.
     frozen: Vec<DVec3>,
+    edge: Vec<(f64, f64, f64)>,
     height: Vec<f64>,
     /// Start-of-step positions, the velocities of the solve (3 per sphere), the gradient, the
     /// Newton step and a trial point.
@@ -125,6 +145,10 @@ pub struct Overdamped {
     cg: CgScratch,
     /// The step the next advance tries (0: not started).
     next_dt: f64,
+    /// The drag of the jump substep under way (nN·h/µm; 0: none) and the substeps taken
+    /// in a row (a jump that does not end is a failure).
+    jump_drag: f64,
+    jump_substeps: u32,
     stats: FrictionStats,
     last: Report,
     failure: Option<String>,
@@ -183,7 +207,9 @@ impl Overdamped {
                 .expect("the configuration admits only laws with a dissipation potential");
             let (psi, w) = law.at(vh.length());
             let zeta = set.vertical_drag;
-            phi += psi + 0.5 * zeta * vi.z * vi.z - self.frozen[i].dot(vi);
+            let eta = self.jump_drag;
+            phi += psi + 0.5 * zeta * vi.z * vi.z + 0.5 * eta * vi.length_squared()
+                - self.frozen[i].dot(vi);
             let (gap, normal) = if vertical {
                 (xi.z - a - self.height[i], DVec3::Z)
             } else {
@@ -191,10 +217,19 @@ impl Overdamped {
                 (glass.gap(xi.x, xi.y, xi.z), DVec3::new(-hx, -hy, 1.0))
             };
             phi += glass.energy(gap) * inv_dt;
+            let (f_edge, cx, cy) = self.edge[i];
+            let cone = (f_edge > 0.0).then(|| edge_cone(f_edge, xi.x - cx, xi.y - cy));
+            if let Some((u, _, _)) = cone {
+                phi += u * inv_dt;
+            }
             if let Some((g, sys)) = out.as_mut() {
-                let gi = w * vh + DVec3::new(0.0, 0.0, zeta * vi.z)
+                let mut gi = w * vh + DVec3::new(0.0, 0.0, zeta * vi.z) + eta * vi
                     - self.frozen[i]
                     - glass.force(gap) * normal;
+                if let Some((_, grad, hess)) = cone {
+                    gi += grad;
+                    sys.add_block(i, i, &(dt * hess));
+                }
                 add3(g, i, gi);
                 let plane = if set.full {
                     DMat3::IDENTITY
@@ -202,7 +237,7 @@ impl Overdamped {
                     DMat3::from_diagonal(DVec3::new(1.0, 1.0, 0.0))
                 };
                 sys.add_block(i, i, &law.hessian(vh, plane, PLATEAU_FLOOR));
-                sys.add_diagonal(i, DVec3::new(0.0, 0.0, zeta));
+                sys.add_diagonal(i, DVec3::new(eta, eta, zeta + eta));
                 let k = glass.stiffness(gap);
                 if k > 0.0 {
                     sys.add_block(i, i, &(dt * k * stretching::outer(normal, normal)));
@@ -426,6 +461,90 @@ impl Overdamped {
         out
     }
 
+    /// The largest distance of a sphere at the end of a step `dt` with the velocities of the
+    /// solve from `refs`, the positions at the last neighbour build.
+    fn farthest(&self, refs: [&[f64]; 3], dt: f64) -> f64 {
+        let mut most = 0.0f64;
+        for (i, x0) in self.x0.iter().enumerate() {
+            let d = if i < refs[0].len() {
+                let x = *x0 + dt * DVec3::new(self.v[3 * i], self.v[3 * i + 1], self.v[3 * i + 2]);
+                (x - DVec3::new(refs[0][i], refs[1][i], refs[2][i])).length()
+            } else {
+                f64::INFINITY
+            };
+            most = most.max(d);
+        }
+        most
+    }
+
+    /// One substep of a quasi-static jump: the step `dt` with an added isotropic drag η on
+    /// every sphere, Φ + η·|v|²/2 (a proximal step along the jump's viscous path, so the jump
+    /// follows the vanishing-viscosity path of the rate-independent friction, not the straight
+    /// line to a far minimum). η starts from the force imbalance at rest (so that the largest
+    /// displacement is about `reach`/2), or half the last substep's, and rises ×4 until the
+    /// solve converges within `reach`. Returns the solve and its CG iterations, or why no
+    /// substep could be taken.
+    #[allow(clippy::too_many_arguments)]
+    fn jump_substep(
+        &mut self,
+        m: &Model,
+        nl: &NeighbourList,
+        s: &State,
+        set: &Settings,
+        dt: f64,
+        refs: [&[f64]; 3],
+        reach: f64,
+        last_drag: f64,
+    ) -> Result<(Solve, u64), (Solve, u64, String)> {
+        let n3 = 3 * s.spheres();
+        let mut drag = if last_drag > 0.0 {
+            0.5 * last_drag
+        } else {
+            self.v.clear();
+            self.v.resize(n3, 0.0);
+            self.grad.clear();
+            self.grad.resize(n3, 0.0);
+            let (v, mut g, mut sys) = (
+                std::mem::take(&mut self.v),
+                std::mem::take(&mut self.grad),
+                std::mem::take(&mut self.system),
+            );
+            self.evaluate_potential(m, nl, s, set, dt, &v, Some((&mut g, &mut sys)));
+            let imbalance = (0..s.spheres())
+                .map(|i| DVec3::new(g[3 * i], g[3 * i + 1], g[3 * i + 2]).length())
+                .fold(0.0, f64::max);
+            (self.v, self.grad, self.system) = (v, g, sys);
+            (2.0 * dt * imbalance / reach).max(f64::MIN_POSITIVE)
+        };
+        self.jump_substeps += 1;
+        let mut cg = 0;
+        let mut last = Solve::default();
+        for _ in 0..JUMP_DRAG_TRIES {
+            self.jump_drag = drag;
+            self.warm_start(s);
+            let r = self.solve(m, nl, s, set, dt);
+            cg += r.cg_iterations;
+            last = r;
+            if r.report.converged && self.farthest(refs, dt) <= reach {
+                // The jump has ended when a substep moves less than a plain step may.
+                if dt * r.max_speed <= set.max_displacement {
+                    self.jump_drag = 0.0;
+                }
+                if self.jump_substeps > MAX_JUMP_SUBSTEPS {
+                    return Err((r, cg, format!(
+                        "a quasi-static jump went on for {MAX_JUMP_SUBSTEPS} substeps of up to dynamics.neighbour_skin/2 = {reach:.3e} µm each without reaching a balance (the forces exceed the friction caps with nothing to stop them)"
+                    )));
+                }
+                return Ok((r, cg));
+            }
+            drag *= 4.0;
+        }
+        Err((last, cg, format!(
+            "a quasi-static jump's substep did not converge within dynamics.neighbour_skin/2 = {reach:.3e} µm of the neighbour list's positions even with a drag of {drag:.3e} nN·h/µm (last velocity change {:.3e} µm/h against the tolerance {} + {}·|v|, {} Newton iterations at dt = {dt:.3e} h)",
+            last.report.residual, set.tolerance, set.relative_tolerance, last.report.sweeps
+        )))
+    }
+
     fn warm_start(&mut self, s: &State) {
         let n = s.spheres();
         self.v.clear();
@@ -434,6 +553,18 @@ impl Overdamped {
             self.v.extend_from_slice(&[s.vx[i], s.vy[i], s.vz[i]]);
         }
     }
+}
+
+/// The edge load's potential at a horizontal offset (dx, dy) from its centre, as
+/// (energy, gradient, Hessian) in 3-d ([`agarose::edge_potential`]).
+fn edge_cone(f: f64, dx: f64, dy: f64) -> (f64, DVec3, DMat3) {
+    let (u, [gx, gy], [[hxx, hxy], [_, hyy]]) = agarose::edge_potential(f, dx, dy);
+    let h = DMat3::from_cols(
+        DVec3::new(hxx, hxy, 0.0),
+        DVec3::new(hxy, hyy, 0.0),
+        DVec3::ZERO,
+    );
+    (u, DVec3::new(gx, gy, 0.0), h)
 }
 
 /// Whether the glass force acts along +z only (the gap then uses the glass height under the
@@ -467,15 +598,25 @@ impl Integrator for Overdamped {
         };
         let n = s.spheres();
         self.frozen.clear();
+        self.edge.clear();
         self.height.clear();
         self.x0.clear();
+        let g = c.geometry;
         for i in 0..n {
             let load = agarose::sphere_load(i, &ctx);
-            let mut f = agarose::on_sphere_with_load(i, &ctx, load);
+            let mut f = DVec3::new(0.0, 0.0, -load);
             if let Some(ext) = m.external {
                 f += DVec3::from_array(ext[i]);
             }
             self.frozen.push(f);
+            let cell = s.owner[i] as usize;
+            let disk = g.disk_of(g.cell_disk[cell]);
+            let f_edge = if g.peripheral[cell] {
+                self.forces.cell_loads[cell].edge_load
+            } else {
+                0.0
+            };
+            self.edge.push((f_edge, disk.cx, disk.cy));
             self.height.push(m.glass.height(s.x[i], s.y[i]));
             self.x0.push(s.position(i));
         }
@@ -493,15 +634,24 @@ impl Integrator for Overdamped {
         .clamp(set.dt_min, set.dt_max);
         let mut rejected = 0u64;
         let mut cg_iterations = 0;
-        // A jump may carry a sphere past the neighbour list's skin: contacts it makes beyond
-        // the list are found at the next step (the list is then rebuilt), so a jump is
-        // bounded by the sphere radius, where such a contact would be a deep overlap.
-        let jump_limit = m.config.sphere_radius();
         let mut previous: Option<(f64, f64)> = None;
+        let refs = c.neighbours.reference_positions();
+        // No sphere may end a step beyond skin/2 of where the neighbour list was built: no
+        // contact is then missed within the step.
+        let reach = 0.5 * m.config.dynamics.neighbour_skin;
+        let last_drag = std::mem::take(&mut self.jump_drag);
         let mut jump;
+        let mut substep = false;
         let result = loop {
-            self.warm_start(s);
-            let r = self.solve(m, c.neighbours, s, &set, dt);
+            // A jump under way goes on in substeps at dt_min.
+            let go_on = last_drag > 0.0;
+            let r = if go_on {
+                dt = set.dt_min;
+                Solve::default()
+            } else {
+                self.warm_start(s);
+                self.solve(m, c.neighbours, s, &set, dt)
+            };
             cg_iterations += r.cg_iterations;
             let displacement = dt * r.max_speed;
             // A quasi-static jump: where the elastic forces exceed the friction's Coulomb
@@ -511,24 +661,28 @@ impl Integrator for Overdamped {
             // a jump too (there is no shorter step to compare it with).
             jump = r.report.converged
                 && (previous.is_some_and(|(d0, f)| displacement > 0.5 * (1.0 + f) * d0)
-                    || dt <= set.dt_min)
-                && displacement <= jump_limit;
+                    || dt <= set.dt_min);
             let ok = r.report.converged && (displacement <= set.max_displacement || jump);
-            if ok || dt <= set.dt_min {
-                if !ok {
-                    self.failure = Some(if r.report.converged {
-                        format!(
-                            "the overdamped step moved a sphere by {displacement:.3e} µm even at dynamics.dt_min = {:.3e} h (at {:.3e} µm/h; the bound is dynamics.step_displacement·a = {:.3e} µm, and a quasi-static jump may not exceed the sphere radius, {:.3e} µm)",
-                            set.dt_min, r.max_speed, set.max_displacement, jump_limit
-                        )
-                    } else {
-                        format!(
-                            "the overdamped step's Newton solve did not converge in {} iterations even at dynamics.dt_min = {:.3e} h (last velocity change {:.3e} µm/h against the tolerance {} + {}·|v|)",
-                            r.report.sweeps, set.dt_min, r.report.residual, set.tolerance, set.relative_tolerance
-                        )
-                    });
-                }
+            if ok && (!jump || self.farthest(refs, dt) <= reach) {
+                self.jump_substeps = 0;
                 break r;
+            }
+            if go_on || ok || dt <= set.dt_min {
+                // A jump beyond the list's reach, or a slide Newton cannot finish at dt_min:
+                // the jump is taken in substeps along its viscous path.
+                jump = true;
+                substep = true;
+                match self.jump_substep(m, c.neighbours, s, &set, dt, refs, reach, last_drag) {
+                    Ok((r, cg)) => {
+                        cg_iterations += cg;
+                        break r;
+                    }
+                    Err((r, cg, why)) => {
+                        cg_iterations += cg;
+                        self.failure = Some(why);
+                        break r;
+                    }
+                }
             }
             rejected += 1;
             let shrink = if r.report.converged {
@@ -539,6 +693,9 @@ impl Integrator for Overdamped {
             previous = r.report.converged.then_some((displacement, shrink));
             dt = (dt * shrink).max(set.dt_min);
         };
+        if !substep {
+            self.jump_drag = 0.0;
+        }
         self.stats.jumps += jump as u64;
         for i in 0..s.spheres() {
             s.vx[i] = self.v[3 * i];
@@ -546,7 +703,6 @@ impl Integrator for Overdamped {
             s.vz[i] = self.v[3 * i + 2];
         }
         clock.lap(3);
-        let refs = c.neighbours.reference_positions();
         let (speed2, displacement2) = passes::drift::drift(m.execution, s, refs, dt);
         clock.lap(4);
         let displacement = dt * result.max_speed;
@@ -565,8 +721,13 @@ impl Integrator for Overdamped {
             speed2,
             // The next step may move a sphere by up to the displacement bound more: report the
             // displacement it may reach, so the neighbour list is rebuilt before a contact
-            // can be missed within a step.
-            displacement2: (displacement2.sqrt() + set.max_displacement).powi(2),
+            // can be missed within a step (and after a jump substep, so that the next one
+            // has the whole skin).
+            displacement2: if substep {
+                f64::INFINITY
+            } else {
+                (displacement2.sqrt() + set.max_displacement).powi(2)
+            },
             dt,
         }
     }
@@ -577,6 +738,8 @@ impl Integrator for Overdamped {
 
     fn reset(&mut self) {
         self.next_dt = 0.0;
+        self.jump_drag = 0.0;
+        self.jump_substeps = 0;
         self.failure = None;
     }
 
@@ -618,11 +781,16 @@ impl Integrator for Overdamped {
             ..Carried::default()
         };
         c.reals.insert(NEXT_DT.into(), vec![self.next_dt]);
+        c.reals.insert(JUMP_DRAG.into(), vec![self.jump_drag]);
+        c.indices
+            .insert(JUMP_SUBSTEPS.into(), vec![self.jump_substeps]);
         c
     }
 
-    fn restore_carried(&mut self, c: &Carried, _nl: &NeighbourList) -> Result<(), String> {
-        c.check(SCHEME, &[NEXT_DT], &[])?;
+    fn restore_carried(&mut self, c: &Carried, nl: &NeighbourList) -> Result<(), String> {
+        // Filled whole by every evaluation; sized for the restored list.
+        self.forces.pair_nf.resize(nl.pairs(), [0.0; 4]);
+        c.check(SCHEME, &[NEXT_DT, JUMP_DRAG], &[JUMP_SUBSTEPS])?;
         let next_dt = match c.reals.get(NEXT_DT).map(|v| v.as_slice()) {
             Some(&[dt]) if dt.is_finite() && dt >= 0.0 => dt,
             Some(v) => {
@@ -633,6 +801,22 @@ impl Integrator for Overdamped {
             None => return Err(format!("the integrator array `{NEXT_DT}` is missing")),
         };
         self.next_dt = next_dt;
+        self.jump_drag = match c.reals.get(JUMP_DRAG).map(|v| v.as_slice()) {
+            Some(&[d]) if d.is_finite() && d >= 0.0 => d,
+            _ => {
+                return Err(format!(
+                    "the integrator array `{JUMP_DRAG}` must hold one drag ≥ 0"
+                ))
+            }
+        };
+        self.jump_substeps = match c.indices.get(JUMP_SUBSTEPS).map(|v| v.as_slice()) {
+            Some(&[n]) => n,
+            _ => {
+                return Err(format!(
+                    "the integrator array `{JUMP_SUBSTEPS}` must hold one count"
+                ))
+            }
+        };
         self.stats = c.friction_stats;
         self.last = c.last_friction;
         self.failure = None;
