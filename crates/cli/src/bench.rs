@@ -45,7 +45,7 @@ pub struct BenchArgs {
     /// Also print where the time goes, per phase of the step (ns per sphere-step).
     #[arg(long)]
     pub profile: bool,
-    /// Benchmark this preset instead of the default (`regularized` or `literal`).
+    /// Benchmark this preset instead of the default (`regularized`, `literal` or `overdamped`).
     #[arg(long, value_parser = Preset::parse, value_name = "NAME")]
     pub preset: Option<Preset>,
     /// Override a configuration key, as in `run` (repeatable): times a variant of the model.
@@ -77,6 +77,18 @@ struct Row {
     /// fast a colony moves, so colonies of different sizes compare on the rest of the step.
     ns_per_sphere_step_without_neighbour_search: f64,
     sphere_steps_per_s: f64,
+    /// Simulated time of the timed stretch (h), its mean step (h) and the wall time per
+    /// simulated hour (s/h): the cost that compares two schemes, whose steps differ.
+    simulated_h: f64,
+    mean_dt_h: f64,
+    wall_s_per_simulated_h: f64,
+    /// Per step: the friction solve's sweeps (inertial) or Newton iterations (overdamped),
+    /// and the overdamped scheme's conjugate-gradient iterations; W2/W3 only (W1's run
+    /// resets the counts at every sample).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    solver_iterations_per_step: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    inner_iterations_per_step: Option<f64>,
     neighbour_builds: u64,
     /// Share of the wall time spent building the neighbour list.
     neighbour_share: f64,
@@ -133,12 +145,27 @@ fn dense(
 ) -> Result<Row> {
     let mut sim = dense_sim(base, cells, ex)?;
     sim.enable_profile();
+    let since = Mark::now(&sim);
     let start = Instant::now();
     for _ in 0..steps {
         sim.step();
     }
     let wall = start.elapsed().as_secs_f64();
-    Ok(row(name, &sim, Mark::default(), wall, threads))
+    Ok(with_solver(
+        row(name, &sim, since, wall, threads),
+        &sim,
+        since,
+    ))
+}
+
+/// The row with the solver's iterations per step since `since` (stepped, never sampled:
+/// the counts were not reset in between).
+fn with_solver(mut r: Row, sim: &Simulation, since: Mark) -> Row {
+    let fs = sim.friction_stats();
+    let steps = (fs.steps - since.solves).max(1) as f64;
+    r.solver_iterations_per_step = Some((fs.sweeps - since.sweeps) as f64 / steps);
+    r.inner_iterations_per_step = Some((fs.inner_iterations - since.inner) as f64 / steps);
+    r
 }
 
 /// A W3 colony: one untimed step, then `repeats` timed windows of `steps` steps each; the row
@@ -171,7 +198,11 @@ fn scaling(
             sim.step();
         }
         let wall = start.elapsed().as_secs_f64();
-        rows.push(row(name, &sim, since, wall, threads));
+        rows.push(with_solver(
+            row(name, &sim, since, wall, threads),
+            &sim,
+            since,
+        ));
     }
     let windows: Vec<f64> = rows.iter().map(|r| r.ns_per_sphere_step).collect();
     rows.sort_by(|a, b| a.ns_per_sphere_step.total_cmp(&b.ns_per_sphere_step));
@@ -187,14 +218,23 @@ struct Mark {
     steps: u64,
     sphere_steps: u64,
     builds: u64,
+    time_h: f64,
+    solves: u64,
+    sweeps: u64,
+    inner: u64,
 }
 
 impl Mark {
     fn now(sim: &Simulation) -> Self {
+        let fs = sim.friction_stats();
         Self {
             steps: sim.step_count,
             sphere_steps: sim.sphere_steps,
             builds: sim.neighbours.builds,
+            time_h: sim.state.time,
+            solves: fs.steps,
+            sweeps: fs.sweeps,
+            inner: fs.inner_iterations,
         }
     }
 }
@@ -208,7 +248,14 @@ fn row(name: &str, sim: &Simulation, since: Mark, wall: f64, threads: usize) -> 
         .map(|i| sim.contacts_of(i).count())
         .sum();
     let prof = sim.profile().copied().unwrap_or_default();
+    let simulated_h = sim.state.time - since.time_h;
+    let steps = sim.step_count - since.steps;
     Row {
+        simulated_h,
+        mean_dt_h: simulated_h / steps.max(1) as f64,
+        wall_s_per_simulated_h: wall / simulated_h,
+        solver_iterations_per_step: None,
+        inner_iterations_per_step: None,
         neighbour_share: prof[PHASE_NEIGHBOURS] as f64 * 1e-9 / wall,
         pairs_per_sphere: sim.neighbours.pairs() as f64 / n,
         contacts_per_sphere: contacts as f64 / n,
@@ -219,7 +266,7 @@ fn row(name: &str, sim: &Simulation, since: Mark, wall: f64, threads: usize) -> 
             .collect(),
         workload: name.into(),
         spheres: sim.state.spheres(),
-        steps: sim.step_count - since.steps,
+        steps,
         threads,
         wall_s: wall,
         ns_per_sphere_step: wall * 1e9 / ss,
@@ -309,7 +356,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
 /// The rows as the text table, W1–W3 ratios and (with `profile`) the phases.
 fn print_table(rows: &[Row], profile: bool) {
     println!(
-        "{:<10} {:>9} {:>8} {:>4} {:>9} {:>10} {:>12} {:>9} {:>5} {:>9} {:>9}",
+        "{:<10} {:>9} {:>8} {:>4} {:>9} {:>10} {:>12} {:>9} {:>10} {:>11} {:>9} {:>5} {:>9} {:>9}",
         "workload",
         "spheres",
         "steps",
@@ -317,6 +364,9 @@ fn print_table(rows: &[Row], profile: bool) {
         "wall s",
         "ns/sph-st",
         "sph-steps/s",
+        "mean dt h",
+        "wall s/sim h",
+        "iter/step",
         "nl builds",
         "nl %",
         "cont/sph",
@@ -324,7 +374,7 @@ fn print_table(rows: &[Row], profile: bool) {
     );
     for r in rows {
         println!(
-            "{:<10} {:>9} {:>8} {:>4} {:>9.2} {:>10.1} {:>12.3e} {:>9} {:>5.1} {:>9.2} {:>9.0}",
+            "{:<10} {:>9} {:>8} {:>4} {:>9.2} {:>10.1} {:>12.3e} {:>9.2e} {:>11.1} {:>9} {:>9} {:>5.1} {:>9.2} {:>9.0}",
             r.workload,
             r.spheres,
             r.steps,
@@ -332,12 +382,20 @@ fn print_table(rows: &[Row], profile: bool) {
             r.wall_s,
             r.ns_per_sphere_step,
             r.sphere_steps_per_s,
+            r.mean_dt_h,
+            r.wall_s_per_simulated_h,
+            match (r.solver_iterations_per_step, r.inner_iterations_per_step) {
+                (Some(s), Some(i)) if i > 0.0 => format!("{s:.1}+{i:.0}"),
+                (Some(s), _) => format!("{s:.1}"),
+                _ => "–".into(),
+            },
             r.neighbour_builds,
             100.0 * r.neighbour_share,
             r.contacts_per_sphere,
             r.peak_rss_mib
         );
     }
+    println!("(iter/step: friction sweeps per step, inertial; Newton + conjugate-gradient iterations per step, overdamped. Compare schemes by wall s/sim h: their steps differ.)");
     for r in rows
         .iter()
         .filter(|r| !r.windows_ns_per_sphere_step.is_empty())

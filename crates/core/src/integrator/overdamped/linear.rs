@@ -23,8 +23,11 @@ pub struct System {
     /// Lower band of every cell's block, row-major, `W` per row: entry (r, r − k) at
     /// `band[W·r + k]`; rows of all cells in sequence.
     band: Vec<f64>,
-    /// The Cholesky factor of each cell's band (same layout).
+    /// The Cholesky factor of each cell's band (same layout), and its transpose's band by
+    /// rows (entry (r, r + k) at `upper[W·r + k]`) for the backward substitution.
     factor: Vec<f64>,
+    upper: Vec<f64>,
+    inverse_pivot: Vec<f64>,
     /// Contacts between cells: the spheres and the 3×3 block M (the matrix holds −M off the
     /// diagonal; M itself is already in both spheres' diagonal blocks).
     coupling: Vec<(u32, u32, DMat3)>,
@@ -84,17 +87,22 @@ impl System {
     /// y = A·x.
     pub fn apply(&self, x: &[f64], y: &mut [f64]) {
         for (&start, &len) in self.cell_start.iter().zip(&self.cell_len) {
-            for r in start..start + len {
-                let row = &self.band[W * r..W * r + W];
-                let mut acc = row[0] * x[r];
-                for k in 1..W.min(r - start + 1) {
-                    acc += row[k] * x[r - k];
+            let end = start + len;
+            let (xs, ys) = (&x[start..end], &mut y[start..end]);
+            let band = &self.band[W * start..W * end];
+            for (r, row) in band.chunks_exact(W).enumerate() {
+                let lo = r.saturating_sub(BAND);
+                // Row r of the lower band, and by symmetry column r of the upper one.
+                let (mut acc, xr) = (row[0] * xs[r], xs[r]);
+                for ((&a, &xk), yk) in row[1..=r - lo]
+                    .iter()
+                    .zip(xs[lo..r].iter().rev())
+                    .zip(ys[lo..r].iter_mut().rev())
+                {
+                    acc += a * xk;
+                    *yk += a * xr;
                 }
-                // The upper part: entries (r, r + k) = (r + k, r).
-                for k in 1..W.min(start + len - r) {
-                    acc += self.band[W * (r + k) + k] * x[r + k];
-                }
-                y[r] = acc;
+                ys[r] = acc;
             }
         }
         for &(i, j, m) in &self.coupling {
@@ -143,26 +151,52 @@ impl System {
             }
         }
         self.clamped_pivots = clamped;
+        self.inverse_pivot.clear();
+        self.inverse_pivot
+            .extend(self.factor.chunks_exact(W).map(|row| 1.0 / row[0]));
+        self.upper.clear();
+        self.upper.resize(self.factor.len(), 0.0);
+        for (&start, &len) in self.cell_start.iter().zip(&self.cell_len) {
+            for r in start..start + len {
+                for k in 0..W.min(r - start + 1) {
+                    self.upper[W * (r - k) + k] = self.factor[W * r + k];
+                }
+            }
+        }
     }
 
     /// z = M⁻¹·r with M the block-diagonal of the cells' blocks (after [`System::factor`]).
     pub fn precondition(&self, r: &[f64], z: &mut [f64]) {
-        let l = &self.factor;
         for (&start, &len) in self.cell_start.iter().zip(&self.cell_len) {
             let end = start + len;
-            for i in start..end {
-                let mut s = r[i];
-                for k in i.saturating_sub(BAND).max(start)..i {
-                    s -= l[W * i + (i - k)] * z[k];
+            let (rs, zs) = (&r[start..end], &mut z[start..end]);
+            let inv = &self.inverse_pivot[start..end];
+            // Each substitution waits only for its nearest neighbour's result: the farther
+            // terms are summed first, off that chain, and the pivot is a product.
+            let lower = &self.factor[W * start..W * end];
+            for (i, row) in lower.chunks_exact(W).enumerate() {
+                let lo = i.saturating_sub(BAND);
+                let mut far = 0.0;
+                for (&a, &zk) in row[2.min(i - lo + 1)..=i - lo]
+                    .iter()
+                    .zip(zs[lo..i.saturating_sub(1).max(lo)].iter().rev())
+                {
+                    far += a * zk;
                 }
-                z[i] = s / l[W * i];
+                let near = if i > lo { row[1] * zs[i - 1] } else { 0.0 };
+                zs[i] = (rs[i] - far - near) * inv[i];
             }
-            for i in (start..end).rev() {
-                let mut s = z[i];
-                for k in i + 1..(i + W).min(end) {
-                    s -= l[W * k + (k - i)] * z[k];
+            let upper = &self.upper[W * start..W * end];
+            for (i, row) in upper.chunks_exact(W).enumerate().rev() {
+                let hi = (i + W).min(len);
+                let mut far = 0.0;
+                if hi > i + 2 {
+                    for (&a, &zk) in row[2..hi - i].iter().zip(&zs[i + 2..hi]) {
+                        far += a * zk;
+                    }
                 }
-                z[i] = s / l[W * i];
+                let near = if hi > i + 1 { row[1] * zs[i + 1] } else { 0.0 };
+                zs[i] = (zs[i] - far - near) * inv[i];
             }
         }
     }
