@@ -5,7 +5,7 @@
 
 use super::view::{ForceContext, ForceTerm};
 use crate::geometry::Disk;
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 use std::f64::consts::PI;
 
 /// Vertical stress f_z(r) = E_a·d / (π·√(R² − r²)) with r clamped to R − d/2 (kPa).
@@ -104,30 +104,34 @@ pub const EDGE_CORE: f64 = 1e-3;
 /// The potential of the inward edge load of magnitude `f` (nN) at a horizontal offset
 /// (dx, dy) from the disk centre: U = f·ρ, rounded to f·(ρ²/(2ε) + ε/2) within ρ < ε =
 /// [`EDGE_CORE`]; with its gradient (−1 × the load [`force_at`] applies, for ρ ≥ ε) and
-/// Hessian (f/ρ·(I − r̂r̂ᵀ), positive semidefinite: the cone is convex). For the implicit
-/// scheme, which needs the load at positions within a step.
+/// Hessian (f/ρ·(I − r̂r̂ᵀ) in the plane, positive semidefinite: the cone is convex), as 3-d
+/// vectors and matrices with nothing along z. For the implicit scheme, which needs the load at
+/// positions within a step.
 #[inline]
-pub fn edge_potential(f: f64, dx: f64, dy: f64) -> (f64, [f64; 2], [[f64; 2]; 2]) {
+pub fn edge_potential(f: f64, dx: f64, dy: f64) -> (f64, DVec3, DMat3) {
     let rho = (dx * dx + dy * dy).sqrt();
-    if rho < EDGE_CORE {
+    let (u, g, [hxx, hxy, hyy]) = if rho < EDGE_CORE {
         let k = f / EDGE_CORE;
         (
             f * (rho * rho / (2.0 * EDGE_CORE) + 0.5 * EDGE_CORE),
-            [k * dx, k * dy],
-            [[k, 0.0], [0.0, k]],
+            DVec3::new(k * dx, k * dy, 0.0),
+            [k, 0.0, k],
         )
     } else {
         let (ux, uy) = (dx / rho, dy / rho);
         let k = f / rho;
         (
             f * rho,
-            [f * ux, f * uy],
-            [
-                [k * (1.0 - ux * ux), -k * ux * uy],
-                [-k * ux * uy, k * (1.0 - uy * uy)],
-            ],
+            DVec3::new(f * ux, f * uy, 0.0),
+            [k * (1.0 - ux * ux), -k * ux * uy, k * (1.0 - uy * uy)],
         )
-    }
+    };
+    let h = DMat3::from_cols(
+        DVec3::new(hxx, hxy, 0.0),
+        DVec3::new(hxy, hyy, 0.0),
+        DVec3::ZERO,
+    );
+    (u, g, h)
 }
 
 pub struct Agarose;
@@ -214,8 +218,8 @@ mod tests {
             let rho = f64::hypot(dx, dy);
             if rho >= EDGE_CORE {
                 let load = force_at(disk.cx + dx, disk.cy + dy, 0.0, &disk, Some(f));
-                assert!((g[0] + load.x).abs() < 1e-14 && (g[1] + load.y).abs() < 1e-14);
-                assert!((f64::hypot(g[0], g[1]) - f).abs() < 1e-14);
+                assert!((g.x + load.x).abs() < 1e-14 && (g.y + load.y).abs() < 1e-14);
+                assert!((f64::hypot(g.x, g.y) - f).abs() < 1e-14 && g.z == 0.0);
             }
             let e = 1e-7;
             for (k, (ex, ey)) in [(e, 0.0), (0.0, e)].into_iter().enumerate() {
@@ -223,11 +227,8 @@ mod tests {
                 let (um, gm, _) = edge_potential(f, dx - ex, dy - ey);
                 assert!(((up - um) / (2.0 * e) - g[k]).abs() < 1e-6, "({dx}, {dy})");
                 for r in 0..2 {
-                    let fd = (gp[r] - gm[r]) / (2.0 * e);
-                    assert!(
-                        (fd - h[r][k]).abs() < 1e-5 * (1.0 + h[r][k].abs()),
-                        "({dx}, {dy})"
-                    );
+                    let (fd, hrk) = ((gp[r] - gm[r]) / (2.0 * e), h.col(k)[r]);
+                    assert!((fd - hrk).abs() < 1e-5 * (1.0 + hrk.abs()), "({dx}, {dy})");
                 }
             }
         }

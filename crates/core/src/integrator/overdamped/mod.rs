@@ -218,7 +218,8 @@ impl Overdamped {
             };
             phi += glass.energy(gap) * inv_dt;
             let (f_edge, cx, cy) = self.edge[i];
-            let cone = (f_edge > 0.0).then(|| edge_cone(f_edge, xi.x - cx, xi.y - cy));
+            let cone =
+                (f_edge > 0.0).then(|| agarose::edge_potential(f_edge, xi.x - cx, xi.y - cy));
             if let Some((u, _, _)) = cone {
                 phi += u * inv_dt;
             }
@@ -555,18 +556,6 @@ impl Overdamped {
     }
 }
 
-/// The edge load's potential at a horizontal offset (dx, dy) from its centre, as
-/// (energy, gradient, Hessian) in 3-d ([`agarose::edge_potential`]).
-fn edge_cone(f: f64, dx: f64, dy: f64) -> (f64, DVec3, DMat3) {
-    let (u, [gx, gy], [[hxx, hxy], [_, hyy]]) = agarose::edge_potential(f, dx, dy);
-    let h = DMat3::from_cols(
-        DVec3::new(hxx, hxy, 0.0),
-        DVec3::new(hxy, hyy, 0.0),
-        DVec3::ZERO,
-    );
-    (u, DVec3::new(gx, gy, 0.0), h)
-}
-
 /// Whether the glass force acts along +z only (the gap then uses the glass height under the
 /// sphere at the start of the step, so that the force is a potential's within the step).
 fn glass_vertical(c: &Config) -> bool {
@@ -693,9 +682,6 @@ impl Integrator for Overdamped {
             previous = r.report.converged.then_some((displacement, shrink));
             dt = (dt * shrink).max(set.dt_min);
         };
-        if !substep {
-            self.jump_drag = 0.0;
-        }
         self.stats.jumps += jump as u64;
         for i in 0..s.spheres() {
             s.vx[i] = self.v[3 * i];
