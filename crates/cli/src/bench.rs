@@ -163,7 +163,9 @@ fn dense(
 fn with_solver(mut r: Row, sim: &Simulation, since: Mark) -> Row {
     let fs = sim.friction_stats();
     let steps = (fs.steps - since.solves).max(1) as f64;
-    r.solver_iterations_per_step = Some((fs.sweeps - since.sweeps) as f64 / steps);
+    // Every solve's iterations, the retried ones included: what the steps cost.
+    r.solver_iterations_per_step =
+        Some((fs.sweeps + fs.discarded_sweeps - since.sweeps) as f64 / steps);
     r.inner_iterations_per_step = Some((fs.inner_iterations - since.inner) as f64 / steps);
     r
 }
@@ -233,7 +235,7 @@ impl Mark {
             builds: sim.neighbours.builds,
             time_h: sim.state.time,
             solves: fs.steps,
-            sweeps: fs.sweeps,
+            sweeps: fs.sweeps + fs.discarded_sweeps,
             inner: fs.inner_iterations,
         }
     }

@@ -121,13 +121,18 @@ pub fn sample(sim: &Simulation) -> Sample {
         } else {
             0.0
         },
-        cg_iterations_mean: if fs.sweeps > 0 {
-            fs.inner_iterations as f64 / fs.sweeps as f64
+        cg_iterations_mean: if fs.sweeps + fs.discarded_sweeps > 0 {
+            fs.inner_iterations as f64 / (fs.sweeps + fs.discarded_sweeps) as f64
         } else {
             0.0
         },
         rejected_steps: fs.rejected_steps,
         jump_steps: fs.jumps,
+        solver_iterations_per_step: if fs.steps > 0 {
+            (fs.sweeps + fs.discarded_sweeps) as f64 / fs.steps as f64
+        } else {
+            0.0
+        },
     }
 }
 

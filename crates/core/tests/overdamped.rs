@@ -197,8 +197,16 @@ fn jumps_after_a_division_keep_the_cells_apart() {
             }
         }
     }
-    let jumps = sim.integrator().friction_stats().jumps;
+    let fs = *sim.integrator().friction_stats();
     assert!(sim.state.cells() >= 4, "{} cells", sim.state.cells());
     assert!(deepest < a, "deepest overlap between cells {deepest} µm");
-    assert!(jumps > 0, "no jump in the window");
+    assert!(fs.jumps > 0, "no jump in the window");
+    // Every retried step's solve took at least one Newton iteration, and they are counted.
+    assert!(fs.rejected_steps > 0, "no step retried in the window");
+    assert!(
+        fs.discarded_sweeps >= fs.rejected_steps,
+        "{} discarded Newton iterations for {} retried steps",
+        fs.discarded_sweeps,
+        fs.rejected_steps
+    );
 }

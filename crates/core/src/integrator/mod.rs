@@ -172,6 +172,10 @@ pub struct FrictionStats {
     /// Overdamped steps accepted as quasi-static jumps (a displacement that a shorter step
     /// did not shrink: the forces exceeded the friction caps).
     pub jumps: u64,
+    /// Newton iterations of the solves whose result was not kept (steps retried with a
+    /// shorter dt, jump substeps retried with a larger drag): the overdamped scheme's; 0 for
+    /// the inertial one, which keeps every solve. `sweeps` counts the kept ones.
+    pub discarded_sweeps: u64,
 }
 
 impl FrictionStats {

@@ -65,6 +65,7 @@ TIMESERIES_UNITS: Dict[str, str] = {
     "cg_iterations_mean": "iterations (overdamped: conjugate-gradient iterations per Newton iteration)",
     "rejected_steps": "count (overdamped: steps retried with a shorter dt)",
     "jump_steps": "count (overdamped: steps taken as quasi-static jumps or their substeps)",
+    "solver_iterations_per_step": "iterations per step (overdamped: Newton iterations of every solve, retried ones included; else the sweeps)",
 }
 
 #: Unit of every column of ``Result.cells`` (cells.csv): one row per sphere.

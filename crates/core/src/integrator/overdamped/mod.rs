@@ -29,9 +29,12 @@
 //! A displacement that a shorter step no longer shrinks is a quasi-static jump (the forces
 //! exceed the friction caps). It is taken whole if no sphere ends it beyond half the neighbour
 //! skin from where the list was built; else, and where Newton cannot finish a slide at dt_min,
-//! it is taken in substeps at dt_min, each with an added isotropic drag (a proximal step along
-//! the jump's viscous path) sized so that it stays within the list's reach, the list rebuilt
-//! between them. A substep that cannot be taken is a numerical failure with a message.
+//! it is taken in substeps at the step where it showed, each with an added isotropic drag (a
+//! proximal step along the jump's viscous path) sized so that it stays within the list's reach,
+//! the list rebuilt between them; so is a solve that does not converge with an iterate beyond
+//! twice the bound. The drag is lowered from substep to substep; the jump has ended when
+//! lowering it no longer speeds the motion up. A substep that cannot be taken is a numerical
+//! failure with a message.
 
 // Index loops read as the linear algebra they are.
 #![allow(clippy::needless_range_loop)]
@@ -120,6 +123,7 @@ const SCHEME: &str = "overdamped";
 const NEXT_DT: &str = "next_dt";
 const JUMP_SUBSTEPS: &str = "jump_substeps";
 const JUMP_DRAG: &str = "jump_drag";
+const JUMP_MOVED: &str = "jump_moved";
 
 /// The mass-free integrator and its buffers.
 #[derive(Clone, Debug, Default)]
@@ -149,9 +153,20 @@ pub struct Overdamped {
     /// in a row (a jump that does not end is a failure).
     jump_drag: f64,
     jump_substeps: u32,
+    /// The largest displacement of the last jump substep (µm).
+    jump_moved: f64,
+    /// The Newton and CG iterations of every solve of the step under way.
+    work: Work,
     stats: FrictionStats,
     last: Report,
     failure: Option<String>,
+}
+
+/// Newton and conjugate-gradient iterations, summed.
+#[derive(Clone, Copy, Debug, Default)]
+struct Work {
+    newton: u64,
+    cg: u64,
 }
 
 /// What one backward-Euler solve did.
@@ -429,6 +444,8 @@ impl Overdamped {
         }
         self.grad = grad;
         self.system = sys;
+        self.work.newton += iterations as u64;
+        self.work.cg += out.cg_iterations;
         let (mut contacts, mut stuck) = (0, 0);
         for p in 0..nl.pairs() {
             let [nx, ny, nz, fn0] = self.forces.pair_nf[p];
@@ -496,10 +513,13 @@ impl Overdamped {
         refs: [&[f64]; 3],
         reach: f64,
         last_drag: f64,
-    ) -> Result<(Solve, u64), (Solve, u64, String)> {
+    ) -> Result<Solve, (Solve, String)> {
         let n3 = 3 * s.spheres();
+        // A drag-limited substep moves ∝ 1/η: aim the next one at half the reach, lowering η
+        // by 2 to 16 per substep (so that a drag no longer limiting anything shows).
         let mut drag = if last_drag > 0.0 {
-            0.5 * last_drag
+            let aim = (self.jump_moved / (0.5 * reach)).clamp(1.0 / 16.0, 0.5);
+            aim * last_drag
         } else {
             self.v.clear();
             self.v.resize(n3, 0.0);
@@ -518,29 +538,36 @@ impl Overdamped {
             (2.0 * dt * imbalance / reach).max(f64::MIN_POSITIVE)
         };
         self.jump_substeps += 1;
-        let mut cg = 0;
         let mut last = Solve::default();
         for _ in 0..JUMP_DRAG_TRIES {
             self.jump_drag = drag;
             self.warm_start(s);
             let r = self.solve(m, nl, s, set, dt);
-            cg += r.cg_iterations;
             last = r;
             if r.report.converged && self.farthest(refs, dt) <= reach {
-                // The jump has ended when a substep moves less than a plain step may.
-                if dt * r.max_speed <= set.max_displacement {
+                // The jump has ended when lowering the drag r-fold no longer speeds it up
+                // (drag-limited motion would grow r-fold; √r splits the two) and a substep
+                // moves less than a plain step may.
+                let moved = dt * r.max_speed;
+                let lowered = last_drag / drag;
+                if last_drag > 0.0
+                    && lowered >= 2.0
+                    && moved <= set.max_displacement
+                    && moved <= lowered.sqrt() * self.jump_moved
+                {
                     self.jump_drag = 0.0;
                 }
+                self.jump_moved = moved;
                 if self.jump_substeps > MAX_JUMP_SUBSTEPS {
-                    return Err((r, cg, format!(
+                    return Err((r, format!(
                         "a quasi-static jump went on for {MAX_JUMP_SUBSTEPS} substeps of up to dynamics.neighbour_skin/2 = {reach:.3e} µm each without reaching a balance (the forces exceed the friction caps with nothing to stop them)"
                     )));
                 }
-                return Ok((r, cg));
+                return Ok(r);
             }
             drag *= 4.0;
         }
-        Err((last, cg, format!(
+        Err((last, format!(
             "a quasi-static jump's substep did not converge within dynamics.neighbour_skin/2 = {reach:.3e} µm of the neighbour list's positions even with a drag of {drag:.3e} nN·h/µm (last velocity change {:.3e} µm/h against the tolerance {} + {}·|v|, {} Newton iterations at dt = {dt:.3e} h)",
             last.report.residual, set.tolerance, set.relative_tolerance, last.report.sweeps
         )))
@@ -621,8 +648,9 @@ impl Integrator for Overdamped {
             set.dt_min
         }
         .clamp(set.dt_min, set.dt_max);
+        let first_dt = dt;
         let mut rejected = 0u64;
-        let mut cg_iterations = 0;
+        self.work = Work::default();
         let mut previous: Option<(f64, f64)> = None;
         let refs = c.neighbours.reference_positions();
         // No sphere may end a step beyond skin/2 of where the neighbour list was built: no
@@ -632,16 +660,14 @@ impl Integrator for Overdamped {
         let mut jump;
         let mut substep = false;
         let result = loop {
-            // A jump under way goes on in substeps at dt_min.
+            // A jump under way goes on in substeps at the step it started with.
             let go_on = last_drag > 0.0;
             let r = if go_on {
-                dt = set.dt_min;
                 Solve::default()
             } else {
                 self.warm_start(s);
                 self.solve(m, c.neighbours, s, &set, dt)
             };
-            cg_iterations += r.cg_iterations;
             let displacement = dt * r.max_speed;
             // A quasi-static jump: where the elastic forces exceed the friction's Coulomb
             // caps, the massless spheres slide to a new balance at once, by a displacement
@@ -656,18 +682,19 @@ impl Integrator for Overdamped {
                 self.jump_substeps = 0;
                 break r;
             }
-            if go_on || ok || dt <= set.dt_min {
+            // An unconverged solve whose iterate moves a sphere by twice the bound is a jump
+            // too (a slide the friction caps cannot hold; a shorter step would not end it).
+            let sliding = !r.report.converged && displacement > 2.0 * set.max_displacement;
+            if go_on || ok || sliding || dt <= set.dt_min {
                 // A jump beyond the list's reach, or a slide Newton cannot finish at dt_min:
                 // the jump is taken in substeps along its viscous path.
                 jump = true;
                 substep = true;
                 match self.jump_substep(m, c.neighbours, s, &set, dt, refs, reach, last_drag) {
-                    Ok((r, cg)) => {
-                        cg_iterations += cg;
+                    Ok(r) => {
                         break r;
                     }
-                    Err((r, cg, why)) => {
-                        cg_iterations += cg;
+                    Err((r, why)) => {
                         self.failure = Some(why);
                         break r;
                     }
@@ -697,9 +724,19 @@ impl Integrator for Overdamped {
         } else {
             2.0
         };
-        self.next_dt = (dt * grow).clamp(set.dt_min, set.dt_max);
+        // A jump under way goes on at the step it started with. A jump's displacement says
+        // nothing of the smooth motion's speed: after one the step tried first is tried again.
+        self.next_dt = if self.jump_drag > 0.0 {
+            dt
+        } else if jump {
+            first_dt.max(dt * grow).clamp(set.dt_min, set.dt_max)
+        } else {
+            (dt * grow).clamp(set.dt_min, set.dt_max)
+        };
         self.stats.add(&result.report);
-        self.stats.inner_iterations += cg_iterations;
+        let work = std::mem::take(&mut self.work);
+        self.stats.inner_iterations += work.cg;
+        self.stats.discarded_sweeps += work.newton - result.report.sweeps as u64;
         self.stats.rejected_steps += rejected;
         self.stats.simulated_h += dt;
         self.last = result.report;
@@ -726,6 +763,7 @@ impl Integrator for Overdamped {
         self.next_dt = 0.0;
         self.jump_drag = 0.0;
         self.jump_substeps = 0;
+        self.jump_moved = 0.0;
         self.failure = None;
     }
 
@@ -768,6 +806,7 @@ impl Integrator for Overdamped {
         };
         c.reals.insert(NEXT_DT.into(), vec![self.next_dt]);
         c.reals.insert(JUMP_DRAG.into(), vec![self.jump_drag]);
+        c.reals.insert(JUMP_MOVED.into(), vec![self.jump_moved]);
         c.indices
             .insert(JUMP_SUBSTEPS.into(), vec![self.jump_substeps]);
         c
@@ -776,7 +815,7 @@ impl Integrator for Overdamped {
     fn restore_carried(&mut self, c: &Carried, nl: &NeighbourList) -> Result<(), String> {
         // Filled whole by every evaluation; sized for the restored list.
         self.forces.pair_nf.resize(nl.pairs(), [0.0; 4]);
-        c.check(SCHEME, &[NEXT_DT, JUMP_DRAG], &[JUMP_SUBSTEPS])?;
+        c.check(SCHEME, &[NEXT_DT, JUMP_DRAG, JUMP_MOVED], &[JUMP_SUBSTEPS])?;
         let next_dt = match c.reals.get(NEXT_DT).map(|v| v.as_slice()) {
             Some(&[dt]) if dt.is_finite() && dt >= 0.0 => dt,
             Some(v) => {
@@ -792,6 +831,17 @@ impl Integrator for Overdamped {
             _ => {
                 return Err(format!(
                     "the integrator array `{JUMP_DRAG}` must hold one drag ≥ 0"
+                ))
+            }
+        };
+        // Absent from checkpoints written before it was carried: the next substep then
+        // lowers the drag by the most it may.
+        self.jump_moved = match c.reals.get(JUMP_MOVED).map(|v| v.as_slice()) {
+            None => 0.0,
+            Some(&[d]) if d.is_finite() && d >= 0.0 => d,
+            _ => {
+                return Err(format!(
+                    "the integrator array `{JUMP_MOVED}` must hold one displacement ≥ 0"
                 ))
             }
         };
