@@ -55,8 +55,11 @@ use glam::{DMat3, DVec3};
 use linear::{CgScratch, System};
 
 /// The curvature kept along a sliding velocity on a friction law's Coulomb plateau (where it
-/// is 0), as a share of the curvature across it: keeps each Newton matrix definite.
-const PLATEAU_FLOOR: f64 = 1e-2;
+/// is 0), as a share of the curvature across it: keeps each Newton matrix definite. A Newton
+/// model only (the converged velocities do not depend on it): at 1 % a sphere or contact just
+/// past its threshold overshoots, the line search halves every sphere's step and contacts
+/// cycle across the threshold; 30 % took 0.66× the time to 230 cells (decision 0018).
+const PLATEAU_FLOOR: f64 = 0.3;
 
 /// The laws and numerics of the scheme, read from the configuration once per step.
 #[derive(Clone, Copy, Debug)]
@@ -115,6 +118,8 @@ impl Settings {
 const MAX_JUMP_SUBSTEPS: u32 = 10_000;
 /// The drags a jump substep tries (each ×4 the last) before the step is a failure.
 const JUMP_DRAG_TRIES: u32 = 12;
+/// The substeps in a row whose lowered drag did not speed them up that end a jump.
+const QUIET_SUBSTEPS: u32 = 2;
 
 /// The scheme's name in [`Carried`], and what it carries: the step the next advance tries and
 /// the substeps of a jump under way (the warm start is the state's velocities, which the
@@ -124,6 +129,7 @@ const NEXT_DT: &str = "next_dt";
 const JUMP_SUBSTEPS: &str = "jump_substeps";
 const JUMP_DRAG: &str = "jump_drag";
 const JUMP_MOVED: &str = "jump_moved";
+const JUMP_QUIET: &str = "jump_quiet";
 
 /// The mass-free integrator and its buffers.
 #[derive(Clone, Debug, Default)]
@@ -153,8 +159,10 @@ pub struct Overdamped {
     /// in a row (a jump that does not end is a failure).
     jump_drag: f64,
     jump_substeps: u32,
-    /// The largest displacement of the last jump substep (µm).
+    /// The largest displacement of the last jump substep (µm), and how many substeps in a
+    /// row the lowered drag did not speed up.
     jump_moved: f64,
+    jump_quiet: u32,
     /// The Newton and CG iterations of every solve of the step under way.
     work: Work,
     stats: FrictionStats,
@@ -521,6 +529,7 @@ impl Overdamped {
             let aim = (self.jump_moved / (0.5 * reach)).clamp(1.0 / 16.0, 0.5);
             aim * last_drag
         } else {
+            self.jump_quiet = 0;
             self.v.clear();
             self.v.resize(n3, 0.0);
             self.grad.clear();
@@ -545,17 +554,21 @@ impl Overdamped {
             let r = self.solve(m, nl, s, set, dt);
             last = r;
             if r.report.converged && self.farthest(refs, dt) <= reach {
-                // The jump has ended when lowering the drag r-fold no longer speeds it up
-                // (drag-limited motion would grow r-fold; √r splits the two) and a substep
-                // moves less than a plain step may.
+                // The jump has ended when, in two substeps in a row, lowering the drag r-fold
+                // no longer sped it up (drag-limited motion would grow r-fold; √r splits the
+                // two) and the substep moved less than a plain step may. (One such substep
+                // ended many jumps early: the next plain step found them again at a shorter
+                // step, down to dt_min.)
                 let moved = dt * r.max_speed;
                 let lowered = last_drag / drag;
-                if last_drag > 0.0
+                let quiet = last_drag > 0.0
                     && lowered >= 2.0
                     && moved <= set.max_displacement
-                    && moved <= lowered.sqrt() * self.jump_moved
-                {
+                    && moved <= lowered.sqrt() * self.jump_moved;
+                self.jump_quiet = if quiet { self.jump_quiet + 1 } else { 0 };
+                if self.jump_quiet >= QUIET_SUBSTEPS {
                     self.jump_drag = 0.0;
+                    self.jump_quiet = 0;
                 }
                 self.jump_moved = moved;
                 if self.jump_substeps > MAX_JUMP_SUBSTEPS {
@@ -764,6 +777,7 @@ impl Integrator for Overdamped {
         self.jump_drag = 0.0;
         self.jump_substeps = 0;
         self.jump_moved = 0.0;
+        self.jump_quiet = 0;
         self.failure = None;
     }
 
@@ -809,13 +823,18 @@ impl Integrator for Overdamped {
         c.reals.insert(JUMP_MOVED.into(), vec![self.jump_moved]);
         c.indices
             .insert(JUMP_SUBSTEPS.into(), vec![self.jump_substeps]);
+        c.indices.insert(JUMP_QUIET.into(), vec![self.jump_quiet]);
         c
     }
 
     fn restore_carried(&mut self, c: &Carried, nl: &NeighbourList) -> Result<(), String> {
         // Filled whole by every evaluation; sized for the restored list.
         self.forces.pair_nf.resize(nl.pairs(), [0.0; 4]);
-        c.check(SCHEME, &[NEXT_DT, JUMP_DRAG, JUMP_MOVED], &[JUMP_SUBSTEPS])?;
+        c.check(
+            SCHEME,
+            &[NEXT_DT, JUMP_DRAG, JUMP_MOVED],
+            &[JUMP_SUBSTEPS, JUMP_QUIET],
+        )?;
         let next_dt = match c.reals.get(NEXT_DT).map(|v| v.as_slice()) {
             Some(&[dt]) if dt.is_finite() && dt >= 0.0 => dt,
             Some(v) => {
@@ -834,14 +853,23 @@ impl Integrator for Overdamped {
                 ))
             }
         };
-        // Absent from checkpoints written before it was carried: the next substep then
-        // lowers the drag by the most it may.
+        // These two are absent from checkpoints written before they were carried: the next
+        // substep then lowers the drag by the most it may, and needs two quiet substeps.
         self.jump_moved = match c.reals.get(JUMP_MOVED).map(|v| v.as_slice()) {
             None => 0.0,
             Some(&[d]) if d.is_finite() && d >= 0.0 => d,
             _ => {
                 return Err(format!(
                     "the integrator array `{JUMP_MOVED}` must hold one displacement ≥ 0"
+                ))
+            }
+        };
+        self.jump_quiet = match c.indices.get(JUMP_QUIET).map(|v| v.as_slice()) {
+            None => 0,
+            Some(&[n]) => n,
+            _ => {
+                return Err(format!(
+                    "the integrator array `{JUMP_QUIET}` must hold one count"
                 ))
             }
         };
