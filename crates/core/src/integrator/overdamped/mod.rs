@@ -596,6 +596,30 @@ impl Overdamped {
     }
 }
 
+/// The one finite real ≥ 0 (a `what`) of the carried array `name`; `absent` if it may be missing.
+fn one_real(c: &Carried, name: &str, what: &str, absent: Option<f64>) -> Result<f64, String> {
+    match (c.reals.get(name).map(|v| v.as_slice()), absent) {
+        (Some(&[x]), _) if x.is_finite() && x >= 0.0 => Ok(x),
+        (None, Some(x)) => Ok(x),
+        (None, None) => Err(format!("the integrator array `{name}` is missing")),
+        (Some(v), _) => Err(format!(
+            "the integrator array `{name}` must hold one {what} ≥ 0, not {v:?}"
+        )),
+    }
+}
+
+/// The one count of the carried array `name`; `absent` if it may be missing.
+fn one_count(c: &Carried, name: &str, absent: Option<u32>) -> Result<u32, String> {
+    match (c.indices.get(name).map(|v| v.as_slice()), absent) {
+        (Some(&[n]), _) => Ok(n),
+        (None, Some(n)) => Ok(n),
+        (None, None) => Err(format!("the integrator array `{name}` is missing")),
+        (Some(v), _) => Err(format!(
+            "the integrator array `{name}` must hold one count, not {v:?}"
+        )),
+    }
+}
+
 /// Whether the glass force acts along +z only (the gap then uses the glass height under the
 /// sphere at the start of the step, so that the force is a potential's within the step).
 fn glass_vertical(c: &Config) -> bool {
@@ -835,52 +859,13 @@ impl Integrator for Overdamped {
             &[NEXT_DT, JUMP_DRAG, JUMP_MOVED],
             &[JUMP_SUBSTEPS, JUMP_QUIET],
         )?;
-        let next_dt = match c.reals.get(NEXT_DT).map(|v| v.as_slice()) {
-            Some(&[dt]) if dt.is_finite() && dt >= 0.0 => dt,
-            Some(v) => {
-                return Err(format!(
-                    "the integrator array `{NEXT_DT}` must hold one step ≥ 0, not {v:?}"
-                ))
-            }
-            None => return Err(format!("the integrator array `{NEXT_DT}` is missing")),
-        };
-        self.next_dt = next_dt;
-        self.jump_drag = match c.reals.get(JUMP_DRAG).map(|v| v.as_slice()) {
-            Some(&[d]) if d.is_finite() && d >= 0.0 => d,
-            _ => {
-                return Err(format!(
-                    "the integrator array `{JUMP_DRAG}` must hold one drag ≥ 0"
-                ))
-            }
-        };
+        self.next_dt = one_real(c, NEXT_DT, "step", None)?;
+        self.jump_drag = one_real(c, JUMP_DRAG, "drag", None)?;
         // These two are absent from checkpoints written before they were carried: the next
         // substep then lowers the drag by the most it may, and needs two quiet substeps.
-        self.jump_moved = match c.reals.get(JUMP_MOVED).map(|v| v.as_slice()) {
-            None => 0.0,
-            Some(&[d]) if d.is_finite() && d >= 0.0 => d,
-            _ => {
-                return Err(format!(
-                    "the integrator array `{JUMP_MOVED}` must hold one displacement ≥ 0"
-                ))
-            }
-        };
-        self.jump_quiet = match c.indices.get(JUMP_QUIET).map(|v| v.as_slice()) {
-            None => 0,
-            Some(&[n]) => n,
-            _ => {
-                return Err(format!(
-                    "the integrator array `{JUMP_QUIET}` must hold one count"
-                ))
-            }
-        };
-        self.jump_substeps = match c.indices.get(JUMP_SUBSTEPS).map(|v| v.as_slice()) {
-            Some(&[n]) => n,
-            _ => {
-                return Err(format!(
-                    "the integrator array `{JUMP_SUBSTEPS}` must hold one count"
-                ))
-            }
-        };
+        self.jump_moved = one_real(c, JUMP_MOVED, "displacement", Some(0.0))?;
+        self.jump_quiet = one_count(c, JUMP_QUIET, Some(0))?;
+        self.jump_substeps = one_count(c, JUMP_SUBSTEPS, None)?;
         self.stats = c.friction_stats;
         self.last = c.last_friction;
         self.failure = None;
@@ -893,5 +878,57 @@ impl Integrator for Overdamped {
 
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
         self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What a checkpoint carries comes back; the arrays added later may be missing (older
+    /// checkpoints), the others may not; a bad value is refused with the array's name.
+    #[test]
+    fn the_carried_state_restores_and_bad_arrays_are_named() {
+        let nl = NeighbourList::new(1.0, 0.2);
+        let mut a = Overdamped {
+            next_dt: 1e-3,
+            jump_drag: 2e-4,
+            jump_moved: 0.03,
+            jump_quiet: 1,
+            jump_substeps: 7,
+            ..Overdamped::default()
+        };
+        let carried = a.carried();
+        let mut b = Overdamped::default();
+        b.restore_carried(&carried, &nl).unwrap();
+        assert_eq!(
+            (
+                b.next_dt,
+                b.jump_drag,
+                b.jump_moved,
+                b.jump_quiet,
+                b.jump_substeps
+            ),
+            (1e-3, 2e-4, 0.03, 1, 7)
+        );
+        let mut older = carried.clone();
+        older.reals.remove(JUMP_MOVED);
+        older.indices.remove(JUMP_QUIET);
+        b.restore_carried(&older, &nl).unwrap();
+        assert_eq!((b.jump_moved, b.jump_quiet, b.jump_drag), (0.0, 0, 2e-4));
+        let mut missing = carried.clone();
+        missing.reals.remove(NEXT_DT);
+        let e = b.restore_carried(&missing, &nl).unwrap_err();
+        assert!(e.contains(NEXT_DT) && e.contains("missing"), "{e}");
+        let mut bad = carried.clone();
+        bad.reals.insert(JUMP_DRAG.into(), vec![-1.0]);
+        let e = b.restore_carried(&bad, &nl).unwrap_err();
+        assert!(e.contains(JUMP_DRAG) && e.contains("≥ 0"), "{e}");
+        let mut two = carried;
+        two.indices.insert(JUMP_SUBSTEPS.into(), vec![1, 2]);
+        let e = b.restore_carried(&two, &nl).unwrap_err();
+        assert!(e.contains(JUMP_SUBSTEPS) && e.contains("one count"), "{e}");
+        a.reset();
+        assert_eq!((a.jump_moved, a.jump_quiet), (0.0, 0));
     }
 }
