@@ -150,6 +150,9 @@ pub struct Overdamped {
     step: Vec<f64>,
     trial: Vec<f64>,
     trial_grad: Vec<f64>,
+    /// The Newton system's right-hand side (−gradient), kept to spare an allocation per
+    /// Newton iteration.
+    rhs: Vec<f64>,
     system: System,
     trial_system: System,
     cg: CgScratch,
@@ -181,7 +184,6 @@ struct Work {
 #[derive(Clone, Copy, Debug, Default)]
 struct Solve {
     report: Report,
-    cg_iterations: u64,
     /// The largest speed of the solution (µm/h).
     max_speed: f64,
 }
@@ -386,7 +388,9 @@ impl Overdamped {
         while iterations < set.newton_max_iterations {
             iterations += 1;
             sys.factor();
-            let rhs: Vec<f64> = grad.iter().map(|g| -g).collect();
+            let mut rhs = std::mem::take(&mut self.rhs);
+            rhs.clear();
+            rhs.extend(grad.iter().map(|g| -g));
             let mut step = std::mem::take(&mut self.step);
             let cg = linear::solve(
                 &sys,
@@ -396,7 +400,8 @@ impl Overdamped {
                 set.cg_max_iterations,
                 &mut self.cg,
             );
-            out.cg_iterations += cg.iterations as u64;
+            self.rhs = rhs;
+            self.work.cg += cg.iterations as u64;
             let slope: f64 = grad.iter().zip(&step).map(|(g, d)| g * d).sum();
             // Backtracking on Φ (Armijo); the trial point's gradient and matrix are kept
             // for the next iteration when it is accepted.
@@ -453,7 +458,6 @@ impl Overdamped {
         self.grad = grad;
         self.system = sys;
         self.work.newton += iterations as u64;
-        self.work.cg += out.cg_iterations;
         let (mut contacts, mut stuck) = (0, 0);
         for p in 0..nl.pairs() {
             let [nx, ny, nz, fn0] = self.forces.pair_nf[p];
@@ -728,9 +732,7 @@ impl Integrator for Overdamped {
                 jump = true;
                 substep = true;
                 match self.jump_substep(m, c.neighbours, s, &set, dt, refs, reach, last_drag) {
-                    Ok(r) => {
-                        break r;
-                    }
+                    Ok(r) => break r,
                     Err((r, why)) => {
                         self.failure = Some(why);
                         break r;
