@@ -4,7 +4,8 @@
 //! 2. the integrator's evaluation of the forces at the current positions,
 //! 3. the integrator's advance of velocities and positions by dt,
 //! 4. growth and division events (the integrator's buffers follow the spheres),
-//! 5. the geometry refreshed every `colony.geometry_interval` steps.
+//! 5. the geometry refreshed every `colony.geometry_interval` steps and at least every
+//!    `colony.geometry_max_age` of simulated time (decision 0025).
 //!
 //! The run loop, its invasion and failure checks and the observers are in [`crate::run`].
 
@@ -287,6 +288,7 @@ impl Simulation {
         let (model, colony, state, integrator) = self.parts();
         let motion = integrator.advance(&model, &colony, state, &mut clock);
         let dt = motion.dt;
+        let before = self.state.time;
         self.state.time += dt;
         self.step_count += 1;
         self.sphere_steps += self.state.spheres() as u64;
@@ -305,9 +307,15 @@ impl Simulation {
             self.follow_events();
         }
         clock.lap(5);
+        // Every `geometry_interval` steps, and whenever the step crossed a multiple of
+        // `geometry_max_age` in time: the edge loads and the periphery must not grow stale
+        // with a long step (a stateless rule, so that a resumed run refreshes where the
+        // uninterrupted one does; on the inertial default's step both fall on the same steps).
+        let age = self.config.colony.geometry_max_age;
         if self
             .step_count
             .is_multiple_of(self.config.colony.geometry_interval as u64)
+            || (self.state.time / age).floor() > (before / age).floor()
         {
             self.refresh_geometry();
         }

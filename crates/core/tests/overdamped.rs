@@ -92,6 +92,13 @@ fn the_capped_viscous_law_gives_f_over_gamma_at_any_step() {
         let t0 = sim.state.time;
         for _ in 0..40 {
             sim.step();
+            if n == 1 {
+                eprintln!(
+                    "dt {} v {:?}",
+                    sim.dt(),
+                    (0..4).map(|i| sim.state.velocity(i)).collect::<Vec<_>>()
+                );
+            }
         }
         let t = sim.state.time - t0;
         for (y, y0) in sim.state.y.iter().zip(&y0) {
@@ -209,4 +216,370 @@ fn jumps_after_a_division_keep_the_cells_apart() {
         fs.discarded_sweeps,
         fs.rejected_steps
     );
+}
+
+/// A static overdamped rod stepped at a fixed `dt`, its solves converged far below the
+/// effects measured (the oracles test the scheme, not the default tolerances), on the
+/// capped viscous surface law: a uniform drag γ on every sphere below its cap.
+fn fixed_step(dt: f64) -> Config {
+    let mut c = static_overdamped(FrictionScheme::Regularized);
+    c.dynamics.dt_min = dt;
+    c.dynamics.dt_max = dt;
+    c.dynamics.friction_tolerance = 1e-7;
+    c.dynamics.friction_relative_tolerance = 1e-10;
+    c.dynamics.position_tolerance = 1e-12;
+    c
+}
+
+/// A rod of `n` spheres along x on the glass, settled under the agarose load.
+fn settled_rod(c: &Config, n: usize) -> Simulation {
+    let s0 = rest_spacing(c, n);
+    let rod = straight(DVec3::new(0.0, 0.0, c.sphere_radius()), DVec3::X, n, s0);
+    let mut sim = sim_with_cells(c.clone(), &[rod], DVec3::ZERO);
+    for _ in 0..20 {
+        sim.step();
+    }
+    assert_eq!(sim.state.spheres(), n, "the rod kept its spheres");
+    sim
+}
+
+/// The displacement `u` (one per sphere) projected on the mode `phi`.
+fn amplitude(u: &[f64], phi: &[f64]) -> f64 {
+    let dot: f64 = u.iter().zip(phi).map(|(a, b)| a * b).sum();
+    dot / phi.iter().map(|b| b * b).sum::<f64>()
+}
+
+/// An overdamped chain's modes decay at their analytic rates. With a uniform drag γ, the
+/// stretching modes of a free chain of N spheres, cos(πk(j + ½)/N), relax at
+/// λ_k = 2·k_s·(1 − cos(πk/N))/γ; the bending modes of a 4-sphere chain (turning angle
+/// θ_j ≈ (y_{j+1} − 2y_j + y_{j−1})/b, energy κθ²/2 per joint), (1, −1, −1, 1) and
+/// (1, −3, 3, −1), at 2κ/(γb²) and 10κ/(γb²). Backward Euler at a fixed step multiplies a
+/// mode by 1/(1 + λ·dt) per step: checked to 10⁻³ after 12 steps, the mode's shape kept.
+#[test]
+fn an_overdamped_chain_relaxes_at_its_analytic_mode_rates() {
+    let dt = 1e-4;
+    let eps = 1e-3;
+    let check = |sim: &mut Simulation, lambda: f64, phi: &[f64], along_y: bool, what: &str| {
+        let x0: Vec<f64> = if along_y {
+            sim.state.y.clone()
+        } else {
+            sim.state.x.clone()
+        };
+        for (j, p) in phi.iter().enumerate() {
+            if along_y {
+                sim.state.y[j] += eps * p;
+            } else {
+                sim.state.x[j] += eps * p;
+            }
+        }
+        let steps = 12;
+        for _ in 0..steps {
+            sim.step();
+        }
+        let now = if along_y { &sim.state.y } else { &sim.state.x };
+        let u: Vec<f64> = now.iter().zip(&x0).map(|(a, b)| a - b).collect();
+        let got = amplitude(&u, phi);
+        let expected = eps * (1.0 + lambda * dt).powi(-steps);
+        assert!(
+            (got - expected).abs() < 1e-3 * expected,
+            "{what}: amplitude {got:.6e}, backward Euler at λ = {lambda:.1} /h gives {expected:.6e}"
+        );
+        let off = u
+            .iter()
+            .zip(phi)
+            .map(|(a, p)| (a - got * p).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            off < 1e-6 * eps,
+            "{what}: the shape changed by {off:.3e} µm"
+        );
+    };
+    let c = fixed_step(dt);
+    let gamma = c.surface_friction.drag;
+    let n = 8;
+    for k in [1, 3] {
+        let mut sim = settled_rod(&c, n);
+        let ks = sim.cell_loads()[0].bond_stiffness;
+        let nf = n as f64;
+        let kf = k as f64;
+        let lambda = 2.0 * ks * (1.0 - (std::f64::consts::PI * kf / nf).cos()) / gamma;
+        let phi: Vec<f64> = (0..n)
+            .map(|j| (std::f64::consts::PI * kf * (j as f64 + 0.5) / nf).cos())
+            .collect();
+        check(
+            &mut sim,
+            lambda,
+            &phi,
+            false,
+            &format!("stretching mode {k}"),
+        );
+    }
+    let mut c = c;
+    c.cell.spheres_at_birth = 4;
+    for (share, phi) in [
+        (2.0, [1.0, -1.0, -1.0, 1.0]),
+        (10.0, [1.0, -3.0, 3.0, -1.0]),
+    ] {
+        let mut sim = settled_rod(&c, 4);
+        let cl = sim.cell_loads()[0];
+        let b = sim.state.x[1] - sim.state.x[0];
+        let lambda = share * cl.bending_stiffness / (gamma * b * b);
+        check(
+            &mut sim,
+            lambda,
+            &phi,
+            true,
+            &format!("bending mode {phi:?}"),
+        );
+    }
+}
+
+/// Three-point bending of a free rod, the cantilever of the massless scheme: loads F at the
+/// middle sphere and −F/2 at each end, across the rod in the plane, bend it to the static
+/// answer of the discrete beam (joint angle θ_j = M_j/κ with the moment M_j = (F/2)·b·j from
+/// the nearer end; by symmetry each half is a cantilever clamped at the middle), within 0.1 %.
+/// The friction sets only how fast it gets there.
+#[test]
+fn a_free_rod_bent_at_three_points_reaches_the_static_deflection() {
+    let c = fixed_step(0.01);
+    let n = 13;
+    let m = n / 2;
+    let mut sim = settled_rod(&c, n);
+    let kappa = sim.cell_loads()[0].bending_stiffness;
+    let b = sim.state.x[1] - sim.state.x[0];
+    let f = 0.2;
+    sim.external_mut()[0] = [0.0, -0.5 * f, 0.0];
+    sim.external_mut()[n - 1] = [0.0, -0.5 * f, 0.0];
+    sim.external_mut()[m] = [0.0, f, 0.0];
+    let bow = |sim: &Simulation| sim.state.y[m] - 0.5 * (sim.state.y[0] + sim.state.y[n - 1]);
+    let start = bow(&sim);
+    for _ in 0..60 {
+        sim.step();
+    }
+    let got = bow(&sim) - start;
+    // Slopes from the middle out: ±θ_m/2 on the two middle bonds, each joint adding its angle.
+    let theta = |j: usize| 0.5 * f * b * j as f64 / kappa;
+    let mut slope = 0.5 * theta(m);
+    let mut expected = 0.0;
+    for j in (0..m).rev() {
+        expected += b * slope;
+        slope += theta(j);
+    }
+    assert!(
+        (got - expected).abs() < 1e-3 * expected,
+        "deflection {got:.5e} µm, the discrete beam's {expected:.5e} µm"
+    );
+    // Continuum check of the formula itself: F·L³/(48·E_b·I), E_b·I = κ·b.
+    let l = (n - 1) as f64 * b;
+    let continuum = f * l.powi(3) / (48.0 * kappa * b);
+    assert!((expected - continuum).abs() < 0.02 * continuum);
+}
+
+/// Euler buckling: a free rod of N bonds compressed by end loads ±P (a pinned–pinned column:
+/// the moment at a section is P times its distance from the line of the loads) with a small
+/// half-sine imperfection. Its bow decays below P_c = (4κ/b)·sin²(π/2N) (b the compressed
+/// bond length) and grows above; the rate, measured per step, is interpolated to zero at
+/// two loads and must cross within 1 % of P_c.
+#[test]
+fn a_compressed_free_rod_buckles_at_the_euler_load() {
+    let dt = 0.005;
+    let c = fixed_step(dt);
+    let n = 13;
+    let bonds = (n - 1) as f64;
+    let m = n / 2;
+    let rate = |share: f64| -> (f64, f64) {
+        let mut sim = settled_rod(&c, n);
+        let cl = sim.cell_loads()[0];
+        let (kappa, ks, s0) = (cl.bending_stiffness, cl.bond_stiffness, cl.rest_spacing);
+        // P_c at the bond length the load itself compresses: P = (4κ/(s₀ − P/k_s))·sin².
+        let sin2 = (std::f64::consts::PI / (2.0 * bonds)).sin().powi(2);
+        let mut p_crit = 4.0 * kappa / s0 * sin2;
+        for _ in 0..50 {
+            p_crit = 4.0 * kappa / (s0 - p_crit / ks) * sin2;
+        }
+        let p = share * p_crit;
+        for j in 0..n {
+            sim.state.y[j] += 1e-3 * (std::f64::consts::PI * j as f64 / bonds).sin();
+        }
+        sim.external_mut()[0] = [p, 0.0, 0.0];
+        sim.external_mut()[n - 1] = [-p, 0.0, 0.0];
+        let bow = |sim: &Simulation| sim.state.y[m] - 0.5 * (sim.state.y[0] + sim.state.y[n - 1]);
+        let mut last = bow(&sim);
+        let mut lambda = 0.0;
+        // Until the faster modes have decayed, while the bow is small (above P_c it grows to
+        // the elastica's, and the free rod then turns: dead loads).
+        for _ in 0..40 {
+            sim.step();
+            let now = bow(&sim);
+            // Backward Euler: A_{k+1} = A_k/(1 + λ·dt).
+            lambda = (last / now - 1.0) / dt;
+            last = now;
+            if now.abs() > 1e-2 {
+                break;
+            }
+        }
+        (lambda, p_crit)
+    };
+    let (below, p_crit) = rate(0.9);
+    let (above, _) = rate(1.1);
+    assert!(below > 0.0, "the bow decays below P_c: rate {below:.3} /h");
+    assert!(above < 0.0, "the bow grows above P_c: rate {above:.3} /h");
+    let crossing = 0.9 + 0.2 * below / (below - above);
+    assert!(
+        (crossing - 1.0).abs() < 0.01,
+        "the rate crosses zero at {crossing:.4}·P_c (P_c = {p_crit:.3} nN)"
+    );
+}
+
+/// The many-body hold (the audit's creeping stick, decision 0012): sphere P of a two-sphere
+/// cell on the glass touched by n = 1…4 other cells (their contact spheres on the diagonals,
+/// so that they touch P alone), each pressed onto P by F₀ and pulled across its contact by
+/// τ = ½·μ_cc·F₀ (P by the opposite sum). Below its threshold the regularized law is viscous,
+/// μ_cc·F₀/v_cc, so every contact creeps at τ·v_cc/(μ_cc·F₀) = v_cc/2 whatever n, with a
+/// surface drag far below the contacts' (the glass only fixes the colony's place).
+#[test]
+fn a_sphere_with_n_contacts_creeps_at_the_rate_of_one() {
+    let mut c = static_overdamped(FrictionScheme::Regularized);
+    c.dynamics.friction_tolerance = 1e-4;
+    c.dynamics.friction_relative_tolerance = 1e-6;
+    c.cell.spheres_at_birth = 2;
+    c.surface_friction.drag = 1e-3;
+    let v_cc = c.cell_friction.creep_speed;
+    let a = c.sphere_radius();
+    let s0 = rest_spacing(&c, 2);
+    let overlap = 0.1;
+    let r = 2.0 * a - overlap;
+    let p = DVec3::new(0.0, 0.0, a);
+    let f0 = microcolony::laws::hertz::force(
+        microcolony::laws::hertz::contact_modulus(c.cell.youngs_modulus_kpa, c.cell.poisson_ratio),
+        0.5 * a,
+        overlap,
+    );
+    let tau = 0.5 * c.cell_friction.mu * f0;
+    let diagonals: Vec<DVec3> = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+        .iter()
+        .map(|&(x, y)| DVec3::new(x, y, 0.0).normalize())
+        .collect();
+    let mut creep = Vec::new();
+    for n in 1..=4 {
+        let dirs = &diagonals[..n];
+        let mut cells = vec![vec![p, p - DVec3::X * s0]];
+        for &e in dirs {
+            cells.push(vec![p + e * r, p + e * (r + s0)]);
+        }
+        let mut sim = sim_with_cells(c.clone(), &cells, DVec3::ZERO);
+        let load = |sim: &mut Simulation, tau: f64| {
+            let mut on_p = DVec3::ZERO;
+            for (k, &e) in dirs.iter().enumerate() {
+                let f = -f0 * e + tau * DVec3::Z.cross(e);
+                sim.external_mut()[2 * (k + 1)] = f.to_array();
+                on_p -= f;
+            }
+            sim.external_mut()[0] = on_p.to_array();
+        };
+        let across = |sim: &Simulation, k: usize| {
+            let t = DVec3::Z.cross(dirs[k]);
+            (sim.state.position(2 * (k + 1)) - sim.state.position(0)).dot(t)
+        };
+        // Settled under the normal loads first (the glass, the agarose load), then pulled
+        // for a window short enough that the contacts keep their normals (the loads are
+        // dead: a turned normal would add a tangential share of F₀).
+        load(&mut sim, 0.0);
+        for _ in 0..30 {
+            sim.step();
+        }
+        load(&mut sim, tau);
+        sim.config.dynamics.dt_max = 1e-4;
+        let start: Vec<f64> = (0..n).map(|k| across(&sim, k)).collect();
+        let t0 = sim.state.time;
+        for _ in 0..40 {
+            sim.step();
+        }
+        let t = sim.state.time - t0;
+        for (k, s) in start.iter().enumerate() {
+            let v = (across(&sim, k) - s) / t;
+            creep.push(v);
+            assert!(
+                (v - 0.5 * v_cc).abs() < 1e-2 * 0.5 * v_cc,
+                "n = {n}, contact {k}: creeps at {v:.5} µm/h, the law's v_cc/2 = {:.5}",
+                0.5 * v_cc
+            );
+        }
+    }
+    let spread = creep.iter().cloned().fold(f64::MIN, f64::max)
+        - creep.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(spread < 1e-3 * v_cc, "the creep depends on n: {creep:?}");
+}
+
+/// Backward Euler converges in the step: a growing 16-cell colony stepped over 2.8 minutes
+/// at fixed steps 2⁻⁹ … 2⁻¹² h ends nearer and nearer to the run at 2⁻¹⁶ h (cells compared by
+/// id at their two end spheres). The mean error must fall at every halving and by ≥ 3 over
+/// the eight-fold range; below ~2⁻¹¹ h it nears the floor the solver tolerances set
+/// (`dynamics.friction_tolerance` + 1 %·|v| per step). With the colony geometry refreshed
+/// every 64 steps whatever their length (before `colony.geometry_max_age`) the errors were
+/// ~10× larger and did not fall with the step.
+#[test]
+fn an_overdamped_colony_converges_in_the_step() {
+    let mut c = Preset::Overdamped.config();
+    c.run.max_cells = 16;
+    c.run.stop_at_invasion = false;
+    // The whole step within the neighbour list's reach at the coarsest step.
+    c.dynamics.neighbour_skin = 1.0;
+    let mut sim = Simulation::new(c).unwrap();
+    let out = sim.run(&mut ());
+    assert_eq!(
+        sim.state.cells(),
+        16,
+        "{:?} at {} min",
+        out.stop,
+        sim.minutes()
+    );
+    // Past the daughters' relaxation after the division.
+    let t16 = sim.minutes();
+    while sim.minutes() < t16 + 5.0 {
+        sim.step();
+    }
+    let start = sim.snapshot();
+    // 24 of the coarsest steps: every run ends at the same time.
+    let window = 24.0 * 2f64.powi(-9);
+    let end = |dt: f64| {
+        let mut s = start.clone();
+        s.config.dynamics.dt_min = dt;
+        s.config.dynamics.dt_max = dt;
+        let mut sim = Simulation::restore(s).unwrap();
+        let rejected = sim.integrator().friction_stats().rejected_steps;
+        for _ in 0..(window / dt) as usize {
+            sim.step();
+            assert!(sim.integrator().solver_failure().is_none());
+        }
+        assert_eq!(sim.integrator().friction_stats().rejected_steps, rejected);
+        sim.state
+    };
+    let reference = end(2f64.powi(-16));
+    let errors: Vec<f64> = (9..=12)
+        .map(|k| {
+            let s = end(2f64.powi(-k));
+            // Cell by cell (by id: events may reorder the cells), at its two ends (a coarse
+            // step may not yet have taken a sphere insertion that the reference has).
+            let mut sum = 0.0;
+            for c in 0..s.cells() {
+                let r = reference
+                    .id
+                    .iter()
+                    .position(|&id| id == s.id[c])
+                    .expect("the same cells");
+                let (a, b) = (s.range(c), reference.range(r));
+                sum += (s.position(a.start) - reference.position(b.start)).length();
+                sum += (s.position(a.end - 1) - reference.position(b.end - 1)).length();
+            }
+            sum / (2 * s.cells()) as f64
+        })
+        .collect();
+    for w in errors.windows(2) {
+        assert!(
+            w[0] > 1.3 * w[1],
+            "halving the step: mean errors {errors:?} µm"
+        );
+    }
+    assert!(errors[0] > 3.0 * errors[3], "mean errors {errors:?} µm");
 }

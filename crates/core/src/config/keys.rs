@@ -158,6 +158,8 @@ declare_config! {
                     "it must lie in (0, d/2 = {}] µm", 0.5 * c.cell.diameter);
             /// steps between refreshes of the colony geometry (footprint, centre, R, periphery)
             geometry_interval: usize = 64, "steps", (1 <= v <= 100000);
+            /// the longest simulated time between two refreshes of the geometry, whatever the step (default: 64 steps of the inertial default's 2^-17 h)
+            geometry_max_age: f64 = 2f64.powi(-11), "h", (0 < v <= 1, " h");
         }
 
         [dynamics] DynamicsConfig {

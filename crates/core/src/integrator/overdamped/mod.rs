@@ -526,33 +526,19 @@ impl Overdamped {
         reach: f64,
         last_drag: f64,
     ) -> Result<Solve, (Solve, String)> {
-        let n3 = 3 * s.spheres();
         // A drag-limited substep moves ∝ 1/η: aim the next one at half the reach, lowering η
         // by 2 to 16 per substep (so that a drag no longer limiting anything shows).
-        let mut drag = if last_drag > 0.0 {
+        let lowered = last_drag > 0.0;
+        let mut drag = if lowered {
             let aim = (self.jump_moved / (0.5 * reach)).clamp(1.0 / 16.0, 0.5);
             aim * last_drag
         } else {
             self.jump_quiet = 0;
-            self.v.clear();
-            self.v.resize(n3, 0.0);
-            self.grad.clear();
-            self.grad.resize(n3, 0.0);
-            let (v, mut g, mut sys) = (
-                std::mem::take(&mut self.v),
-                std::mem::take(&mut self.grad),
-                std::mem::take(&mut self.system),
-            );
-            self.evaluate_potential(m, nl, s, set, dt, &v, Some((&mut g, &mut sys)));
-            let imbalance = (0..s.spheres())
-                .map(|i| DVec3::new(g[3 * i], g[3 * i + 1], g[3 * i + 2]).length())
-                .fold(0.0, f64::max);
-            (self.v, self.grad, self.system) = (v, g, sys);
-            (2.0 * dt * imbalance / reach).max(f64::MIN_POSITIVE)
+            self.drag_at_rest(m, nl, s, set, dt, reach)
         };
         self.jump_substeps += 1;
         let mut last = Solve::default();
-        for _ in 0..JUMP_DRAG_TRIES {
+        for attempt in 0..JUMP_DRAG_TRIES {
             self.jump_drag = drag;
             self.warm_start(s);
             let r = self.solve(m, nl, s, set, dt);
@@ -582,12 +568,48 @@ impl Overdamped {
                 }
                 return Ok(r);
             }
-            drag *= 4.0;
+            // A lowered drag that fails may have fallen far below any that limits the motion
+            // (lowered substep after substep): the next try is at least the drag at rest.
+            drag = if lowered && attempt == 0 {
+                (4.0 * drag).max(self.drag_at_rest(m, nl, s, set, dt, reach))
+            } else {
+                4.0 * drag
+            };
         }
         Err((last, format!(
             "a quasi-static jump's substep did not converge within dynamics.neighbour_skin/2 = {reach:.3e} µm of the neighbour list's positions even with a drag of {drag:.3e} nN·h/µm (last velocity change {:.3e} µm/h against the tolerance {} + {}·|v|, {} Newton iterations at dt = {dt:.3e} h)",
             last.report.residual, set.tolerance, set.relative_tolerance, last.report.sweeps
         )))
+    }
+
+    /// The drag that would hold every sphere within about `reach`/2 of its place for the step
+    /// `dt` under the force imbalance at rest (the largest gradient of Φ at v = 0).
+    fn drag_at_rest(
+        &mut self,
+        m: &Model,
+        nl: &NeighbourList,
+        s: &State,
+        set: &Settings,
+        dt: f64,
+        reach: f64,
+    ) -> f64 {
+        let n3 = 3 * s.spheres();
+        // The added drag adds nothing at v = 0.
+        self.v.clear();
+        self.v.resize(n3, 0.0);
+        self.grad.clear();
+        self.grad.resize(n3, 0.0);
+        let (v, mut g, mut sys) = (
+            std::mem::take(&mut self.v),
+            std::mem::take(&mut self.grad),
+            std::mem::take(&mut self.system),
+        );
+        self.evaluate_potential(m, nl, s, set, dt, &v, Some((&mut g, &mut sys)));
+        let imbalance = (0..s.spheres())
+            .map(|i| DVec3::new(g[3 * i], g[3 * i + 1], g[3 * i + 2]).length())
+            .fold(0.0, f64::max);
+        (self.v, self.grad, self.system) = (v, g, sys);
+        (2.0 * dt * imbalance / reach).max(f64::MIN_POSITIVE)
     }
 
     fn warm_start(&mut self, s: &State) {
