@@ -739,7 +739,7 @@ impl Integrator for Overdamped {
             // a jump too (there is no shorter step to compare it with).
             jump = r.report.converged
                 && (previous.is_some_and(|(d0, f)| displacement > 0.5 * (1.0 + f) * d0)
-                    || dt <= set.dt_min);
+                    || (dt <= set.dt_min && displacement > set.max_displacement));
             let ok = r.report.converged && (displacement <= set.max_displacement || jump);
             if ok && (!jump || self.farthest(refs, dt) <= reach) {
                 self.jump_substeps = 0;
