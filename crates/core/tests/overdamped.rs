@@ -189,10 +189,15 @@ fn jumps_after_a_division_keep_the_cells_apart() {
     let a = c.sphere_radius();
     let mut sim = Simulation::new(c).unwrap();
     let mut deepest = 0.0f64;
+    let mut shortest = f64::INFINITY;
     while sim.minutes() < 60.0 {
+        let before = sim.state.time;
         sim.step();
         if let Some(why) = sim.integrator().solver_failure() {
             panic!("at {:.2} min: {why}", sim.minutes());
+        }
+        if sim.minutes() > 1.0 {
+            shortest = shortest.min(sim.state.time - before);
         }
         let s = &sim.state;
         for i in 0..s.spheres() {
@@ -208,6 +213,9 @@ fn jumps_after_a_division_keep_the_cells_apart() {
     assert!(sim.state.cells() >= 4, "{} cells", sim.state.cells());
     assert!(deepest < a, "deepest overlap between cells {deepest} µm");
     assert!(fs.jumps > 0, "no jump in the window");
+    // A jump whose end was premature goes on at its step: it is not found again by tenfold
+    // shorter steps down to dt_min (after the first minute, whose first step is dt_min).
+    assert!(shortest > 1e-5, "a step of {shortest:.3e} h");
     // Every retried step's solve took at least one Newton iteration, and they are counted.
     assert!(fs.rejected_steps > 0, "no step retried in the window");
     assert!(

@@ -33,8 +33,9 @@
 //! proximal step along the jump's viscous path) sized so that it stays within the list's reach,
 //! the list rebuilt between them; so is a solve that does not converge with an iterate beyond
 //! twice the bound. The drag is lowered from substep to substep; the jump has ended when
-//! lowering it no longer speeds the motion up. A substep that cannot be taken is a numerical
-//! failure with a message.
+//! lowering it no longer speeds the motion up. A plain step beyond the bound right after a jump
+//! ended is that jump going on: its substeps resume at that step and drag. A substep that
+//! cannot be taken is a numerical failure with a message.
 
 // Index loops read as the linear algebra they are.
 #![allow(clippy::needless_range_loop)]
@@ -130,6 +131,7 @@ const JUMP_SUBSTEPS: &str = "jump_substeps";
 const JUMP_DRAG: &str = "jump_drag";
 const JUMP_MOVED: &str = "jump_moved";
 const JUMP_QUIET: &str = "jump_quiet";
+const JUMP_ENDED_DRAG: &str = "jump_ended_drag";
 
 /// The mass-free integrator and its buffers.
 #[derive(Clone, Debug, Default)]
@@ -166,6 +168,9 @@ pub struct Overdamped {
     /// row the lowered drag did not speed up.
     jump_moved: f64,
     jump_quiet: u32,
+    /// The drag of the substep that ended a jump, until the next step (0: the last step did
+    /// not end one): a displacement beyond the bound right after is the same jump going on.
+    jump_ended_drag: f64,
     /// The Newton and CG iterations of every solve of the step under way.
     work: Work,
     stats: FrictionStats,
@@ -557,6 +562,7 @@ impl Overdamped {
                     && moved <= lowered.sqrt() * self.jump_moved;
                 self.jump_quiet = if quiet { self.jump_quiet + 1 } else { 0 };
                 if self.jump_quiet >= QUIET_SUBSTEPS {
+                    self.jump_ended_drag = drag;
                     self.jump_drag = 0.0;
                     self.jump_quiet = 0;
                 }
@@ -569,8 +575,9 @@ impl Overdamped {
                 return Ok(r);
             }
             // A lowered drag that fails may have fallen far below any that limits the motion
-            // (lowered substep after substep): the next try is at least the drag at rest.
-            drag = if lowered && attempt == 0 {
+            // (lowered substep after substep): half-way through the tries it is raised to at
+            // least the drag at rest (at once, it would alternate with the next lowering).
+            drag = if lowered && attempt + 1 == JUMP_DRAG_TRIES / 2 {
                 (4.0 * drag).max(self.drag_at_rest(m, nl, s, set, dt, reach))
             } else {
                 4.0 * drag
@@ -720,6 +727,7 @@ impl Integrator for Overdamped {
         // contact is then missed within the step.
         let reach = 0.5 * m.config.dynamics.neighbour_skin;
         let last_drag = std::mem::take(&mut self.jump_drag);
+        let ended_drag = std::mem::take(&mut self.jump_ended_drag);
         let mut jump;
         let mut substep = false;
         let result = loop {
@@ -748,12 +756,19 @@ impl Integrator for Overdamped {
             // An unconverged solve whose iterate moves a sphere by twice the bound is a jump
             // too (a slide the friction caps cannot hold; a shorter step would not end it).
             let sliding = !r.report.converged && displacement > 2.0 * set.max_displacement;
-            if go_on || ok || sliding || dt <= set.dt_min {
+            // Right after a jump ended, a plain step beyond the bound is that jump going on
+            // (its end was premature): its substeps resume at this step and drag, rather than
+            // showing it again by a tenfold shorter step, and again, down to dt_min.
+            let resumed = ended_drag > 0.0
+                && rejected == 0
+                && (sliding || (r.report.converged && displacement > set.max_displacement));
+            if go_on || ok || sliding || resumed || dt <= set.dt_min {
                 // A jump beyond the list's reach, or a slide Newton cannot finish at dt_min:
                 // the jump is taken in substeps along its viscous path.
                 jump = true;
                 substep = true;
-                match self.jump_substep(m, c.neighbours, s, &set, dt, refs, reach, last_drag) {
+                let from = if resumed { ended_drag } else { last_drag };
+                match self.jump_substep(m, c.neighbours, s, &set, dt, refs, reach, from) {
                     Ok(r) => break r,
                     Err((r, why)) => {
                         self.failure = Some(why);
@@ -826,6 +841,7 @@ impl Integrator for Overdamped {
         self.jump_substeps = 0;
         self.jump_moved = 0.0;
         self.jump_quiet = 0;
+        self.jump_ended_drag = 0.0;
         self.failure = None;
     }
 
@@ -869,6 +885,8 @@ impl Integrator for Overdamped {
         c.reals.insert(NEXT_DT.into(), vec![self.next_dt]);
         c.reals.insert(JUMP_DRAG.into(), vec![self.jump_drag]);
         c.reals.insert(JUMP_MOVED.into(), vec![self.jump_moved]);
+        c.reals
+            .insert(JUMP_ENDED_DRAG.into(), vec![self.jump_ended_drag]);
         c.indices
             .insert(JUMP_SUBSTEPS.into(), vec![self.jump_substeps]);
         c.indices.insert(JUMP_QUIET.into(), vec![self.jump_quiet]);
@@ -880,15 +898,17 @@ impl Integrator for Overdamped {
         self.forces.pair_nf.resize(nl.pairs(), [0.0; 4]);
         c.check(
             SCHEME,
-            &[NEXT_DT, JUMP_DRAG, JUMP_MOVED],
+            &[NEXT_DT, JUMP_DRAG, JUMP_MOVED, JUMP_ENDED_DRAG],
             &[JUMP_SUBSTEPS, JUMP_QUIET],
         )?;
         self.next_dt = one_real(c, NEXT_DT, "step", None)?;
         self.jump_drag = one_real(c, JUMP_DRAG, "drag", None)?;
-        // These two are absent from checkpoints written before they were carried: the next
-        // substep then lowers the drag by the most it may, and needs two quiet substeps.
+        // These three are absent from checkpoints written before they were carried: the next
+        // substep then lowers the drag by the most it may, and needs two quiet substeps; a
+        // jump that had just ended is found again as a new one.
         self.jump_moved = one_real(c, JUMP_MOVED, "displacement", Some(0.0))?;
         self.jump_quiet = one_count(c, JUMP_QUIET, Some(0))?;
+        self.jump_ended_drag = one_real(c, JUMP_ENDED_DRAG, "drag", Some(0.0))?;
         self.jump_substeps = one_count(c, JUMP_SUBSTEPS, None)?;
         self.stats = c.friction_stats;
         self.last = c.last_friction;
@@ -920,6 +940,7 @@ mod tests {
             jump_moved: 0.03,
             jump_quiet: 1,
             jump_substeps: 7,
+            jump_ended_drag: 5e-3,
             ..Overdamped::default()
         };
         let carried = a.carried();
@@ -931,15 +952,20 @@ mod tests {
                 b.jump_drag,
                 b.jump_moved,
                 b.jump_quiet,
-                b.jump_substeps
+                b.jump_substeps,
+                b.jump_ended_drag
             ),
-            (1e-3, 2e-4, 0.03, 1, 7)
+            (1e-3, 2e-4, 0.03, 1, 7, 5e-3)
         );
         let mut older = carried.clone();
         older.reals.remove(JUMP_MOVED);
         older.indices.remove(JUMP_QUIET);
+        older.reals.remove(JUMP_ENDED_DRAG);
         b.restore_carried(&older, &nl).unwrap();
-        assert_eq!((b.jump_moved, b.jump_quiet, b.jump_drag), (0.0, 0, 2e-4));
+        assert_eq!(
+            (b.jump_moved, b.jump_quiet, b.jump_ended_drag, b.jump_drag),
+            (0.0, 0, 0.0, 2e-4)
+        );
         let mut missing = carried.clone();
         missing.reals.remove(NEXT_DT);
         let e = b.restore_carried(&missing, &nl).unwrap_err();
@@ -953,6 +979,9 @@ mod tests {
         let e = b.restore_carried(&two, &nl).unwrap_err();
         assert!(e.contains(JUMP_SUBSTEPS) && e.contains("one count"), "{e}");
         a.reset();
-        assert_eq!((a.jump_moved, a.jump_quiet), (0.0, 0));
+        assert_eq!(
+            (a.jump_moved, a.jump_quiet, a.jump_ended_drag),
+            (0.0, 0, 0.0)
+        );
     }
 }
