@@ -46,8 +46,20 @@ impl Config {
             FrictionScheme::RegularizedAmontons => format!(" (creep speed {creep})"),
             _ => String::new(),
         };
+        let d = &self.dynamics;
+        // The step and the mass of the inertial scheme; the massless one has neither, but a
+        // step between bounds set by a displacement cap.
+        let stepping = match d.scheme {
+            Scheme::Inertial => format!("dt=2^{:.1} h, m={}", d.dt.log2(), self.cell.sphere_mass),
+            Scheme::Overdamped => format!(
+                "scheme=overdamped, dt=2^{:.1}…2^{:.1} h, step_displacement={}",
+                d.dt_min.log2(),
+                d.dt_max.log2(),
+                d.step_displacement
+            ),
+        };
         format!(
-            "surface_friction.scheme={}{}, direction={}, law={}, k0={}, alpha={}; cell_friction.scheme={}{}, mu={}; colony.radius={}, min_radius={}; glass.contact_modulus={}, E_glass={}, force={}; cell.E_b={}, resampling={}, division={}, growth_noise={} {}; dynamics.vertical_drag={}, friction_tolerance={}+{}·|v|; dt=2^{:.1} h, m={}",
+            "surface_friction.scheme={}{}, direction={}, law={}, k0={}, alpha={}; cell_friction.scheme={}{}, mu={}; colony.radius={}, min_radius={}; glass.contact_modulus={}, E_glass={}, force={}; cell.E_b={}, resampling={}, division={}, growth_noise={} {}; dynamics.vertical_drag={}, friction_tolerance={}+{}·|v|; {stepping}",
             name(&sf.scheme),
             law_detail(sf.scheme, sf.drag, sf.creep_speed),
             name(&sf.direction),
@@ -70,8 +82,6 @@ impl Config {
             self.dynamics.vertical_drag,
             self.dynamics.friction_tolerance,
             self.dynamics.friction_relative_tolerance,
-            self.dynamics.dt.log2(),
-            self.cell.sphere_mass,
         )
     }
 }
@@ -553,5 +563,11 @@ mod tests {
         assert!(c
             .variant()
             .contains("cell_friction.scheme=regularized_amontons (creep speed 0.01), mu=0.3"));
+        // The massless scheme states its step bounds, not a step and a mass it does not use.
+        let v = Preset::Overdamped.config().variant();
+        assert!(
+            v.ends_with("; scheme=overdamped, dt=2^-22.0…2^-9.0 h, step_displacement=0.05"),
+            "{v}"
+        );
     }
 }
