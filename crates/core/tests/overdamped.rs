@@ -22,12 +22,7 @@ fn static_overdamped(surface: FrictionScheme) -> Config {
 /// the mean x-velocity of its spheres over `steps` steps and the largest deviation from it.
 fn pulled_rod(c: Config, share: f64, steps: usize) -> (f64, f64) {
     let n = 8;
-    let s0 = rest_spacing(&c, n);
-    let rod = straight(DVec3::new(0.0, 0.0, c.sphere_radius()), DVec3::X, n, s0);
-    let mut sim = sim_with_cells(c, &[rod], DVec3::ZERO);
-    for _ in 0..20 {
-        sim.step();
-    }
+    let mut sim = settled_rod(&c, n);
     sim.compute_forces();
     let caps: Vec<f64> = sim.friction_cap().to_vec();
     for (i, cap) in caps.iter().enumerate() {
@@ -72,12 +67,7 @@ fn the_capped_viscous_law_gives_f_over_gamma_at_any_step() {
         c.dynamics.dt_max = dt_max;
         let gamma = c.surface_friction.drag;
         let n = 8;
-        let s0 = rest_spacing(&c, n);
-        let rod = straight(DVec3::new(0.0, 0.0, c.sphere_radius()), DVec3::X, n, s0);
-        let mut sim = sim_with_cells(c, &[rod], DVec3::ZERO);
-        for _ in 0..20 {
-            sim.step();
-        }
+        let mut sim = settled_rod(&c, n);
         sim.compute_forces();
         let least = sim
             .friction_cap()
@@ -92,13 +82,6 @@ fn the_capped_viscous_law_gives_f_over_gamma_at_any_step() {
         let t0 = sim.state.time;
         for _ in 0..40 {
             sim.step();
-            if n == 1 {
-                eprintln!(
-                    "dt {} v {:?}",
-                    sim.dt(),
-                    (0..4).map(|i| sim.state.velocity(i)).collect::<Vec<_>>()
-                );
-            }
         }
         let t = sim.state.time - t0;
         for (y, y0) in sim.state.y.iter().zip(&y0) {

@@ -375,13 +375,11 @@ impl Overdamped {
             b.resize(n3, 0.0);
         }
         let mut out = Solve::default();
+        let mut phi = self.evaluate_at_own_velocities(m, nl, s, set, dt);
         let (mut grad, mut sys) = (
             std::mem::take(&mut self.grad),
             std::mem::take(&mut self.system),
         );
-        let v = std::mem::take(&mut self.v);
-        let mut phi = self.evaluate_potential(m, nl, s, set, dt, &v, Some((&mut grad, &mut sys)));
-        self.v = v;
         let mut converged = false;
         let mut residual = f64::INFINITY;
         let mut iterations = 0;
@@ -533,8 +531,8 @@ impl Overdamped {
     ) -> Result<Solve, (Solve, String)> {
         // A drag-limited substep moves ∝ 1/η: aim the next one at half the reach, lowering η
         // by 2 to 16 per substep (so that a drag no longer limiting anything shows).
-        let lowered = last_drag > 0.0;
-        let mut drag = if lowered {
+        let going_on = last_drag > 0.0;
+        let mut drag = if going_on {
             let aim = (self.jump_moved / (0.5 * reach)).clamp(1.0 / 16.0, 0.5);
             aim * last_drag
         } else {
@@ -556,7 +554,7 @@ impl Overdamped {
                 // step, down to dt_min.)
                 let moved = dt * r.max_speed;
                 let lowered = last_drag / drag;
-                let quiet = last_drag > 0.0
+                let quiet = going_on
                     && lowered >= 2.0
                     && moved <= set.max_displacement
                     && moved <= lowered.sqrt() * self.jump_moved;
@@ -577,7 +575,7 @@ impl Overdamped {
             // A lowered drag that fails may have fallen far below any that limits the motion
             // (lowered substep after substep): half-way through the tries it is raised to at
             // least the drag at rest (at once, it would alternate with the next lowering).
-            drag = if lowered && attempt + 1 == JUMP_DRAG_TRIES / 2 {
+            drag = if going_on && attempt + 1 == JUMP_DRAG_TRIES / 2 {
                 (4.0 * drag).max(self.drag_at_rest(m, nl, s, set, dt, reach))
             } else {
                 4.0 * drag
@@ -606,17 +604,32 @@ impl Overdamped {
         self.v.resize(n3, 0.0);
         self.grad.clear();
         self.grad.resize(n3, 0.0);
+        self.evaluate_at_own_velocities(m, nl, s, set, dt);
+        let g = &self.grad;
+        let imbalance = (0..s.spheres())
+            .map(|i| DVec3::new(g[3 * i], g[3 * i + 1], g[3 * i + 2]).length())
+            .fold(0.0, f64::max);
+        (2.0 * dt * imbalance / reach).max(f64::MIN_POSITIVE)
+    }
+
+    /// Φ at the velocities in `self.v`, its gradient into `self.grad` (sized 3 per sphere)
+    /// and its Newton matrix into `self.system`.
+    fn evaluate_at_own_velocities(
+        &mut self,
+        m: &Model,
+        nl: &NeighbourList,
+        s: &State,
+        set: &Settings,
+        dt: f64,
+    ) -> f64 {
         let (v, mut g, mut sys) = (
             std::mem::take(&mut self.v),
             std::mem::take(&mut self.grad),
             std::mem::take(&mut self.system),
         );
-        self.evaluate_potential(m, nl, s, set, dt, &v, Some((&mut g, &mut sys)));
-        let imbalance = (0..s.spheres())
-            .map(|i| DVec3::new(g[3 * i], g[3 * i + 1], g[3 * i + 2]).length())
-            .fold(0.0, f64::max);
+        let phi = self.evaluate_potential(m, nl, s, set, dt, &v, Some((&mut g, &mut sys)));
         (self.v, self.grad, self.system) = (v, g, sys);
-        (2.0 * dt * imbalance / reach).max(f64::MIN_POSITIVE)
+        phi
     }
 
     fn warm_start(&mut self, s: &State) {
