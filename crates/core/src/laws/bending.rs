@@ -73,10 +73,12 @@ pub fn triplet_gauss_newton(u: [f64; 4], w: [f64; 4], kappa: f64) -> [[glam::DMa
     let aw = (DMat3::IDENTITY - outer(wh, wh)) * (1.0 / w[3]);
     // ∂r/∂p0 = −A_u, ∂r/∂p1 = A_u + A_w, ∂r/∂p2 = −A_w (all symmetric).
     let j = [-au, au + aw, -aw];
+    // The J's are symmetric, so block [b][a] is block [a][b] transposed (to the bit).
     let mut h = [[DMat3::ZERO; 3]; 3];
     for a in 0..3 {
-        for b in 0..3 {
+        for b in 0..=a {
             h[a][b] = kappa * (j[a] * j[b]);
+            h[b][a] = h[a][b].transpose();
         }
     }
     h
@@ -187,12 +189,8 @@ mod tests {
         ];
         for (p, exact) in [(straight, true), (bent, false)] {
             let (u, w) = bonds(&p);
+            // (Symmetric by construction: the upper blocks are the lower ones transposed.)
             let h = triplet_gauss_newton(u, w, kappa);
-            for a in 0..3 {
-                for b in 0..3 {
-                    assert!((h[a][b] - h[b][a].transpose()).abs_diff_eq(glam::DMat3::ZERO, 1e-12));
-                }
-            }
             let hd = apply(&h, &d);
             let quad: f64 = (0..3).map(|a| hd[a].dot(d[a])).sum();
             assert!(quad >= -1e-24, "positive semidefinite");

@@ -94,13 +94,25 @@ impl System {
                 let lo = r.saturating_sub(BAND);
                 // Row r of the lower band, and by symmetry column r of the upper one.
                 let (mut acc, xr) = (row[0] * xs[r], xs[r]);
-                for ((&a, &xk), yk) in row[1..=r - lo]
-                    .iter()
-                    .zip(xs[lo..r].iter().rev())
-                    .zip(ys[lo..r].iter_mut().rev())
-                {
-                    acc += a * xk;
-                    *yk += a * xr;
+                if r >= BAND {
+                    // A full band (most rows): fixed bounds, the same terms in the same order.
+                    let row: &[f64; W] = row.try_into().expect("a band row");
+                    let xw: &[f64; BAND] = xs[r - BAND..r].try_into().expect("BAND values");
+                    let yw: &mut [f64; BAND] =
+                        (&mut ys[r - BAND..r]).try_into().expect("BAND values");
+                    for k in 1..W {
+                        acc += row[k] * xw[BAND - k];
+                        yw[BAND - k] += row[k] * xr;
+                    }
+                } else {
+                    for ((&a, &xk), yk) in row[1..=r - lo]
+                        .iter()
+                        .zip(xs[lo..r].iter().rev())
+                        .zip(ys[lo..r].iter_mut().rev())
+                    {
+                        acc += a * xk;
+                        *yk += a * xr;
+                    }
                 }
                 ys[r] = acc;
             }
@@ -122,15 +134,30 @@ impl System {
     pub fn factor(&mut self) {
         self.factor.clear();
         self.factor.extend_from_slice(&self.band);
-        let l = &mut self.factor;
+        // The transpose's band is written as each entry of the factor is found.
+        self.upper.clear();
+        self.upper.resize(self.factor.len(), 0.0);
+        self.inverse_pivot.clear();
+        self.inverse_pivot.resize(self.factor.len() / W, 0.0);
+        let (l, u) = (&mut self.factor, &mut self.upper);
         let mut clamped = 0;
         for (&start, &len) in self.cell_start.iter().zip(&self.cell_len) {
             for j in start..start + len {
                 let lo = j.saturating_sub(BAND).max(start);
+                // Past a cell's first rows the band is full: fixed bounds (most rows), the
+                // same terms in the same order as the general loops.
+                let full = j - start >= BAND;
                 let mut d = l[W * j];
-                for k in lo..j {
-                    let v = l[W * j + (j - k)];
-                    d -= v * v;
+                if full {
+                    let row: &[f64; W] = l[W * j..W * j + W].try_into().expect("a band row");
+                    for q in (1..W).rev() {
+                        d -= row[q] * row[q];
+                    }
+                } else {
+                    for k in lo..j {
+                        let v = l[W * j + (j - k)];
+                        d -= v * v;
+                    }
                 }
                 let floor = 1e-12 * self.band[W * j].abs().max(1e-300);
                 if d <= floor {
@@ -139,30 +166,39 @@ impl System {
                 }
                 let piv = d.sqrt();
                 l[W * j] = piv;
+                u[W * j] = piv;
+                self.inverse_pivot[j] = 1.0 / piv;
                 let hi = (j + BAND).min(start + len - 1);
-                for i in j + 1..=hi {
-                    let lo_i = i.saturating_sub(BAND).max(start);
-                    let mut s = l[W * i + (i - j)];
-                    for k in lo_i.max(lo)..j {
-                        s -= l[W * i + (i - k)] * l[W * j + (j - k)];
+                if j + 1 >= start + BAND {
+                    // Every row below reaches back BAND columns within the cell.
+                    let rj: [f64; W] = l[W * j..W * j + W].try_into().expect("a band row");
+                    for t in 1..=hi - j {
+                        let i = j + t;
+                        let ri: &mut [f64; W] =
+                            (&mut l[W * i..W * i + W]).try_into().expect("a band row");
+                        let mut s = ri[t];
+                        for q in (t + 1..W).rev() {
+                            s -= ri[q] * rj[q - t];
+                        }
+                        let lij = s / piv;
+                        ri[t] = lij;
+                        u[W * j + t] = lij;
                     }
-                    l[W * i + (i - j)] = s / piv;
+                } else {
+                    for i in j + 1..=hi {
+                        let lo_i = i.saturating_sub(BAND).max(start);
+                        let mut s = l[W * i + (i - j)];
+                        for k in lo_i.max(lo)..j {
+                            s -= l[W * i + (i - k)] * l[W * j + (j - k)];
+                        }
+                        let lij = s / piv;
+                        l[W * i + (i - j)] = lij;
+                        u[W * j + (i - j)] = lij;
+                    }
                 }
             }
         }
         self.clamped_pivots = clamped;
-        self.inverse_pivot.clear();
-        self.inverse_pivot
-            .extend(self.factor.chunks_exact(W).map(|row| 1.0 / row[0]));
-        self.upper.clear();
-        self.upper.resize(self.factor.len(), 0.0);
-        for (&start, &len) in self.cell_start.iter().zip(&self.cell_len) {
-            for r in start..start + len {
-                for k in 0..W.min(r - start + 1) {
-                    self.upper[W * (r - k) + k] = self.factor[W * r + k];
-                }
-            }
-        }
     }
 
     /// z = M⁻¹·r with M the block-diagonal of the cells' blocks (after [`System::factor`]).
@@ -174,14 +210,23 @@ impl System {
             // Each substitution waits only for its nearest neighbour's result: the farther
             // terms are summed first, off that chain, and the pivot is a product.
             let lower = &self.factor[W * start..W * end];
+            // Rows with a full band take fixed bounds: the same terms in the same order.
             for (i, row) in lower.chunks_exact(W).enumerate() {
                 let lo = i.saturating_sub(BAND);
                 let mut far = 0.0;
-                for (&a, &zk) in row[2.min(i - lo + 1)..=i - lo]
-                    .iter()
-                    .zip(zs[lo..i.saturating_sub(1).max(lo)].iter().rev())
-                {
-                    far += a * zk;
+                if i >= BAND {
+                    let row: &[f64; W] = row.try_into().expect("a band row");
+                    let zw: &[f64; BAND] = zs[i - BAND..i].try_into().expect("BAND values");
+                    for k in 2..W {
+                        far += row[k] * zw[BAND - k];
+                    }
+                } else {
+                    for (&a, &zk) in row[2.min(i - lo + 1)..=i - lo]
+                        .iter()
+                        .zip(zs[lo..i.saturating_sub(1).max(lo)].iter().rev())
+                    {
+                        far += a * zk;
+                    }
                 }
                 let near = if i > lo { row[1] * zs[i - 1] } else { 0.0 };
                 zs[i] = (rs[i] - far - near) * inv[i];
@@ -190,7 +235,13 @@ impl System {
             for (i, row) in upper.chunks_exact(W).enumerate().rev() {
                 let hi = (i + W).min(len);
                 let mut far = 0.0;
-                if hi > i + 2 {
+                if hi == i + W {
+                    let row: &[f64; W] = row.try_into().expect("a band row");
+                    let zw: &[f64; W] = zs[i..i + W].try_into().expect("W values");
+                    for k in 2..W {
+                        far += row[k] * zw[k];
+                    }
+                } else if hi > i + 2 {
                     for (&a, &zk) in row[2..hi - i].iter().zip(&zs[i + 2..hi]) {
                         far += a * zk;
                     }
@@ -299,19 +350,19 @@ mod tests {
         m
     }
 
-    /// Two cells of 4 and 3 spheres with random SPD-making blocks and a contact between them:
-    /// the matrix is symmetric, the banded factor solves each cell's block exactly, and CG
-    /// solves the whole system to its tolerance.
+    /// Two cells of 8 and 3 spheres (rows with the full band and rows near a cell's ends) with
+    /// random SPD-making blocks and a contact between them: the matrix is symmetric, the banded
+    /// factor solves each cell's block exactly, and CG solves the whole system to its tolerance.
     #[test]
     fn banded_blocks_factor_and_cg_solve() {
         let mut rnd = crate::builders::xorshift(7);
         let mut a = System::default();
-        a.reset(&[0, 4], &[4, 3]);
+        a.reset(&[0, 8], &[8, 3]);
         let mut block = || {
             let c = DMat3::from_cols_array(&std::array::from_fn(|_| rnd()));
             c * c.transpose()
         };
-        for (s0, n) in [(0usize, 4usize), (4, 3)] {
+        for (s0, n) in [(0usize, 8usize), (8, 3)] {
             for i in 0..n {
                 a.add_diagonal(s0 + i, DVec3::splat(2.0));
                 for d in 1..=2.min(i) {
@@ -323,8 +374,8 @@ mod tests {
                 }
             }
         }
-        a.add_coupling(2, 5, block());
-        let n = 21;
+        a.add_coupling(2, 9, block());
+        let n = 33;
         let m = dense(&a, n);
         for i in 0..n {
             for j in 0..n {
@@ -339,7 +390,7 @@ mod tests {
         let mut z = vec![0.0; n];
         a.precondition(&r, &mut z);
         for i in 0..n {
-            let cell = |k: usize| (k >= 12) as usize;
+            let cell = |k: usize| (k >= 24) as usize;
             let back: f64 = (0..n)
                 .filter(|&j| cell(j) == cell(i))
                 .map(|j| m[i][j] * z[j])

@@ -147,6 +147,10 @@ pub struct Overdamped {
     /// Start-of-step positions, the velocities of the solve (3 per sphere), the gradient, the
     /// Newton step and a trial point.
     x0: Vec<DVec3>,
+    /// Scratch of an evaluation of Φ: the trial positions, and one cell's bonds (unit
+    /// vector, length).
+    positions: Vec<DVec3>,
+    bonds: Vec<[f64; 4]>,
     v: Vec<f64>,
     grad: Vec<f64>,
     step: Vec<f64>,
@@ -203,7 +207,7 @@ impl Overdamped {
     /// Newton matrix.
     #[allow(clippy::too_many_arguments)]
     fn evaluate_potential(
-        &self,
+        &mut self,
         m: &Model,
         nl: &NeighbourList,
         s: &State,
@@ -217,7 +221,15 @@ impl Overdamped {
         let vertical = glass_vertical(m.config);
         let n = s.spheres();
         let vel = |i: usize| DVec3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
-        let pos = |i: usize| self.x0[i] + dt * vel(i);
+        // The trial positions once (each is read by its bonds and every listed pair), and
+        // below each cell's bonds once (each is read by two bending triplets and itself).
+        let (mut at, mut bonds) = (
+            std::mem::take(&mut self.positions),
+            std::mem::take(&mut self.bonds),
+        );
+        at.clear();
+        at.extend((0..n).map(|i| self.x0[i] + dt * vel(i)));
+        let pos = |i: usize| at[i];
         if let Some((g, sys)) = out.as_mut() {
             g.fill(0.0);
             sys.reset(&s.first, &s.count);
@@ -280,10 +292,12 @@ impl Overdamped {
             let r = s.range(c);
             let cl = &self.forces.cell_loads[c];
             let (ks, s0, kappa) = (cl.bond_stiffness, cl.rest_spacing, cl.bending_stiffness);
-            let bond = |b: usize| {
+            bonds.clear();
+            bonds.extend((r.start..r.end - 1).map(|b| {
                 let d = pos(b + 1) - pos(b);
                 stretching::bond_of(d.x, d.y, d.z)
-            };
+            }));
+            let bond = |b: usize| bonds[b - r.start];
             for b in r.start..r.end - 1 {
                 let bd = bond(b);
                 phi += stretching::energy(bd[3], ks, s0) * inv_dt;
@@ -316,12 +330,19 @@ impl Overdamped {
         // Each listed pair: Hertz at the trial positions, the cell–cell friction of the
         // contacts at the start of the step.
         let two_a = 2.0 * a;
+        // Beyond this squared distance a pair surely does not touch (no square root then).
+        let apart = two_a * two_a * (1.0 + 1e-9);
         let pre = hertz::prefactor(m.cell_e_star, a);
         for p in 0..nl.pairs() {
             let (i, j) = nl.pair(p);
             let (i, j) = (i as usize, j as usize);
             let d = pos(i) - pos(j);
-            let r = d.length();
+            let r2 = d.dot(d);
+            let fn0 = self.forces.pair_nf[p][3];
+            if r2 > apart && !(fn0 > 0.0 && set.mu > 0.0) {
+                continue;
+            }
+            let r = r2.sqrt();
             let overlap = two_a - r;
             let mut block = DMat3::ZERO;
             let mut gi = DVec3::ZERO;
@@ -352,6 +373,7 @@ impl Overdamped {
                 }
             }
         }
+        (self.positions, self.bonds) = (at, bonds);
         phi
     }
 
