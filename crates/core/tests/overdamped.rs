@@ -197,8 +197,10 @@ fn jumps_after_a_division_keep_the_cells_apart() {
     assert!(deepest < a, "deepest overlap between cells {deepest} µm");
     assert!(fs.jumps > 0, "no jump in the window");
     // A jump whose end was premature goes on at its step: it is not found again by tenfold
-    // shorter steps down to dt_min (after the first minute, whose first step is dt_min).
-    assert!(shortest > 1e-5, "a step of {shortest:.3e} h");
+    // shorter steps down to dt_min = 2.4e-7 h (after the first minute, whose first step is
+    // dt_min). A slide's onset shortens the step as it speeds up: 1.5e-6 h at the preset's
+    // bound (without the fix, and without the extended Newton steps: dt_min).
+    assert!(shortest > 1e-6, "a step of {shortest:.3e} h");
     // Every retried step's solve took at least one Newton iteration, and they are counted.
     assert!(fs.rejected_steps > 0, "no step retried in the window");
     assert!(

@@ -190,7 +190,7 @@ declare_config! {
                 (|c, v| v >= c.dynamics.dt_min && v <= 0.1,
                     "it must be at least dynamics.dt_min = {} h and at most 0.1 h (6 min: a colony doubles in 20)", c.dynamics.dt_min);
             /// overdamped: largest displacement of a sphere in one step, as a fraction of the sphere radius a (sets the step)
-            step_displacement: f64 = 0.05, "-", (0 < v <= 0.5);
+            step_displacement: f64 = 0.025, "-", (0 < v <= 0.5);
             /// overdamped: a sphere whose position moved less than this in a Newton iteration has converged whatever its velocity change (quasi-static jumps at short steps)
             position_tolerance: f64 = 1e-5, "µm", (0 < v <= 0.1, " µm: a tenth of a micron is no longer a converged position");
             /// overdamped: Newton iterations at most per step (more: the step is retried at dt/2)

@@ -566,7 +566,7 @@ mod tests {
         // The massless scheme states its step bounds, not a step and a mass it does not use.
         let v = Preset::Overdamped.config().variant();
         assert!(
-            v.ends_with("; scheme=overdamped, dt=2^-22.0…2^-9.0 h, step_displacement=0.05"),
+            v.ends_with("; scheme=overdamped, dt=2^-22.0…2^-9.0 h, step_displacement=0.025"),
             "{v}"
         );
     }

@@ -161,6 +161,10 @@ pub struct Overdamped {
     rhs: Vec<f64>,
     system: System,
     trial_system: System,
+    /// A point beyond an accepted full Newton step, its gradient and matrix.
+    ahead: Vec<f64>,
+    ahead_grad: Vec<f64>,
+    ahead_system: System,
     cg: CgScratch,
     /// The step the next advance tries (0: not started).
     next_dt: f64,
@@ -188,6 +192,12 @@ struct Work {
     newton: u64,
     cg: u64,
 }
+
+/// A full Newton step is extended while the slope of Φ along it is still below this share of
+/// the slope at its start (a quadratic model that fits leaves a slope of 0 there).
+const EXTEND_SLOPE: f64 = 0.5;
+/// The longest extended step, in Newton steps.
+const MAX_EXTENSION: f64 = 1024.0;
 
 /// What one backward-Euler solve did.
 #[derive(Clone, Copy, Debug, Default)]
@@ -454,6 +464,43 @@ impl Overdamped {
                     break;
                 }
                 alpha *= 0.5;
+            }
+            // A full step that leaves Φ still falling steeply along it was too short: the
+            // floored plateau curvature holds back a sphere or cell sliding to a far balance
+            // (ten-odd Newton iterations creeping up its speed). The step is then extended,
+            // doubling while Φ keeps falling (Armijo from the last point).
+            if accepted && alpha == 1.0 && slope < 0.0 {
+                let mut ahead = std::mem::take(&mut self.ahead);
+                let mut agrad = std::mem::take(&mut self.ahead_grad);
+                let mut asys = std::mem::take(&mut self.ahead_system);
+                ahead.resize(n3, 0.0);
+                agrad.resize(n3, 0.0);
+                let mut slope_here: f64 = tgrad.iter().zip(&step).map(|(g, d)| g * d).sum();
+                while slope_here < EXTEND_SLOPE * slope && alpha < MAX_EXTENSION {
+                    let next = 2.0 * alpha;
+                    for k in 0..n3 {
+                        ahead[k] = self.v[k] + next * step[k];
+                    }
+                    let phi_a = self.evaluate_potential(
+                        m,
+                        nl,
+                        s,
+                        set,
+                        dt,
+                        &ahead,
+                        Some((&mut agrad, &mut asys)),
+                    );
+                    if phi_a > phi + 1e-4 * (next - alpha) * slope_here {
+                        break;
+                    }
+                    alpha = next;
+                    phi = phi_a;
+                    std::mem::swap(&mut trial, &mut ahead);
+                    std::mem::swap(&mut tgrad, &mut agrad);
+                    std::mem::swap(&mut tsys, &mut asys);
+                    slope_here = tgrad.iter().zip(&step).map(|(g, d)| g * d).sum();
+                }
+                (self.ahead, self.ahead_grad, self.ahead_system) = (ahead, agrad, asys);
             }
             // The largest velocity change of this iteration against the tolerance.
             residual = 0.0;
