@@ -446,17 +446,13 @@ impl Overdamped {
             let mut tsys = std::mem::take(&mut self.trial_system);
             let mut accepted;
             loop {
-                for k in 0..n3 {
-                    trial[k] = self.v[k] + alpha * step[k];
-                }
-                let phi_t = self.evaluate_potential(
-                    m,
-                    nl,
-                    s,
-                    set,
-                    dt,
-                    &trial,
-                    Some((&mut tgrad, &mut tsys)),
+                let phi_t = self.evaluate_along(
+                    (m, nl, s, set, dt),
+                    alpha,
+                    &step,
+                    &mut trial,
+                    &mut tgrad,
+                    &mut tsys,
                 );
                 accepted = phi_t <= phi + 1e-4 * alpha * slope;
                 if accepted || alpha < 1e-4 || slope >= 0.0 {
@@ -473,22 +469,16 @@ impl Overdamped {
                 let mut ahead = std::mem::take(&mut self.ahead);
                 let mut agrad = std::mem::take(&mut self.ahead_grad);
                 let mut asys = std::mem::take(&mut self.ahead_system);
-                ahead.resize(n3, 0.0);
-                agrad.resize(n3, 0.0);
                 let mut slope_here: f64 = tgrad.iter().zip(&step).map(|(g, d)| g * d).sum();
                 while slope_here < EXTEND_SLOPE * slope && alpha < MAX_EXTENSION {
                     let next = 2.0 * alpha;
-                    for k in 0..n3 {
-                        ahead[k] = self.v[k] + next * step[k];
-                    }
-                    let phi_a = self.evaluate_potential(
-                        m,
-                        nl,
-                        s,
-                        set,
-                        dt,
-                        &ahead,
-                        Some((&mut agrad, &mut asys)),
+                    let phi_a = self.evaluate_along(
+                        (m, nl, s, set, dt),
+                        next,
+                        &step,
+                        &mut ahead,
+                        &mut agrad,
+                        &mut asys,
                     );
                     if phi_a > phi + 1e-4 * (next - alpha) * slope_here {
                         break;
@@ -561,6 +551,23 @@ impl Overdamped {
             converged,
         };
         out
+    }
+
+    /// Φ at the point `v + alpha·step` of the solve (written into `point`), with its gradient
+    /// and Newton matrix.
+    fn evaluate_along(
+        &mut self,
+        (m, nl, s, set, dt): (&Model, &NeighbourList, &State, &Settings, f64),
+        alpha: f64,
+        step: &[f64],
+        point: &mut Vec<f64>,
+        grad: &mut Vec<f64>,
+        sys: &mut System,
+    ) -> f64 {
+        point.clear();
+        point.extend(self.v.iter().zip(step).map(|(v, d)| v + alpha * d));
+        grad.resize(point.len(), 0.0);
+        self.evaluate_potential(m, nl, s, set, dt, point, Some((grad, sys)))
     }
 
     /// The largest distance of a sphere at the end of a step `dt` with the velocities of the
