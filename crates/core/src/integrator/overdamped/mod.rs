@@ -18,7 +18,8 @@
 //! ∇Φ = 0 is force balance. It is solved by Newton's method with each friction law's own
 //! Hessian (its zero curvature along a sliding velocity floored), the elastic Hessians
 //! projected onto the positive semidefinite cone (Gauss–Newton for bending), a
-//! backtracking line search on Φ, and conjugate gradients (to a tolerance that follows the
+//! backtracking line search on Φ (a full step that leaves Φ falling steeply is extended, decision
+//! 0026), and conjugate gradients (to a tolerance that follows the
 //! gradient's decrease, Eisenstat–Walker) preconditioned with the exact banded
 //! factor of each cell's block ([`linear`]). The step is accepted when no sphere's velocity
 //! changed by more than `dynamics.friction_tolerance` + `friction_relative_tolerance`·|v|
