@@ -442,19 +442,14 @@ impl Overdamped {
             // Backtracking on Φ (Armijo); the trial point's gradient and matrix are kept
             // for the next iteration when it is accepted.
             let mut alpha = 1.0;
+            let ctx = (m, nl, s, set, dt);
             let mut trial = std::mem::take(&mut self.trial);
             let mut tgrad = std::mem::take(&mut self.trial_grad);
             let mut tsys = std::mem::take(&mut self.trial_system);
             let mut accepted;
             loop {
-                let phi_t = self.evaluate_along(
-                    (m, nl, s, set, dt),
-                    alpha,
-                    &step,
-                    &mut trial,
-                    &mut tgrad,
-                    &mut tsys,
-                );
+                let phi_t =
+                    self.evaluate_along(ctx, alpha, &step, (&mut trial, &mut tgrad, &mut tsys));
                 accepted = phi_t <= phi + 1e-4 * alpha * slope;
                 if accepted || alpha < 1e-4 || slope >= 0.0 {
                     phi = phi_t;
@@ -473,14 +468,8 @@ impl Overdamped {
                 let mut slope_here: f64 = tgrad.iter().zip(&step).map(|(g, d)| g * d).sum();
                 while slope_here < EXTEND_SLOPE * slope && alpha < MAX_EXTENSION {
                     let next = 2.0 * alpha;
-                    let phi_a = self.evaluate_along(
-                        (m, nl, s, set, dt),
-                        next,
-                        &step,
-                        &mut ahead,
-                        &mut agrad,
-                        &mut asys,
-                    );
+                    let phi_a =
+                        self.evaluate_along(ctx, next, &step, (&mut ahead, &mut agrad, &mut asys));
                     if phi_a > phi + 1e-4 * (next - alpha) * slope_here {
                         break;
                     }
@@ -561,9 +550,7 @@ impl Overdamped {
         (m, nl, s, set, dt): (&Model, &NeighbourList, &State, &Settings, f64),
         alpha: f64,
         step: &[f64],
-        point: &mut Vec<f64>,
-        grad: &mut Vec<f64>,
-        sys: &mut System,
+        (point, grad, sys): (&mut Vec<f64>, &mut Vec<f64>, &mut System),
     ) -> f64 {
         point.clear();
         point.extend(self.v.iter().zip(step).map(|(v, d)| v + alpha * d));
