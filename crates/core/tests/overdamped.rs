@@ -145,6 +145,12 @@ fn an_overdamped_colony_is_the_same_on_any_thread_count() {
             .unwrap();
         pool.install(|| {
             let mut sim = Simulation::new(c.clone()).unwrap();
+            // Small loops go parallel too (the cells' blocks shared out in groups of a few).
+            sim.set_execution(microcolony::parallel::Execution {
+                serial_below: 0,
+                chunk: 8,
+                ..Default::default()
+            });
             let out = sim.run(&mut ());
             (out.stop, out.steps, sim.state.clone(), sim.state.time)
         })

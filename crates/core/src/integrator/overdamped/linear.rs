@@ -1,13 +1,17 @@
 //! The linear algebra of a Newton iteration: a sparse symmetric matrix held as one banded
 //! block per cell (its bonds, bending triplets, surface terms and the diagonal part of its
 //! contacts) plus one 3×3 block per contact between cells, the exact banded Cholesky factor of
-//! each cell's block as the preconditioner, and preconditioned conjugate gradients. All loops
-//! run in a fixed order, so the result does not depend on the thread count.
+//! each cell's block as the preconditioner, and preconditioned conjugate gradients. The
+//! factor, the substitutions and the product run on runs of whole cells, one task each (the
+//! product's contacts sphere by sphere, in the contacts' order); every entry is found by one
+//! task in a fixed order, so the result does not depend on the thread count.
 
 // Index loops read as the linear algebra they are.
 #![allow(clippy::needless_range_loop)]
 
+use crate::parallel::Execution;
 use glam::{DMat3, DVec3};
+use std::ops::Range;
 
 /// Half-bandwidth of a cell's block: a bending triplet couples spheres two apart, whose
 /// unknowns are at most 3·2 + 2 = 8 apart.
@@ -31,13 +35,56 @@ pub struct System {
     /// Contacts between cells: the spheres and the 3×3 block M (the matrix holds −M off the
     /// diagonal; M itself is already in both spheres' diagonal blocks).
     coupling: Vec<(u32, u32, DMat3)>,
+    /// The contacts of each sphere, in the order of `coupling`: for sphere i, entries
+    /// `touching_start[i]..touching_start[i + 1]` of `touching` (a contact's index), listed
+    /// by [`System::factor`] so that the product's contact part runs sphere by sphere.
+    touching_start: Vec<u32>,
+    touching: Vec<u32>,
+    touching_next: Vec<u32>,
     /// Pivots that were not positive (a direction with no stiffness and no drag), clamped.
     pub clamped_pivots: usize,
+    /// Runs of whole cells (and the first sphere of each) that the threads share out, as
+    /// the last reset split them.
+    groups: Vec<(Range<usize>, usize)>,
+}
+
+/// The band rows of a run of whole cells, from unknown `base` on: where a task adds the
+/// blocks of its cells.
+pub struct Band<'a> {
+    rows: &'a mut [f64],
+    base: usize,
+}
+
+impl Band<'_> {
+    /// Adds the 3×3 block `m` at spheres (a, b) of one cell, a ≥ b, a − b ≤ 2 (and its
+    /// transpose at (b, a), implied by symmetry).
+    #[inline]
+    pub fn add_block(&mut self, a: usize, b: usize, m: &DMat3) {
+        debug_assert!(a >= b && a - b <= 2);
+        for p in 0..3 {
+            let row = 3 * a + p;
+            for q in 0..3 {
+                let col = 3 * b + q;
+                if col <= row {
+                    self.rows[W * (row - self.base) + (row - col)] += m.col(q)[p];
+                }
+            }
+        }
+    }
+
+    /// Adds `d` to the diagonal of sphere `a`.
+    #[inline]
+    pub fn add_diagonal(&mut self, a: usize, d: DVec3) {
+        for (p, v) in d.to_array().into_iter().enumerate() {
+            self.rows[W * (3 * a + p - self.base)] += v;
+        }
+    }
 }
 
 impl System {
-    /// Empties the matrix for `first`/`count` (spheres per cell).
-    pub fn reset(&mut self, first: &[u32], count: &[u32]) {
+    /// Empties the matrix for `first`/`count` (spheres per cell), and splits the cells into
+    /// the runs that the threads share out under `ex` (the results do not depend on it).
+    pub fn reset(&mut self, first: &[u32], count: &[u32], ex: &Execution) {
         self.cell_start.clear();
         self.cell_len.clear();
         let mut rows = 0;
@@ -49,30 +96,40 @@ impl System {
         self.band.clear();
         self.band.resize(W * rows, 0.0);
         self.coupling.clear();
+        self.touching_start.clear();
+        self.touching.clear();
         self.clamped_pivots = 0;
-    }
-
-    /// Adds the 3×3 block `m` at spheres (a, b) of one cell, a ≥ b, a − b ≤ 2 (and its
-    /// transpose at (b, a), implied by symmetry).
-    #[inline]
-    pub fn add_block(&mut self, a: usize, b: usize, m: &DMat3) {
-        debug_assert!(a >= b && a - b <= 2);
-        for p in 0..3 {
-            let row = 3 * a + p;
-            for q in 0..3 {
-                let col = 3 * b + q;
-                if col <= row {
-                    self.band[W * row + (row - col)] += m.col(q)[p];
+        self.groups.clear();
+        if ex.serial(rows / 3) {
+            self.groups.push((0..first.len(), 0));
+        } else {
+            let mut start = 0;
+            for c in 0..first.len() {
+                let end = first[c] + count[c];
+                if (end - first[start]) as usize >= ex.chunk() || c + 1 == first.len() {
+                    self.groups.push((start..c + 1, first[start] as usize));
+                    start = c + 1;
                 }
             }
         }
     }
 
+    /// Adds the 3×3 block `m` at spheres (a, b) of one cell ([`Band::add_block`]).
+    #[inline]
+    pub fn add_block(&mut self, a: usize, b: usize, m: &DMat3) {
+        self.whole().add_block(a, b, m);
+    }
+
     /// Adds `d` to the diagonal of sphere `a`.
     #[inline]
     pub fn add_diagonal(&mut self, a: usize, d: DVec3) {
-        for (p, v) in d.to_array().into_iter().enumerate() {
-            self.band[W * (3 * a + p)] += v;
+        self.whole().add_diagonal(a, d);
+    }
+
+    fn whole(&mut self) -> Band<'_> {
+        Band {
+            rows: &mut self.band,
+            base: 0,
         }
     }
 
@@ -84,38 +141,69 @@ impl System {
         self.coupling.push((i as u32, j as u32, m));
     }
 
+    /// Runs `f(cells, first sphere, their items of `per_sphere`, their band)` for every run
+    /// of cells of the last reset: one task each, or all on this thread. Each task sees only
+    /// its own cells' rows, so what it adds does not depend on the others.
+    pub fn for_cells<T: Send, F>(&mut self, ex: &Execution, per_sphere: &mut [T], f: F)
+    where
+        F: Fn(Range<usize>, usize, &mut [T], Band) + Sync,
+    {
+        let spheres = self.band.len() / (3 * W);
+        let mut band = std::mem::take(&mut self.band);
+        run_groups(
+            ex,
+            &self.groups,
+            spheres,
+            [&mut band],
+            per_sphere,
+            |c, first, [rows], items| {
+                let base = 3 * first;
+                f(c, first, items, Band { rows, base })
+            },
+        );
+        self.band = band;
+    }
+
     /// y = A·x.
-    pub fn apply(&self, x: &[f64], y: &mut [f64]) {
-        for (&start, &len) in self.cell_start.iter().zip(&self.cell_len) {
-            let end = start + len;
-            let (xs, ys) = (&x[start..end], &mut y[start..end]);
-            let band = &self.band[W * start..W * end];
-            for (r, row) in band.chunks_exact(W).enumerate() {
-                let lo = r.saturating_sub(BAND);
-                // Row r of the lower band, and by symmetry column r of the upper one.
-                let (mut acc, xr) = (row[0] * xs[r], xs[r]);
-                if r >= BAND {
-                    // A full band (most rows): fixed bounds, the same terms in the same order.
-                    let row: &[f64; W] = row.try_into().expect("a band row");
-                    let xw: &[f64; BAND] = xs[r - BAND..r].try_into().expect("BAND values");
-                    let yw: &mut [f64; BAND] =
-                        (&mut ys[r - BAND..r]).try_into().expect("BAND values");
-                    for k in 1..W {
-                        acc += row[k] * xw[BAND - k];
-                        yw[BAND - k] += row[k] * xr;
-                    }
-                } else {
-                    for ((&a, &xk), yk) in row[1..=r - lo]
-                        .iter()
-                        .zip(xs[lo..r].iter().rev())
-                        .zip(ys[lo..r].iter_mut().rev())
-                    {
-                        acc += a * xk;
-                        *yk += a * xr;
+    pub fn apply(&self, ex: &Execution, x: &[f64], y: &mut [f64]) {
+        let none: &mut [f64] = &mut [];
+        let spheres = y.len() / 3;
+        let listed = self.touching_start.len() == spheres + 1;
+        run_groups(
+            ex,
+            &self.groups,
+            spheres,
+            [&mut *y],
+            none,
+            |cells, first, [ys], _| {
+                apply_band(
+                    &self.cell_start,
+                    &self.cell_len,
+                    &self.band,
+                    cells,
+                    3 * first,
+                    x,
+                    ys,
+                );
+                if listed {
+                    // Each sphere's contacts in the order of `coupling`: the same subtractions
+                    // in the same order as the loop over the contacts below.
+                    for i in first..first + ys.len() / 3 {
+                        let (lo, hi) = (self.touching_start[i], self.touching_start[i + 1]);
+                        for &k in &self.touching[lo as usize..hi as usize] {
+                            let (a, b, m) = self.coupling[k as usize];
+                            let o = if a as usize == i { b } else { a } as usize;
+                            let yi = m * DVec3::new(x[3 * o], x[3 * o + 1], x[3 * o + 2]);
+                            for p in 0..3 {
+                                ys[3 * (i - first) + p] -= yi[p];
+                            }
+                        }
                     }
                 }
-                ys[r] = acc;
-            }
+            },
+        );
+        if listed {
+            return;
         }
         for &(i, j, m) in &self.coupling {
             let (i, j) = (i as usize, j as usize);
@@ -131,125 +219,309 @@ impl System {
 
     /// Factors every cell's block (banded Cholesky); a pivot that is not positive is clamped
     /// to a small share of its diagonal and counted.
-    pub fn factor(&mut self) {
-        self.factor.clear();
-        self.factor.extend_from_slice(&self.band);
-        // The transpose's band is written as each entry of the factor is found.
-        self.upper.clear();
-        self.upper.resize(self.factor.len(), 0.0);
-        self.inverse_pivot.clear();
-        self.inverse_pivot.resize(self.factor.len() / W, 0.0);
-        let (l, u) = (&mut self.factor, &mut self.upper);
-        let mut clamped = 0;
-        for (&start, &len) in self.cell_start.iter().zip(&self.cell_len) {
-            for j in start..start + len {
-                let lo = j.saturating_sub(BAND).max(start);
-                // Past a cell's first rows the band is full: fixed bounds (most rows), the
-                // same terms in the same order as the general loops.
-                let full = j - start >= BAND;
-                let mut d = l[W * j];
-                if full {
-                    let row: &[f64; W] = l[W * j..W * j + W].try_into().expect("a band row");
-                    for q in (1..W).rev() {
-                        d -= row[q] * row[q];
-                    }
-                } else {
-                    for k in lo..j {
-                        let v = l[W * j + (j - k)];
-                        d -= v * v;
-                    }
-                }
-                let floor = 1e-12 * self.band[W * j].abs().max(1e-300);
-                if d <= floor {
-                    d = floor.max(1e-300);
-                    clamped += 1;
-                }
-                let piv = d.sqrt();
-                l[W * j] = piv;
-                u[W * j] = piv;
-                self.inverse_pivot[j] = 1.0 / piv;
-                let hi = (j + BAND).min(start + len - 1);
-                if j + 1 >= start + BAND {
-                    // Every row below reaches back BAND columns within the cell.
-                    let rj: [f64; W] = l[W * j..W * j + W].try_into().expect("a band row");
-                    for t in 1..=hi - j {
-                        let i = j + t;
-                        let ri: &mut [f64; W] =
-                            (&mut l[W * i..W * i + W]).try_into().expect("a band row");
-                        let mut s = ri[t];
-                        for q in (t + 1..W).rev() {
-                            s -= ri[q] * rj[q - t];
-                        }
-                        let lij = s / piv;
-                        ri[t] = lij;
-                        u[W * j + t] = lij;
-                    }
-                } else {
-                    for i in j + 1..=hi {
-                        let lo_i = i.saturating_sub(BAND).max(start);
-                        let mut s = l[W * i + (i - j)];
-                        for k in lo_i.max(lo)..j {
-                            s -= l[W * i + (i - k)] * l[W * j + (j - k)];
-                        }
-                        let lij = s / piv;
-                        l[W * i + (i - j)] = lij;
-                        u[W * j + (i - j)] = lij;
-                    }
-                }
+    pub fn factor(&mut self, ex: &Execution) {
+        let rows = self.band.len() / W;
+        self.list_touching(rows / 3);
+        self.factor.resize(W * rows, 0.0);
+        self.upper.resize(W * rows, 0.0);
+        self.inverse_pivot.resize(rows, 0.0);
+        let clamped = std::sync::atomic::AtomicUsize::new(0);
+        let (mut l, mut u, mut inv) = (
+            std::mem::take(&mut self.factor),
+            std::mem::take(&mut self.upper),
+            std::mem::take(&mut self.inverse_pivot),
+        );
+        run_groups(
+            ex,
+            &self.groups,
+            rows / 3,
+            [&mut l, &mut u],
+            &mut inv,
+            |cells, first, [l, u], inv| {
+                let n = factor_band(
+                    &self.cell_start,
+                    &self.cell_len,
+                    &self.band,
+                    cells,
+                    3 * first,
+                    (l, u, inv),
+                );
+                clamped.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
+            },
+        );
+        (self.factor, self.upper, self.inverse_pivot) = (l, u, inv);
+        self.clamped_pivots = clamped.into_inner();
+    }
+
+    /// Lists each sphere's contacts (a counting sort of `coupling` by sphere, stable).
+    fn list_touching(&mut self, spheres: usize) {
+        let start = &mut self.touching_start;
+        start.clear();
+        start.resize(spheres + 1, 0);
+        for &(i, j, _) in &self.coupling {
+            start[i as usize + 1] += 1;
+            start[j as usize + 1] += 1;
+        }
+        for i in 0..spheres {
+            start[i + 1] += start[i];
+        }
+        let next = &mut self.touching_next;
+        next.clear();
+        next.extend_from_slice(&start[..spheres]);
+        self.touching.clear();
+        self.touching.resize(2 * self.coupling.len(), 0);
+        for (k, &(i, j, _)) in self.coupling.iter().enumerate() {
+            for s in [i as usize, j as usize] {
+                self.touching[next[s] as usize] = k as u32;
+                next[s] += 1;
             }
         }
-        self.clamped_pivots = clamped;
     }
 
     /// z = M⁻¹·r with M the block-diagonal of the cells' blocks (after [`System::factor`]).
-    pub fn precondition(&self, r: &[f64], z: &mut [f64]) {
-        for (&start, &len) in self.cell_start.iter().zip(&self.cell_len) {
-            let end = start + len;
-            let (rs, zs) = (&r[start..end], &mut z[start..end]);
-            let inv = &self.inverse_pivot[start..end];
-            // Each substitution waits only for its nearest neighbour's result: the farther
-            // terms are summed first, off that chain, and the pivot is a product.
-            let lower = &self.factor[W * start..W * end];
-            // Rows with a full band take fixed bounds: the same terms in the same order.
-            for (i, row) in lower.chunks_exact(W).enumerate() {
-                let lo = i.saturating_sub(BAND);
-                let mut far = 0.0;
-                if i >= BAND {
-                    let row: &[f64; W] = row.try_into().expect("a band row");
-                    let zw: &[f64; BAND] = zs[i - BAND..i].try_into().expect("BAND values");
-                    for k in 2..W {
-                        far += row[k] * zw[BAND - k];
-                    }
-                } else {
-                    for (&a, &zk) in row[2.min(i - lo + 1)..=i - lo]
-                        .iter()
-                        .zip(zs[lo..i.saturating_sub(1).max(lo)].iter().rev())
-                    {
-                        far += a * zk;
-                    }
+    pub fn precondition(&self, ex: &Execution, r: &[f64], z: &mut [f64]) {
+        let none: &mut [f64] = &mut [];
+        run_groups(
+            ex,
+            &self.groups,
+            z.len() / 3,
+            [z],
+            none,
+            |cells, first, [zs], _| {
+                for c in cells {
+                    let (start, len) = (self.cell_start[c], self.cell_len[c]);
+                    let at = start - 3 * first;
+                    substitute(
+                        &self.factor[W * start..W * (start + len)],
+                        &self.upper[W * start..W * (start + len)],
+                        &self.inverse_pivot[start..start + len],
+                        &r[start..start + len],
+                        &mut zs[at..at + len],
+                    );
                 }
-                let near = if i > lo { row[1] * zs[i - 1] } else { 0.0 };
-                zs[i] = (rs[i] - far - near) * inv[i];
+            },
+        );
+    }
+}
+
+/// Runs `f(cells, first sphere, pieces)` for every run of cells in `groups`, the slices of
+/// `data` and `single` (each a whole number of items per sphere; `single` may be empty) cut
+/// to the run's spheres: one task per run, or all on this thread.
+fn run_groups<T: Send, const K: usize, F>(
+    ex: &Execution,
+    groups: &[(Range<usize>, usize)],
+    spheres: usize,
+    data: [&mut [f64]; K],
+    single: &mut [T],
+    f: F,
+) where
+    F: Fn(Range<usize>, usize, [&mut [f64]; K], &mut [T]) + Sync,
+{
+    if groups.len() <= 1 || ex.serial(spheres) {
+        split_groups(groups, spheres, data, single, &f);
+    } else {
+        rayon::scope(|scope| {
+            let f = &f;
+            split_groups(groups, spheres, data, single, |c, b, d, s| {
+                scope.spawn(move |_| f(c, b, d, s))
+            });
+        });
+    }
+}
+
+/// Cuts each slice of `data` and `single` (a whole number of items per sphere; `single` may
+/// be empty) at the runs' first spheres, and hands each run its pieces.
+fn split_groups<'a, T, const K: usize>(
+    groups: &[(Range<usize>, usize)],
+    spheres: usize,
+    mut data: [&'a mut [f64]; K],
+    mut single: &'a mut [T],
+    mut each: impl FnMut(Range<usize>, usize, [&'a mut [f64]; K], &'a mut [T]),
+) {
+    let per: [usize; K] = std::array::from_fn(|k| data[k].len() / spheres.max(1));
+    let per_single = single.len() / spheres.max(1);
+    for (g, (cells, first)) in groups.iter().enumerate() {
+        let end = groups.get(g + 1).map_or(spheres, |(_, next)| *next);
+        let n = end - first;
+        let here: [&'a mut [f64]; K] = std::array::from_fn(|k| {
+            let (a, b) = std::mem::take(&mut data[k]).split_at_mut(per[k] * n);
+            data[k] = b;
+            a
+        });
+        let (one, rest) = std::mem::take(&mut single).split_at_mut(per_single * n);
+        single = rest;
+        each(cells.clone(), *first, here, one);
+    }
+}
+
+/// y = the cells' band part of A·x, for the cells `cells` (y holds their unknowns, from
+/// `base`).
+fn apply_band(
+    cell_start: &[usize],
+    cell_len: &[usize],
+    all: &[f64],
+    cells: Range<usize>,
+    base: usize,
+    x: &[f64],
+    y: &mut [f64],
+) {
+    for c in cells {
+        let (start, len) = (cell_start[c], cell_len[c]);
+        let end = start + len;
+        let (xs, ys) = (&x[start..end], &mut y[start - base..end - base]);
+        let band = &all[W * start..W * end];
+        for (r, row) in band.chunks_exact(W).enumerate() {
+            let lo = r.saturating_sub(BAND);
+            // Row r of the lower band, and by symmetry column r of the upper one.
+            let (mut acc, xr) = (row[0] * xs[r], xs[r]);
+            if r >= BAND {
+                // A full band (most rows): fixed bounds, the same terms in the same order.
+                let row: &[f64; W] = row.try_into().expect("a band row");
+                let xw: &[f64; BAND] = xs[r - BAND..r].try_into().expect("BAND values");
+                let yw: &mut [f64; BAND] = (&mut ys[r - BAND..r]).try_into().expect("BAND values");
+                for k in 1..W {
+                    acc += row[k] * xw[BAND - k];
+                    yw[BAND - k] += row[k] * xr;
+                }
+            } else {
+                for ((&a, &xk), yk) in row[1..=r - lo]
+                    .iter()
+                    .zip(xs[lo..r].iter().rev())
+                    .zip(ys[lo..r].iter_mut().rev())
+                {
+                    acc += a * xk;
+                    *yk += a * xr;
+                }
             }
-            let upper = &self.upper[W * start..W * end];
-            for (i, row) in upper.chunks_exact(W).enumerate().rev() {
-                let hi = (i + W).min(len);
-                let mut far = 0.0;
-                if hi == i + W {
-                    let row: &[f64; W] = row.try_into().expect("a band row");
-                    let zw: &[f64; W] = zs[i..i + W].try_into().expect("W values");
-                    for k in 2..W {
-                        far += row[k] * zw[k];
-                    }
-                } else if hi > i + 2 {
-                    for (&a, &zk) in row[2..hi - i].iter().zip(&zs[i + 2..hi]) {
-                        far += a * zk;
-                    }
+            ys[r] = acc;
+        }
+    }
+}
+
+/// The banded Cholesky factor of the cells `cells` (the factor, its transpose by rows and the
+/// inverse pivots hold their unknowns, from `base`); returns the pivots clamped.
+fn factor_band(
+    cell_start: &[usize],
+    cell_len: &[usize],
+    band: &[f64],
+    cells: Range<usize>,
+    base: usize,
+    (l, u, inverse_pivot): (&mut [f64], &mut [f64], &mut [f64]),
+) -> usize {
+    let mut clamped = 0;
+    for c in cells {
+        let (start, len) = (cell_start[c], cell_len[c]);
+        let (l, u) = (
+            &mut l[W * (start - base)..W * (start - base + len)],
+            &mut u[W * (start - base)..W * (start - base + len)],
+        );
+        let inverse_pivot = &mut inverse_pivot[start - base..start - base + len];
+        let band = &band[W * start..W * (start + len)];
+        l.copy_from_slice(band);
+        // The transpose's band is written as each entry of the factor is found.
+        u.fill(0.0);
+        for j in 0..len {
+            let lo = j.saturating_sub(BAND);
+            // Past a cell's first rows the band is full: fixed bounds (most rows), the
+            // same terms in the same order as the general loops.
+            let full = j >= BAND;
+            let mut d = l[W * j];
+            if full {
+                let row: &[f64; W] = l[W * j..W * j + W].try_into().expect("a band row");
+                for q in (1..W).rev() {
+                    d -= row[q] * row[q];
                 }
-                let near = if hi > i + 1 { row[1] * zs[i + 1] } else { 0.0 };
-                zs[i] = (zs[i] - far - near) * inv[i];
+            } else {
+                for k in lo..j {
+                    let v = l[W * j + (j - k)];
+                    d -= v * v;
+                }
+            }
+            let floor = 1e-12 * band[W * j].abs().max(1e-300);
+            if d <= floor {
+                d = floor.max(1e-300);
+                clamped += 1;
+            }
+            let piv = d.sqrt();
+            l[W * j] = piv;
+            u[W * j] = piv;
+            inverse_pivot[j] = 1.0 / piv;
+            let hi = (j + BAND).min(len - 1);
+            if j + 1 >= BAND {
+                // Every row below reaches back BAND columns within the cell.
+                let rj: [f64; W] = l[W * j..W * j + W].try_into().expect("a band row");
+                for t in 1..=hi - j {
+                    let i = j + t;
+                    let ri: &mut [f64; W] =
+                        (&mut l[W * i..W * i + W]).try_into().expect("a band row");
+                    let mut s = ri[t];
+                    for q in (t + 1..W).rev() {
+                        s -= ri[q] * rj[q - t];
+                    }
+                    let lij = s / piv;
+                    ri[t] = lij;
+                    u[W * j + t] = lij;
+                }
+            } else {
+                for i in j + 1..=hi {
+                    let lo_i = i.saturating_sub(BAND);
+                    let mut s = l[W * i + (i - j)];
+                    for k in lo_i.max(lo)..j {
+                        s -= l[W * i + (i - k)] * l[W * j + (j - k)];
+                    }
+                    let lij = s / piv;
+                    l[W * i + (i - j)] = lij;
+                    u[W * j + (i - j)] = lij;
+                }
             }
         }
+    }
+    clamped
+}
+
+/// z = L⁻ᵀ·L⁻¹·r for one cell's factor `lower`, its transpose by rows `upper` and inverse
+/// pivots `inv`.
+fn substitute(lower: &[f64], upper: &[f64], inv: &[f64], rs: &[f64], zs: &mut [f64]) {
+    let len = zs.len();
+    // Each substitution waits only for its nearest neighbour's result: the farther
+    // terms are summed first, off that chain, and the pivot is a product.
+    // Rows with a full band take fixed bounds: the same terms in the same order.
+    for (i, row) in lower.chunks_exact(W).enumerate() {
+        let lo = i.saturating_sub(BAND);
+        let mut far = 0.0;
+        if i >= BAND {
+            let row: &[f64; W] = row.try_into().expect("a band row");
+            let zw: &[f64; BAND] = zs[i - BAND..i].try_into().expect("BAND values");
+            for k in 2..W {
+                far += row[k] * zw[BAND - k];
+            }
+        } else {
+            for (&a, &zk) in row[2.min(i - lo + 1)..=i - lo]
+                .iter()
+                .zip(zs[lo..i.saturating_sub(1).max(lo)].iter().rev())
+            {
+                far += a * zk;
+            }
+        }
+        let near = if i > lo { row[1] * zs[i - 1] } else { 0.0 };
+        zs[i] = (rs[i] - far - near) * inv[i];
+    }
+    for (i, row) in upper.chunks_exact(W).enumerate().rev() {
+        let hi = (i + W).min(len);
+        let mut far = 0.0;
+        if hi == i + W {
+            let row: &[f64; W] = row.try_into().expect("a band row");
+            let zw: &[f64; W] = zs[i..i + W].try_into().expect("W values");
+            for k in 2..W {
+                far += row[k] * zw[k];
+            }
+        } else if hi > i + 2 {
+            for (&a, &zk) in row[2..hi - i].iter().zip(&zs[i + 2..hi]) {
+                far += a * zk;
+            }
+        }
+        let near = if hi > i + 1 { row[1] * zs[i + 1] } else { 0.0 };
+        zs[i] = (zs[i] - far - near) * inv[i];
     }
 }
 
@@ -278,6 +550,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// x = 0, to ‖r‖ ≤ tolerance·‖b‖ or `max_iterations`. Every iterate is a descent direction of
 /// the quadratic model, so a Newton step taken from an early stop still goes downhill.
 pub fn solve(
+    ex: &Execution,
     a: &System,
     b: &[f64],
     x: &mut [f64],
@@ -296,7 +569,7 @@ pub fn solve(
     if bnorm == 0.0 {
         return CgReport::default();
     }
-    a.precondition(&s.r, &mut s.z);
+    a.precondition(ex, &s.r, &mut s.z);
     s.p.copy_from_slice(&s.z);
     let mut rz = dot(&s.r, &s.z);
     let mut report = CgReport {
@@ -304,7 +577,7 @@ pub fn solve(
         relative_residual: 1.0,
     };
     while report.iterations < max_iterations {
-        a.apply(&s.p, &mut s.q);
+        a.apply(ex, &s.p, &mut s.q);
         let pq = dot(&s.p, &s.q);
         if pq <= 0.0 {
             break;
@@ -319,7 +592,7 @@ pub fn solve(
         if report.relative_residual <= tolerance {
             break;
         }
-        a.precondition(&s.r, &mut s.z);
+        a.precondition(ex, &s.r, &mut s.z);
         let rz_new = dot(&s.r, &s.z);
         let beta = rz_new / rz;
         rz = rz_new;
@@ -342,7 +615,7 @@ mod tests {
         for j in 0..n {
             e.fill(0.0);
             e[j] = 1.0;
-            a.apply(&e, &mut col);
+            a.apply(&Execution::default(), &e, &mut col);
             for i in 0..n {
                 m[i][j] = col[i];
             }
@@ -357,7 +630,7 @@ mod tests {
     fn banded_blocks_factor_and_cg_solve() {
         let mut rnd = crate::builders::xorshift(7);
         let mut a = System::default();
-        a.reset(&[0, 8], &[8, 3]);
+        a.reset(&[0, 8], &[8, 3], &Execution::default());
         let mut block = || {
             let c = DMat3::from_cols_array(&std::array::from_fn(|_| rnd()));
             c * c.transpose()
@@ -382,13 +655,14 @@ mod tests {
                 assert!((m[i][j] - m[j][i]).abs() < 1e-12, "symmetric");
             }
         }
-        a.factor();
+        let ex = Execution::default();
+        a.factor(&ex);
         assert_eq!(a.clamped_pivots, 0);
         // The preconditioner inverts each cell's block: M·(M⁻¹ e) = e restricted to the cell
         // (the coupling's off-diagonal part is not in it).
         let r: Vec<f64> = (0..n).map(|k| (k as f64 * 0.37).sin()).collect();
         let mut z = vec![0.0; n];
-        a.precondition(&r, &mut z);
+        a.precondition(&ex, &r, &mut z);
         for i in 0..n {
             let cell = |k: usize| (k >= 24) as usize;
             let back: f64 = (0..n)
@@ -398,11 +672,93 @@ mod tests {
             assert!((back - r[i]).abs() < 1e-9, "row {i}: {back} vs {}", r[i]);
         }
         let mut x = vec![0.0; n];
-        let rep = solve(&a, &r, &mut x, 1e-12, 100, &mut CgScratch::default());
+        let rep = solve(&ex, &a, &r, &mut x, 1e-12, 100, &mut CgScratch::default());
         assert!(rep.relative_residual <= 1e-12, "{rep:?}");
         for i in 0..n {
             let ax: f64 = (0..n).map(|j| m[i][j] * x[j]).sum();
             assert!((ax - r[i]).abs() < 1e-9);
         }
+    }
+
+    /// A system of many cells (2 to 12 spheres) with random PSD blocks and contacts between
+    /// cells: the factor, the preconditioner, the product and CG give the same bits when the
+    /// cells are shared out among three threads in small groups as on one.
+    #[test]
+    fn the_threads_share_cells_without_changing_a_bit() {
+        let counts: Vec<u32> = (0..40).map(|c| 2 + (c * 7 % 11) as u32).collect();
+        let first: Vec<u32> = counts
+            .iter()
+            .scan(0, |acc, &n| {
+                let f = *acc;
+                *acc += n;
+                Some(f)
+            })
+            .collect();
+        let spheres = (first[39] + counts[39]) as usize;
+        let build = |ex: &Execution| {
+            let mut rnd = crate::builders::xorshift(11);
+            let mut a = System::default();
+            a.reset(&first, &counts, ex);
+            let mut block = || {
+                let c = DMat3::from_cols_array(&std::array::from_fn(|_| rnd()));
+                c * c.transpose()
+            };
+            for (&f, &n) in first.iter().zip(&counts) {
+                let (s0, n) = (f as usize, n as usize);
+                for i in 0..n {
+                    a.add_diagonal(s0 + i, DVec3::splat(1.0));
+                    for d in 1..=2.min(i) {
+                        let m = block();
+                        a.add_block(s0 + i, s0 + i, &m);
+                        a.add_block(s0 + i - d, s0 + i - d, &m);
+                        a.add_block(s0 + i, s0 + i - d, &(-m));
+                    }
+                }
+            }
+            for k in 0..60 {
+                let (i, j) = ((k * 37) % spheres, (k * 91 + 5) % spheres);
+                let cell = |s: usize| first.iter().rposition(|&f| f as usize <= s).unwrap();
+                if cell(i) != cell(j) {
+                    a.add_coupling(i, j, block());
+                }
+            }
+            a
+        };
+        let n = 3 * spheres;
+        let r: Vec<f64> = (0..n).map(|k| (k as f64 * 0.61).cos()).collect();
+        // The product before a factor loops over the contacts, after it over each sphere's.
+        let before = {
+            let mut y = vec![0.0; n];
+            build(&Execution::default()).apply(&Execution::default(), &r, &mut y);
+            y.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        };
+        let run = |ex: &Execution| {
+            let a = &mut build(ex);
+            a.factor(ex);
+            let (mut z, mut y, mut x) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            a.precondition(ex, &r, &mut z);
+            a.apply(ex, &r, &mut y);
+            let rep = solve(ex, a, &r, &mut x, 1e-10, 200, &mut CgScratch::default());
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            (bits(&z), bits(&y), bits(&x), rep.iterations, a.groups.len())
+        };
+        let one = run(&Execution::default());
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let ex = Execution {
+            serial_below: 0,
+            chunk: 5,
+            ..Default::default()
+        };
+        let three = pool.install(|| run(&ex));
+        assert_eq!(one.4, 1);
+        assert!(three.4 > 10, "{} groups", three.4);
+        assert!(one.3 > 3, "CG took {} iterations", one.3);
+        assert_eq!(one.0, three.0, "preconditioner");
+        assert_eq!(one.1, three.1, "product");
+        assert_eq!(before, one.1, "product by contacts and by spheres");
+        assert_eq!((one.2, one.3), (three.2, three.3), "CG");
     }
 }

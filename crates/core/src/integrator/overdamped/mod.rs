@@ -55,6 +55,7 @@ use crate::profile::Clock;
 use crate::state::State;
 use glam::{DMat3, DVec3};
 use linear::{CgScratch, System};
+use rayon::prelude::*;
 
 /// The curvature kept along a sliding velocity on a friction law's Coulomb plateau (where it
 /// is 0), as a share of the curvature across it: keeps each Newton matrix definite. A Newton
@@ -148,10 +149,11 @@ pub struct Overdamped {
     /// Start-of-step positions, the velocities of the solve (3 per sphere), the gradient, the
     /// Newton step and a trial point.
     x0: Vec<DVec3>,
-    /// Scratch of an evaluation of Φ: the trial positions, and one cell's bonds (unit
-    /// vector, length).
+    /// Scratch of an evaluation of Φ: the trial positions, and each sphere's and each
+    /// touching pair's terms (by runs of [`PAIR_RUN`] listed pairs) before they are summed.
     positions: Vec<DVec3>,
-    bonds: Vec<[f64; 4]>,
+    terms: Vec<SphereTerms>,
+    pair_runs: Vec<Vec<(u32, PairTerms)>>,
     v: Vec<f64>,
     grad: Vec<f64>,
     step: Vec<f64>,
@@ -187,6 +189,41 @@ pub struct Overdamped {
     failure: Option<String>,
 }
 
+/// A sphere's share of Φ and its gradient, before the sums: its own terms (friction and
+/// loads; the glass; the edge load's cone), the bond to the next sphere and the bending
+/// triplet centred on it; and that bond (unit vector, length).
+#[derive(Clone, Copy, Debug, Default)]
+struct SphereTerms {
+    phi: [f64; 5],
+    g: DVec3,
+    bond: [f64; 4],
+}
+
+/// A listed pair's share of Φ (Hertz, friction: `None` where the pair has none), of the
+/// first sphere's gradient (the second's is its negative) and its matrix block.
+#[derive(Clone, Copy, Debug)]
+struct PairTerms {
+    hertz: Option<f64>,
+    friction: Option<f64>,
+    g: DVec3,
+    block: DMat3,
+}
+
+impl Default for PairTerms {
+    // Not derived: glam's default matrix is the identity.
+    fn default() -> Self {
+        Self {
+            hertz: None,
+            friction: None,
+            g: DVec3::ZERO,
+            block: DMat3::ZERO,
+        }
+    }
+}
+
+/// The listed pairs one task of an evaluation of Φ takes (fixed: the sums do not depend on it).
+const PAIR_RUN: usize = 1024;
+
 /// Newton and conjugate-gradient iterations, summed.
 #[derive(Clone, Copy, Debug, Default)]
 struct Work {
@@ -214,8 +251,10 @@ impl Overdamped {
         self.next_dt
     }
 
-    /// Φ at velocities `v` (3 per sphere) for a step `dt`, and with `out` its gradient and
-    /// Newton matrix.
+    /// Φ at velocities `v` (3 per sphere) for a step `dt`, its gradient into `g` and its
+    /// Newton matrix into `sys`. The spheres' and cells' terms are found cell by cell and the
+    /// pairs' pair by pair, on any number of threads; Φ and the pairs' shares of the gradient
+    /// and matrix are then summed on this thread in one fixed order.
     #[allow(clippy::too_many_arguments)]
     fn evaluate_potential(
         &mut self,
@@ -225,166 +264,205 @@ impl Overdamped {
         set: &Settings,
         dt: f64,
         v: &[f64],
-        mut out: Option<(&mut [f64], &mut System)>,
+        (g, sys): (&mut [f64], &mut System),
     ) -> f64 {
+        let ex = m.execution;
         let a = m.config.sphere_radius();
         let glass = m.glass;
         let vertical = glass_vertical(m.config);
         let n = s.spheres();
         let vel = |i: usize| DVec3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
-        // The trial positions once (each is read by its bonds and every listed pair), and
-        // below each cell's bonds once (each is read by two bending triplets and itself).
-        let (mut at, mut bonds) = (
+        // The trial positions once (each is read by its bonds and every listed pair).
+        let (mut at, mut terms, mut pair_runs) = (
             std::mem::take(&mut self.positions),
-            std::mem::take(&mut self.bonds),
+            std::mem::take(&mut self.terms),
+            std::mem::take(&mut self.pair_runs),
         );
         at.clear();
         at.extend((0..n).map(|i| self.x0[i] + dt * vel(i)));
         let pos = |i: usize| at[i];
-        if let Some((g, sys)) = out.as_mut() {
-            g.fill(0.0);
-            sys.reset(&s.first, &s.count);
-        }
-        let mut phi = 0.0;
+        g.fill(0.0);
+        sys.reset(&s.first, &s.count, ex);
+        terms.clear();
+        terms.resize(n, SphereTerms::default());
         let inv_dt = 1.0 / dt;
-        // Each sphere: surface friction, the vertical regulariser, the frozen loads, the glass.
-        for i in 0..n {
-            let vi = vel(i);
-            let xi = pos(i);
-            let vh = if set.full {
-                vi
-            } else {
-                DVec3::new(vi.x, vi.y, 0.0)
-            };
-            let law = Dissipation::of(&set.surface, self.forces.friction_cap[i])
-                .expect("the configuration admits only laws with a dissipation potential");
-            let (psi, w) = law.at(vh.length());
-            let zeta = set.vertical_drag;
-            let eta = self.jump_drag;
-            phi += psi + 0.5 * zeta * vi.z * vi.z + 0.5 * eta * vi.length_squared()
-                - self.frozen[i].dot(vi);
-            let (gap, normal) = if vertical {
-                (xi.z - a - self.height[i], DVec3::Z)
-            } else {
-                let (hx, hy) = glass.slope(xi.x, xi.y);
-                (glass.gap(xi.x, xi.y, xi.z), DVec3::new(-hx, -hy, 1.0))
-            };
-            phi += glass.energy(gap) * inv_dt;
-            let (f_edge, cx, cy) = self.edge[i];
-            let cone =
-                (f_edge > 0.0).then(|| agarose::edge_potential(f_edge, xi.x - cx, xi.y - cy));
-            if let Some((u, _, _)) = cone {
-                phi += u * inv_dt;
-            }
-            if let Some((g, sys)) = out.as_mut() {
-                let mut gi = w * vh + DVec3::new(0.0, 0.0, zeta * vi.z) + eta * vi
-                    - self.frozen[i]
-                    - glass.force(gap) * normal;
-                if let Some((_, grad, hess)) = cone {
-                    gi += grad;
-                    sys.add_block(i, i, &(dt * hess));
+        let this = &*self;
+        // Each cell: its spheres' surface friction, vertical regulariser, frozen loads and
+        // glass, then its bonds and bending triplets at the trial positions.
+        sys.for_cells(ex, &mut terms, |cells, first, t, mut band| {
+            for c in cells {
+                let r = s.range(c);
+                for i in r.clone() {
+                    let vi = vel(i);
+                    let xi = pos(i);
+                    let vh = if set.full {
+                        vi
+                    } else {
+                        DVec3::new(vi.x, vi.y, 0.0)
+                    };
+                    let law = Dissipation::of(&set.surface, this.forces.friction_cap[i])
+                        .expect("the configuration admits only laws with a dissipation potential");
+                    let (psi, w) = law.at(vh.length());
+                    let zeta = set.vertical_drag;
+                    let eta = this.jump_drag;
+                    let (gap, normal) = if vertical {
+                        (xi.z - a - this.height[i], DVec3::Z)
+                    } else {
+                        let (hx, hy) = glass.slope(xi.x, xi.y);
+                        (glass.gap(xi.x, xi.y, xi.z), DVec3::new(-hx, -hy, 1.0))
+                    };
+                    let (f_edge, cx, cy) = this.edge[i];
+                    let cone = (f_edge > 0.0)
+                        .then(|| agarose::edge_potential(f_edge, xi.x - cx, xi.y - cy));
+                    let ti = &mut t[i - first];
+                    ti.phi[0] = psi + 0.5 * zeta * vi.z * vi.z + 0.5 * eta * vi.length_squared()
+                        - this.frozen[i].dot(vi);
+                    ti.phi[1] = glass.energy(gap) * inv_dt;
+                    let mut gi = w * vh + DVec3::new(0.0, 0.0, zeta * vi.z) + eta * vi
+                        - this.frozen[i]
+                        - glass.force(gap) * normal;
+                    if let Some((u, grad, hess)) = cone {
+                        ti.phi[2] = u * inv_dt;
+                        gi += grad;
+                        band.add_block(i, i, &(dt * hess));
+                    }
+                    ti.g += gi;
+                    let plane = if set.full {
+                        DMat3::IDENTITY
+                    } else {
+                        DMat3::from_diagonal(DVec3::new(1.0, 1.0, 0.0))
+                    };
+                    band.add_block(i, i, &law.hessian(vh, plane, PLATEAU_FLOOR));
+                    band.add_diagonal(i, DVec3::new(eta, eta, zeta + eta));
+                    let k = glass.stiffness(gap);
+                    if k > 0.0 {
+                        band.add_block(i, i, &(dt * k * stretching::outer(normal, normal)));
+                    }
                 }
-                add3(g, i, gi);
-                let plane = if set.full {
-                    DMat3::IDENTITY
-                } else {
-                    DMat3::from_diagonal(DVec3::new(1.0, 1.0, 0.0))
-                };
-                sys.add_block(i, i, &law.hessian(vh, plane, PLATEAU_FLOOR));
-                sys.add_diagonal(i, DVec3::new(eta, eta, zeta + eta));
-                let k = glass.stiffness(gap);
-                if k > 0.0 {
-                    sys.add_block(i, i, &(dt * k * stretching::outer(normal, normal)));
-                }
-            }
-        }
-        // Each cell: its bonds and bending triplets at the trial positions.
-        for c in 0..s.cells() {
-            let r = s.range(c);
-            let cl = &self.forces.cell_loads[c];
-            let (ks, s0, kappa) = (cl.bond_stiffness, cl.rest_spacing, cl.bending_stiffness);
-            bonds.clear();
-            bonds.extend((r.start..r.end - 1).map(|b| {
-                let d = pos(b + 1) - pos(b);
-                stretching::bond_of(d.x, d.y, d.z)
-            }));
-            let bond = |b: usize| bonds[b - r.start];
-            for b in r.start..r.end - 1 {
-                let bd = bond(b);
-                phi += stretching::energy(bd[3], ks, s0) * inv_dt;
-                if let Some((g, sys)) = out.as_mut() {
+                let cl = &this.forces.cell_loads[c];
+                let (ks, s0, kappa) = (cl.bond_stiffness, cl.rest_spacing, cl.bending_stiffness);
+                // Each bond once (each is read by two bending triplets and itself).
+                for b in r.start..r.end - 1 {
+                    let d = pos(b + 1) - pos(b);
+                    let bd = stretching::bond_of(d.x, d.y, d.z);
+                    t[b - first].bond = bd;
+                    t[b - first].phi[3] = stretching::energy(bd[3], ks, s0) * inv_dt;
                     let pull = stretching::pull(bd, ks, s0);
-                    add3(g, b, -pull);
-                    add3(g, b + 1, pull);
+                    t[b - first].g -= pull;
+                    t[b + 1 - first].g += pull;
                     let h = dt * stretching::hessian(bd, ks, s0);
-                    sys.add_block(b, b, &h);
-                    sys.add_block(b + 1, b + 1, &h);
-                    sys.add_block(b + 1, b, &(-h));
+                    band.add_block(b, b, &h);
+                    band.add_block(b + 1, b + 1, &h);
+                    band.add_block(b + 1, b, &(-h));
                 }
-            }
-            for j in r.start + 1..r.end - 1 {
-                let (u, w) = (bond(j - 1), bond(j));
-                let cos = u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
-                phi += kappa * (1.0 - cos) * inv_dt;
-                if let Some((g, sys)) = out.as_mut() {
+                for j in r.start + 1..r.end - 1 {
+                    let (u, w) = (t[j - 1 - first].bond, t[j - first].bond);
+                    let cos = u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
+                    t[j - first].phi[4] = kappa * (1.0 - cos) * inv_dt;
                     let f = bending::triplet_forces_from_bonds(u, w, kappa);
                     let h = bending::triplet_gauss_newton(u, w, kappa);
                     for p in 0..3 {
-                        add3(g, j - 1 + p, -f[p]);
+                        t[j - 1 + p - first].g -= f[p];
                         for q in 0..=p {
-                            sys.add_block(j - 1 + p, j - 1 + q, &(dt * h[p][q]));
+                            band.add_block(j - 1 + p, j - 1 + q, &(dt * h[p][q]));
                         }
                     }
                 }
             }
-        }
+        });
         // Each listed pair: Hertz at the trial positions, the cell–cell friction of the
         // contacts at the start of the step.
         let two_a = 2.0 * a;
         // Beyond this squared distance a pair surely does not touch (no square root then).
         let apart = two_a * two_a * (1.0 + 1e-9);
         let pre = hertz::prefactor(m.cell_e_star, a);
-        for p in 0..nl.pairs() {
+        let term = |p: usize| -> Option<PairTerms> {
             let (i, j) = nl.pair(p);
             let (i, j) = (i as usize, j as usize);
             let d = pos(i) - pos(j);
             let r2 = d.dot(d);
-            let fn0 = self.forces.pair_nf[p][3];
-            if r2 > apart && !(fn0 > 0.0 && set.mu > 0.0) {
-                continue;
+            let [nx, ny, nz, fn0] = this.forces.pair_nf[p];
+            let friction = fn0 > 0.0 && set.mu > 0.0;
+            let mut t = PairTerms::default();
+            if r2 > apart && !friction {
+                return None;
             }
             let r = r2.sqrt();
             let overlap = two_a - r;
-            let mut block = DMat3::ZERO;
-            let mut gi = DVec3::ZERO;
             if overlap > 0.0 && r > 0.0 {
                 let nrm = d / r;
-                phi += hertz::energy_of(pre, overlap) * inv_dt;
-                gi -= hertz::magnitude(pre, overlap) * nrm;
-                block += dt * hertz::stiffness(pre, overlap) * stretching::outer(nrm, nrm);
+                t.hertz = Some(hertz::energy_of(pre, overlap) * inv_dt);
+                t.g -= hertz::magnitude(pre, overlap) * nrm;
+                t.block += dt * hertz::stiffness(pre, overlap) * stretching::outer(nrm, nrm);
             }
-            let [nx, ny, nz, fn0] = self.forces.pair_nf[p];
-            if fn0 > 0.0 && set.mu > 0.0 {
+            if friction {
                 let n0 = DVec3::new(nx, ny, nz);
                 let dv = vel(i) - vel(j);
                 let vt = dv - dv.dot(n0) * n0;
                 let law = Dissipation::of(&set.contact, set.mu * fn0)
                     .expect("the configuration admits only laws with a dissipation potential");
                 let (psi, w) = law.at(vt.length());
-                phi += psi;
-                gi += w * vt;
+                t.friction = Some(psi);
+                t.g += w * vt;
                 let plane = DMat3::IDENTITY - stretching::outer(n0, n0);
-                block += law.hessian(vt, plane, PLATEAU_FLOOR);
+                t.block += law.hessian(vt, plane, PLATEAU_FLOOR);
             }
-            if let Some((g, sys)) = out.as_mut() {
-                if block != DMat3::ZERO {
-                    add3(g, i, gi);
-                    add3(g, j, -gi);
-                    sys.add_coupling(i, j, block);
+            (t.hertz.is_some() || t.friction.is_some()).then_some(t)
+        };
+        // The pairs in fixed runs (whatever the threads), each keeping only its touching ones.
+        let pairs = nl.pairs();
+        let runs = pairs.div_ceil(PAIR_RUN);
+        if pair_runs.len() < runs {
+            pair_runs.resize_with(runs, Vec::new);
+        }
+        let fill = |(k, out): (usize, &mut Vec<(u32, PairTerms)>)| {
+            out.clear();
+            for p in k * PAIR_RUN..((k + 1) * PAIR_RUN).min(pairs) {
+                if let Some(t) = term(p) {
+                    out.push((p as u32, t));
                 }
             }
+        };
+        if ex.serial(pairs) {
+            pair_runs[..runs].iter_mut().enumerate().for_each(fill);
+        } else {
+            pair_runs[..runs].par_iter_mut().enumerate().for_each(fill);
         }
-        (self.positions, self.bonds) = (at, bonds);
+        // The sums, in the order of the spheres, the cells' bonds and triplets, the pairs.
+        let mut phi = 0.0;
+        for (i, t) in terms.iter().enumerate() {
+            phi += t.phi[0];
+            phi += t.phi[1];
+            if self.edge[i].0 > 0.0 {
+                phi += t.phi[2];
+            }
+            add3(g, i, t.g);
+        }
+        for c in 0..s.cells() {
+            let r = s.range(c);
+            for b in r.start..r.end - 1 {
+                phi += terms[b].phi[3];
+            }
+            for j in r.start + 1..r.end - 1 {
+                phi += terms[j].phi[4];
+            }
+        }
+        for &(p, t) in pair_runs[..runs].iter().flatten() {
+            if let Some(e) = t.hertz {
+                phi += e;
+            }
+            if let Some(psi) = t.friction {
+                phi += psi;
+            }
+            if t.block != DMat3::ZERO {
+                let (i, j) = nl.pair(p as usize);
+                let (i, j) = (i as usize, j as usize);
+                add3(g, i, t.g);
+                add3(g, j, -t.g);
+                sys.add_coupling(i, j, t.block);
+            }
+        }
+        (self.positions, self.terms, self.pair_runs) = (at, terms, pair_runs);
         phi
     }
 
@@ -423,12 +501,13 @@ impl Overdamped {
         let mut last_norm = norm(&grad);
         while iterations < set.newton_max_iterations {
             iterations += 1;
-            sys.factor();
+            sys.factor(m.execution);
             let mut rhs = std::mem::take(&mut self.rhs);
             rhs.clear();
             rhs.extend(grad.iter().map(|g| -g));
             let mut step = std::mem::take(&mut self.step);
             let cg = linear::solve(
+                m.execution,
                 &sys,
                 &rhs,
                 &mut step,
@@ -555,7 +634,7 @@ impl Overdamped {
         point.clear();
         point.extend(self.v.iter().zip(step).map(|(v, d)| v + alpha * d));
         grad.resize(point.len(), 0.0);
-        self.evaluate_potential(m, nl, s, set, dt, point, Some((grad, sys)))
+        self.evaluate_potential(m, nl, s, set, dt, point, (grad, sys))
     }
 
     /// The largest distance of a sphere at the end of a step `dt` with the velocities of the
@@ -610,6 +689,14 @@ impl Overdamped {
             self.warm_start(s);
             let r = self.solve(m, nl, s, set, dt);
             last = r;
+            if std::env::var_os("MC_TRACE").is_some() {
+                let far = self.farthest(refs, dt);
+                let rest = self.drag_at_rest(m, nl, s, set, dt, reach);
+                self.jump_drag = drag;
+                eprintln!("ATT n={} k={attempt} going_on={going_on} last={last_drag:.3e} drag={drag:.3e} rest={rest:.3e} conv={} newton={} far={far:.4e} moved={:.4e}", s.spheres(), r.report.converged, r.report.sweeps, dt * r.max_speed);
+                self.warm_start(s);
+                let _ = self.solve(m, nl, s, set, dt);
+            }
             if r.report.converged && self.farthest(refs, dt) <= reach {
                 // The jump has ended when, in two substeps in a row, lowering the drag r-fold
                 // no longer sped it up (drag-limited motion would grow r-fold; √r splits the
@@ -691,7 +778,7 @@ impl Overdamped {
             std::mem::take(&mut self.grad),
             std::mem::take(&mut self.system),
         );
-        let phi = self.evaluate_potential(m, nl, s, set, dt, &v, Some((&mut g, &mut sys)));
+        let phi = self.evaluate_potential(m, nl, s, set, dt, &v, (&mut g, &mut sys));
         (self.v, self.grad, self.system) = (v, g, sys);
         phi
     }
