@@ -93,7 +93,6 @@ impl System {
             self.cell_len.push(3 * n as usize);
             rows += 3 * n as usize;
         }
-        self.band.clear();
         self.band.resize(W * rows, 0.0);
         self.coupling.clear();
         self.touching_start.clear();
@@ -112,6 +111,18 @@ impl System {
                 }
             }
         }
+        // The old entries are zeroed by the threads, each in its own run of cells.
+        let mut band = std::mem::take(&mut self.band);
+        let none: &mut [f64] = &mut [];
+        run_groups(
+            ex,
+            &self.groups,
+            rows / 3,
+            [&mut band],
+            none,
+            |_, _, [b], _| b.fill(0.0),
+        );
+        self.band = band;
     }
 
     /// Adds the 3×3 block `m` at spheres (a, b) of one cell ([`Band::add_block`]).
@@ -623,6 +634,35 @@ mod tests {
         m
     }
 
+    /// A random positive semi-definite 3×3 block.
+    fn random_psd(rnd: &mut impl FnMut() -> f64) -> DMat3 {
+        let c = DMat3::from_cols_array(&std::array::from_fn(|_| rnd()));
+        c * c.transpose()
+    }
+
+    /// Fills each cell (`first`/`count`) with `diagonal` on the diagonal and a random PSD pair
+    /// term [m, −m; −m, m] between each sphere and its two predecessors (the full band).
+    fn random_cells(
+        a: &mut System,
+        first: &[u32],
+        count: &[u32],
+        diagonal: f64,
+        rnd: &mut impl FnMut() -> f64,
+    ) {
+        for (&f, &n) in first.iter().zip(count) {
+            let (s0, n) = (f as usize, n as usize);
+            for i in 0..n {
+                a.add_diagonal(s0 + i, DVec3::splat(diagonal));
+                for d in 1..=2.min(i) {
+                    let m = random_psd(rnd);
+                    a.add_block(s0 + i, s0 + i, &m);
+                    a.add_block(s0 + i - d, s0 + i - d, &m);
+                    a.add_block(s0 + i, s0 + i - d, &(-m));
+                }
+            }
+        }
+    }
+
     /// Two cells of 8 and 3 spheres (rows with the full band and rows near a cell's ends) with
     /// random SPD-making blocks and a contact between them: the matrix is symmetric, the banded
     /// factor solves each cell's block exactly, and CG solves the whole system to its tolerance.
@@ -631,23 +671,8 @@ mod tests {
         let mut rnd = crate::builders::xorshift(7);
         let mut a = System::default();
         a.reset(&[0, 8], &[8, 3], &Execution::default());
-        let mut block = || {
-            let c = DMat3::from_cols_array(&std::array::from_fn(|_| rnd()));
-            c * c.transpose()
-        };
-        for (s0, n) in [(0usize, 8usize), (8, 3)] {
-            for i in 0..n {
-                a.add_diagonal(s0 + i, DVec3::splat(2.0));
-                for d in 1..=2.min(i) {
-                    let m = block();
-                    // A PSD pair term [m, −m; −m, m] between spheres i and i − d.
-                    a.add_block(s0 + i, s0 + i, &m);
-                    a.add_block(s0 + i - d, s0 + i - d, &m);
-                    a.add_block(s0 + i, s0 + i - d, &(-m));
-                }
-            }
-        }
-        a.add_coupling(2, 9, block());
+        random_cells(&mut a, &[0, 8], &[8, 3], 2.0, &mut rnd);
+        a.add_coupling(2, 9, random_psd(&mut rnd));
         let n = 33;
         let m = dense(&a, n);
         for i in 0..n {
@@ -699,27 +724,12 @@ mod tests {
             let mut rnd = crate::builders::xorshift(11);
             let mut a = System::default();
             a.reset(&first, &counts, ex);
-            let mut block = || {
-                let c = DMat3::from_cols_array(&std::array::from_fn(|_| rnd()));
-                c * c.transpose()
-            };
-            for (&f, &n) in first.iter().zip(&counts) {
-                let (s0, n) = (f as usize, n as usize);
-                for i in 0..n {
-                    a.add_diagonal(s0 + i, DVec3::splat(1.0));
-                    for d in 1..=2.min(i) {
-                        let m = block();
-                        a.add_block(s0 + i, s0 + i, &m);
-                        a.add_block(s0 + i - d, s0 + i - d, &m);
-                        a.add_block(s0 + i, s0 + i - d, &(-m));
-                    }
-                }
-            }
+            random_cells(&mut a, &first, &counts, 1.0, &mut rnd);
             for k in 0..60 {
                 let (i, j) = ((k * 37) % spheres, (k * 91 + 5) % spheres);
                 let cell = |s: usize| first.iter().rposition(|&f| f as usize <= s).unwrap();
                 if cell(i) != cell(j) {
-                    a.add_coupling(i, j, block());
+                    a.add_coupling(i, j, random_psd(&mut rnd));
                 }
             }
             a

@@ -149,9 +149,8 @@ pub struct Overdamped {
     /// Start-of-step positions, the velocities of the solve (3 per sphere), the gradient, the
     /// Newton step and a trial point.
     x0: Vec<DVec3>,
-    /// Scratch of an evaluation of Φ: the trial positions, and each sphere's and each
-    /// touching pair's terms (by runs of [`PAIR_RUN`] listed pairs) before they are summed.
-    positions: Vec<DVec3>,
+    /// Scratch of an evaluation of Φ: each sphere's and each touching pair's terms (by runs
+    /// of [`PAIR_RUN`] listed pairs) before they are summed.
     terms: Vec<SphereTerms>,
     pair_runs: Vec<Vec<(u32, PairTerms)>>,
     v: Vec<f64>,
@@ -194,6 +193,8 @@ pub struct Overdamped {
 /// triplet centred on it; and that bond (unit vector, length).
 #[derive(Clone, Copy, Debug, Default)]
 struct SphereTerms {
+    /// The trial position (read by the sphere's bonds and every listed pair).
+    x: DVec3,
     phi: [f64; 5],
     g: DVec3,
     bond: [f64; 4],
@@ -272,29 +273,29 @@ impl Overdamped {
         let vertical = glass_vertical(m.config);
         let n = s.spheres();
         let vel = |i: usize| DVec3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
-        // The trial positions once (each is read by its bonds and every listed pair).
-        let (mut at, mut terms, mut pair_runs) = (
-            std::mem::take(&mut self.positions),
+        let (mut terms, mut pair_runs) = (
             std::mem::take(&mut self.terms),
             std::mem::take(&mut self.pair_runs),
         );
-        at.clear();
-        at.extend((0..n).map(|i| self.x0[i] + dt * vel(i)));
-        let pos = |i: usize| at[i];
-        g.fill(0.0);
         sys.reset(&s.first, &s.count, ex);
-        terms.clear();
         terms.resize(n, SphereTerms::default());
         let inv_dt = 1.0 / dt;
         let this = &*self;
         // Each cell: its spheres' surface friction, vertical regulariser, frozen loads and
         // glass, then its bonds and bending triplets at the trial positions.
         sys.for_cells(ex, &mut terms, |cells, first, t, mut band| {
+            for (k, ti) in t.iter_mut().enumerate() {
+                let i = first + k;
+                *ti = SphereTerms {
+                    x: this.x0[i] + dt * vel(i),
+                    ..SphereTerms::default()
+                };
+            }
             for c in cells {
                 let r = s.range(c);
                 for i in r.clone() {
                     let vi = vel(i);
-                    let xi = pos(i);
+                    let xi = t[i - first].x;
                     let vh = if set.full {
                         vi
                     } else {
@@ -343,7 +344,7 @@ impl Overdamped {
                 let (ks, s0, kappa) = (cl.bond_stiffness, cl.rest_spacing, cl.bending_stiffness);
                 // Each bond once (each is read by two bending triplets and itself).
                 for b in r.start..r.end - 1 {
-                    let d = pos(b + 1) - pos(b);
+                    let d = t[b + 1 - first].x - t[b - first].x;
                     let bd = stretching::bond_of(d.x, d.y, d.z);
                     t[b - first].bond = bd;
                     t[b - first].phi[3] = stretching::energy(bd[3], ks, s0) * inv_dt;
@@ -376,6 +377,7 @@ impl Overdamped {
         // Beyond this squared distance a pair surely does not touch (no square root then).
         let apart = two_a * two_a * (1.0 + 1e-9);
         let pre = hertz::prefactor(m.cell_e_star, a);
+        let pos = |i: usize| terms[i].x;
         let term = |p: usize| -> Option<PairTerms> {
             let (i, j) = nl.pair(p);
             let (i, j) = (i as usize, j as usize);
@@ -436,7 +438,9 @@ impl Overdamped {
             if self.edge[i].0 > 0.0 {
                 phi += t.phi[2];
             }
-            add3(g, i, t.g);
+            // The first term of each gradient (`g` is not zeroed first: 0 + x = x for every
+            // sum of terms that started at +0).
+            g[3 * i..3 * i + 3].copy_from_slice(&t.g.to_array());
         }
         for c in 0..s.cells() {
             let r = s.range(c);
@@ -462,7 +466,7 @@ impl Overdamped {
                 sys.add_coupling(i, j, t.block);
             }
         }
-        (self.positions, self.terms, self.pair_runs) = (at, terms, pair_runs);
+        (self.terms, self.pair_runs) = (terms, pair_runs);
         phi
     }
 
@@ -689,14 +693,6 @@ impl Overdamped {
             self.warm_start(s);
             let r = self.solve(m, nl, s, set, dt);
             last = r;
-            if std::env::var_os("MC_TRACE").is_some() {
-                let far = self.farthest(refs, dt);
-                let rest = self.drag_at_rest(m, nl, s, set, dt, reach);
-                self.jump_drag = drag;
-                eprintln!("ATT n={} k={attempt} going_on={going_on} last={last_drag:.3e} drag={drag:.3e} rest={rest:.3e} conv={} newton={} far={far:.4e} moved={:.4e}", s.spheres(), r.report.converged, r.report.sweeps, dt * r.max_speed);
-                self.warm_start(s);
-                let _ = self.solve(m, nl, s, set, dt);
-            }
             if r.report.converged && self.farthest(refs, dt) <= reach {
                 // The jump has ended when, in two substeps in a row, lowering the drag r-fold
                 // no longer sped it up (drag-limited motion would grow r-fold; √r splits the
