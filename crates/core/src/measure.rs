@@ -133,6 +133,11 @@ pub fn sample(sim: &Simulation) -> Sample {
         } else {
             0.0
         },
+        potential_evaluations_per_step: if fs.steps > 0 {
+            fs.evaluations as f64 / fs.steps as f64
+        } else {
+            0.0
+        },
     }
 }
 

@@ -39,14 +39,16 @@ pub struct Sample {
     /// The steps since the previous sample and their mean length (h); for the overdamped
     /// scheme also its conjugate-gradient iterations per Newton iteration (the sweeps above
     /// are the kept solves' Newton iterations), the steps retried with a shorter dt, the steps
-    /// taken as quasi-static jumps, and the Newton iterations of every solve (the retried ones
-    /// included) per step: what a step cost.
+    /// taken as quasi-static jumps, the Newton iterations of every solve (the retried ones
+    /// included) per step, and the evaluations of Φ per step (those iterations' and the line
+    /// search's): what a step cost.
     pub steps: u64,
     pub mean_dt_h: f64,
     pub cg_iterations_mean: f64,
     pub rejected_steps: u64,
     pub jump_steps: u64,
     pub solver_iterations_per_step: f64,
+    pub potential_evaluations_per_step: f64,
 }
 
 /// The invading sphere.

@@ -215,6 +215,13 @@ fn jumps_after_a_division_keep_the_cells_apart() {
         fs.discarded_sweeps,
         fs.rejected_steps
     );
+    // Every Newton iteration evaluates Φ at least once, and the line search's trials add to it.
+    assert!(
+        fs.evaluations > fs.sweeps + fs.discarded_sweeps,
+        "{} evaluations of Φ for {} Newton iterations",
+        fs.evaluations,
+        fs.sweeps + fs.discarded_sweeps
+    );
 }
 
 /// A static overdamped rod stepped at a fixed `dt`, its solves converged far below the

@@ -126,6 +126,15 @@ pub struct FrictionSummary {
     /// tolerance at dynamics.friction_max_sweeps.
     pub largest_residual: f64,
     pub unconverged_steps: u64,
+    /// The run's solver work, every solve's (the retried ones included): Newton iterations
+    /// (overdamped) or sweeps (inertial), the overdamped scheme's conjugate-gradient
+    /// iterations and evaluations of Φ, its steps retried with a shorter dt and its steps
+    /// taken as quasi-static jumps or their substeps (0 for the inertial scheme).
+    pub solver_iterations: u64,
+    pub cg_iterations: u64,
+    pub potential_evaluations: u64,
+    pub rejected_steps: u64,
+    pub jump_steps: u64,
 }
 
 impl FrictionSummary {
@@ -143,6 +152,14 @@ impl FrictionSummary {
             f.unconverged_steps += s.friction_unconverged_steps;
             weighted += s.friction_sweeps_mean * (s.time_min - prev_t);
             prev_t = s.time_min;
+            // The samples hold ratios of whole counts: the counts again, to the nearest.
+            let iterations = s.steps as f64 * s.solver_iterations_per_step;
+            f.solver_iterations += iterations.round() as u64;
+            f.cg_iterations += (iterations * s.cg_iterations_mean).round() as u64;
+            f.potential_evaluations +=
+                (s.steps as f64 * s.potential_evaluations_per_step).round() as u64;
+            f.rejected_steps += s.rejected_steps;
+            f.jump_steps += s.jump_steps;
         }
         if prev_t > 0.0 && steps > 0 {
             f.mean_sweeps = weighted / prev_t;
@@ -268,6 +285,16 @@ impl Summary {
             100.0 * f.relative_tolerance,
             f.unconverged_steps
         ));
+        if f.potential_evaluations > 0 {
+            s.push_str(&format!(
+                "  solver work     {} Newton iterations ({} conjugate-gradient), {} evaluations of the potential; {} steps retried shorter, {} jump steps\n",
+                f.solver_iterations,
+                f.cg_iterations,
+                f.potential_evaluations,
+                f.rejected_steps,
+                f.jump_steps
+            ));
+        }
         s.push_str(&format!(
             "  wall time       {:.2} s on {} thread(s)\n  speed           {:.3e} sphere-steps/s ({} steps)",
             self.wall_time_s, self.threads, self.sphere_steps_per_s, self.steps

@@ -176,6 +176,10 @@ pub struct FrictionStats {
     /// shorter dt, jump substeps retried with a larger drag): the overdamped scheme's; 0 for
     /// the inertial one, which keeps every solve. `sweeps` counts the kept ones.
     pub discarded_sweeps: u64,
+    /// Evaluations of Φ with its gradient and Newton matrix, every solve's (one per Newton
+    /// iteration, and the line search's backtracking and extension trials and the jump
+    /// drags' force imbalance at rest): the overdamped scheme's; 0 for the inertial one.
+    pub evaluations: u64,
 }
 
 impl FrictionStats {

@@ -66,6 +66,7 @@ TIMESERIES_UNITS: Dict[str, str] = {
     "rejected_steps": "count (overdamped: steps retried with a shorter dt)",
     "jump_steps": "count (overdamped: steps taken as quasi-static jumps or their substeps)",
     "solver_iterations_per_step": "iterations per step (overdamped: Newton iterations of every solve, retried ones included; else the sweeps)",
+    "potential_evaluations_per_step": "evaluations per step (overdamped: evaluations of the incremental potential, every Newton iteration's and the line search's; 0 for the inertial scheme)",
 }
 
 #: Unit of every column of ``Result.cells`` (cells.csv): one row per sphere.

@@ -225,11 +225,12 @@ impl Default for PairTerms {
 /// The listed pairs one task of an evaluation of Φ takes (fixed: the sums do not depend on it).
 const PAIR_RUN: usize = 1024;
 
-/// Newton and conjugate-gradient iterations, summed.
+/// Newton and conjugate-gradient iterations and evaluations of Φ, summed.
 #[derive(Clone, Copy, Debug, Default)]
 struct Work {
     newton: u64,
     cg: u64,
+    evaluations: u64,
 }
 
 /// A full Newton step is extended while the slope of Φ along it is still below this share of
@@ -267,6 +268,7 @@ impl Overdamped {
         v: &[f64],
         (g, sys): (&mut [f64], &mut System),
     ) -> f64 {
+        self.work.evaluations += 1;
         let ex = m.execution;
         let a = m.config.sphere_radius();
         let glass = m.glass;
@@ -972,6 +974,7 @@ impl Integrator for Overdamped {
         self.stats.add(&result.report);
         let work = std::mem::take(&mut self.work);
         self.stats.inner_iterations += work.cg;
+        self.stats.evaluations += work.evaluations;
         self.stats.discarded_sweeps += work.newton - result.report.sweeps as u64;
         self.stats.rejected_steps += rejected;
         self.stats.simulated_h += dt;
