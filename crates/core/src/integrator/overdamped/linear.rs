@@ -175,11 +175,15 @@ impl System {
         self.band = band;
     }
 
-    /// y = A·x.
+    /// y = A·x, after [`System::factor`] (which lists each sphere's contacts).
     pub fn apply(&self, ex: &Execution, x: &[f64], y: &mut [f64]) {
         let none: &mut [f64] = &mut [];
         let spheres = y.len() / 3;
-        let listed = self.touching_start.len() == spheres + 1;
+        assert_eq!(
+            self.touching_start.len(),
+            spheres + 1,
+            "the product needs the contacts listed by factor()"
+        );
         run_groups(
             ex,
             &self.groups,
@@ -196,36 +200,21 @@ impl System {
                     x,
                     ys,
                 );
-                if listed {
-                    // Each sphere's contacts in the order of `coupling`: the same subtractions
-                    // in the same order as the loop over the contacts below.
-                    for i in first..first + ys.len() / 3 {
-                        let (lo, hi) = (self.touching_start[i], self.touching_start[i + 1]);
-                        for &k in &self.touching[lo as usize..hi as usize] {
-                            let (a, b, m) = self.coupling[k as usize];
-                            let o = if a as usize == i { b } else { a } as usize;
-                            let yi = m * DVec3::new(x[3 * o], x[3 * o + 1], x[3 * o + 2]);
-                            for p in 0..3 {
-                                ys[3 * (i - first) + p] -= yi[p];
-                            }
+                // Each sphere's contacts in the order of `coupling` (the same subtractions in
+                // the same order as a loop over the contacts; the tests hold that reference).
+                for i in first..first + ys.len() / 3 {
+                    let (lo, hi) = (self.touching_start[i], self.touching_start[i + 1]);
+                    for &k in &self.touching[lo as usize..hi as usize] {
+                        let (a, b, m) = self.coupling[k as usize];
+                        let o = if a as usize == i { b } else { a } as usize;
+                        let yi = m * DVec3::new(x[3 * o], x[3 * o + 1], x[3 * o + 2]);
+                        for p in 0..3 {
+                            ys[3 * (i - first) + p] -= yi[p];
                         }
                     }
                 }
             },
         );
-        if listed {
-            return;
-        }
-        for &(i, j, m) in &self.coupling {
-            let (i, j) = (i as usize, j as usize);
-            let xi = DVec3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2]);
-            let xj = DVec3::new(x[3 * j], x[3 * j + 1], x[3 * j + 2]);
-            let (yi, yj) = (m * xj, m * xi);
-            for p in 0..3 {
-                y[3 * i + p] -= yi[p];
-                y[3 * j + p] -= yj[p];
-            }
-        }
     }
 
     /// Factors every cell's block (banded Cholesky); a pivot that is not positive is clamped
@@ -618,6 +607,30 @@ pub fn solve(
 mod tests {
     use super::*;
 
+    /// The reference product: the cells' bands, then every contact in the order of
+    /// `coupling` (what [`System::apply`] reorders sphere by sphere).
+    fn apply_by_contacts(a: &System, x: &[f64], y: &mut [f64]) {
+        apply_band(
+            &a.cell_start,
+            &a.cell_len,
+            &a.band,
+            0..a.cell_start.len(),
+            0,
+            x,
+            y,
+        );
+        for &(i, j, m) in &a.coupling {
+            let (i, j) = (i as usize, j as usize);
+            let xi = DVec3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2]);
+            let xj = DVec3::new(x[3 * j], x[3 * j + 1], x[3 * j + 2]);
+            let (yi, yj) = (m * xj, m * xi);
+            for p in 0..3 {
+                y[3 * i + p] -= yi[p];
+                y[3 * j + p] -= yj[p];
+            }
+        }
+    }
+
     /// A dense reference of the matrix (for small systems).
     fn dense(a: &System, n: usize) -> Vec<Vec<f64>> {
         let mut m = vec![vec![0.0; n]; n];
@@ -674,15 +687,15 @@ mod tests {
         random_cells(&mut a, &[0, 8], &[8, 3], 2.0, &mut rnd);
         a.add_coupling(2, 9, random_psd(&mut rnd));
         let n = 33;
+        let ex = Execution::default();
+        a.factor(&ex);
+        assert_eq!(a.clamped_pivots, 0);
         let m = dense(&a, n);
         for i in 0..n {
             for j in 0..n {
                 assert!((m[i][j] - m[j][i]).abs() < 1e-12, "symmetric");
             }
         }
-        let ex = Execution::default();
-        a.factor(&ex);
-        assert_eq!(a.clamped_pivots, 0);
         // The preconditioner inverts each cell's block: M·(M⁻¹ e) = e restricted to the cell
         // (the coupling's off-diagonal part is not in it).
         let r: Vec<f64> = (0..n).map(|k| (k as f64 * 0.37).sin()).collect();
@@ -736,10 +749,10 @@ mod tests {
         };
         let n = 3 * spheres;
         let r: Vec<f64> = (0..n).map(|k| (k as f64 * 0.61).cos()).collect();
-        // The product before a factor loops over the contacts, after it over each sphere's.
+        // The reference product loops over the contacts, the product over each sphere's.
         let before = {
             let mut y = vec![0.0; n];
-            build(&Execution::default()).apply(&Execution::default(), &r, &mut y);
+            apply_by_contacts(&build(&Execution::default()), &r, &mut y);
             y.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
         };
         let run = |ex: &Execution| {

@@ -282,6 +282,13 @@ impl Overdamped {
         sys.reset(&s.first, &s.count, ex);
         terms.resize(n, SphereTerms::default());
         let inv_dt = 1.0 / dt;
+        let (zeta, eta) = (set.vertical_drag, self.jump_drag);
+        // The surface friction acts in the plane, or in full 3D.
+        let plane = if set.full {
+            DMat3::IDENTITY
+        } else {
+            DMat3::from_diagonal(DVec3::new(1.0, 1.0, 0.0))
+        };
         let this = &*self;
         // Each cell: its spheres' surface friction, vertical regulariser, frozen loads and
         // glass, then its bonds and bending triplets at the trial positions.
@@ -306,8 +313,6 @@ impl Overdamped {
                     let law = Dissipation::of(&set.surface, this.forces.friction_cap[i])
                         .expect("the configuration admits only laws with a dissipation potential");
                     let (psi, w) = law.at(vh.length());
-                    let zeta = set.vertical_drag;
-                    let eta = this.jump_drag;
                     let (gap, normal) = if vertical {
                         (xi.z - a - this.height[i], DVec3::Z)
                     } else {
@@ -330,11 +335,6 @@ impl Overdamped {
                         band.add_block(i, i, &(dt * hess));
                     }
                     ti.g += gi;
-                    let plane = if set.full {
-                        DMat3::IDENTITY
-                    } else {
-                        DMat3::from_diagonal(DVec3::new(1.0, 1.0, 0.0))
-                    };
                     band.add_block(i, i, &law.hessian(vh, plane, PLATEAU_FLOOR));
                     band.add_diagonal(i, DVec3::new(eta, eta, zeta + eta));
                     let k = glass.stiffness(gap);
