@@ -30,7 +30,7 @@ use std::path::{Path, PathBuf};
 
 pub const MAGIC: &[u8; 16] = b"MICROCOLONY-CKPT";
 /// The layout of the file and of [`Checkpoint`]; raised with any change to either.
-pub const FORMAT: u32 = 4;
+pub const FORMAT: u32 = 5;
 /// The folder of the checkpoints inside the output folder.
 pub use crate::output::CHECKPOINT_FOLDER as FOLDER;
 /// How many checkpoints are kept (the newest and the one before, in case the newest is bad).

@@ -138,6 +138,8 @@ pub fn sample(sim: &Simulation) -> Sample {
         } else {
             0.0
         },
+        jump_substep_minutes: 60.0 * fs.substep_h,
+        jump_drag_max: fs.largest_jump_drag,
     }
 }
 

@@ -41,7 +41,8 @@ pub struct Sample {
     /// are the kept solves' Newton iterations), the steps retried with a shorter dt, the steps
     /// taken as quasi-static jumps, the Newton iterations of every solve (the retried ones
     /// included) per step, and the evaluations of Φ per step (those iterations' and the line
-    /// search's): what a step cost.
+    /// search's): what a step cost. Then the simulated minutes taken in jump substeps and
+    /// the largest drag a substep added (nN·h/µm; compare the friction laws' own drags).
     pub steps: u64,
     pub mean_dt_h: f64,
     pub cg_iterations_mean: f64,
@@ -49,6 +50,8 @@ pub struct Sample {
     pub jump_steps: u64,
     pub solver_iterations_per_step: f64,
     pub potential_evaluations_per_step: f64,
+    pub jump_substep_minutes: f64,
+    pub jump_drag_max: f64,
 }
 
 /// The invading sphere.

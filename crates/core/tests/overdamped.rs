@@ -202,6 +202,14 @@ fn jumps_after_a_division_keep_the_cells_apart() {
     assert!(sim.state.cells() >= 4, "{} cells", sim.state.cells());
     assert!(deepest < a, "deepest overlap between cells {deepest} µm");
     assert!(fs.jumps > 0, "no jump in the window");
+    // Substeps are counted in time and drag: some of the hour, under a drag > 0.
+    assert!(
+        fs.substep_h > 0.0 && fs.substep_h < sim.state.time && fs.largest_jump_drag > 0.0,
+        "{} h of substeps in {} h, largest drag {}",
+        fs.substep_h,
+        sim.state.time,
+        fs.largest_jump_drag
+    );
     // A jump whose end was premature goes on at its step: it is not found again by tenfold
     // shorter steps down to dt_min = 2.4e-7 h (after the first minute, whose first step is
     // dt_min). A slide's onset shortens the step as it speeds up: 1.5e-6 h at the preset's

@@ -135,6 +135,10 @@ pub struct FrictionSummary {
     pub potential_evaluations: u64,
     pub rejected_steps: u64,
     pub jump_steps: u64,
+    /// The simulated minutes the overdamped scheme took in jump substeps, and the largest
+    /// drag a substep added (nN·h/µm): motion held by a numerical drag, not the model's.
+    pub jump_substep_minutes: f64,
+    pub largest_jump_drag: f64,
 }
 
 impl FrictionSummary {
@@ -160,6 +164,8 @@ impl FrictionSummary {
                 (s.steps as f64 * s.potential_evaluations_per_step).round() as u64;
             f.rejected_steps += s.rejected_steps;
             f.jump_steps += s.jump_steps;
+            f.jump_substep_minutes += s.jump_substep_minutes;
+            f.largest_jump_drag = f.largest_jump_drag.max(s.jump_drag_max);
         }
         if prev_t > 0.0 && steps > 0 {
             f.mean_sweeps = weighted / prev_t;
@@ -294,6 +300,12 @@ impl Summary {
                 f.rejected_steps,
                 f.jump_steps
             ));
+            if f.jump_steps > 0 {
+                s.push_str(&format!(
+                    "  jump substeps   {:.2} simulated min, under an added drag of up to {:.3e} nN·h/µm (it slows every sphere: compare the friction laws' drags)\n",
+                    f.jump_substep_minutes, f.largest_jump_drag
+                ));
+            }
         }
         s.push_str(&format!(
             "  wall time       {:.2} s on {} thread(s)\n  speed           {:.3e} sphere-steps/s ({} steps)",

@@ -180,6 +180,12 @@ pub struct FrictionStats {
     /// iteration, and the line search's backtracking and extension trials and the jump
     /// drags' force imbalance at rest): the overdamped scheme's; 0 for the inertial one.
     pub evaluations: u64,
+    /// The simulated time of the steps taken as quasi-static jumps' substeps (h) and the
+    /// largest drag a substep added (nN·h/µm): the overdamped scheme's; 0 for the inertial one.
+    /// A substep's drag holds every sphere, so time spent in substeps under a drag near the
+    /// friction laws' own is motion slowed by a numerical device, not by the model.
+    pub substep_h: f64,
+    pub largest_jump_drag: f64,
 }
 
 impl FrictionStats {

@@ -67,6 +67,8 @@ TIMESERIES_UNITS: Dict[str, str] = {
     "jump_steps": "count (overdamped: steps taken as quasi-static jumps or their substeps)",
     "solver_iterations_per_step": "iterations per step (overdamped: Newton iterations of every solve, retried ones included; else the sweeps)",
     "potential_evaluations_per_step": "evaluations per step (overdamped: evaluations of the incremental potential, every Newton iteration's and the line search's; 0 for the inertial scheme)",
+    "jump_substep_minutes": "min (overdamped: simulated time taken in quasi-static jumps' substeps since the previous sample)",
+    "jump_drag_max": "nN·h/µm (overdamped: the largest drag a jump substep added on every sphere; 0 without substeps)",
 }
 
 #: Unit of every column of ``Result.cells`` (cells.csv): one row per sphere.
