@@ -597,3 +597,94 @@ fn an_overdamped_colony_converges_in_the_step() {
     }
     assert!(errors[0] > 3.0 * errors[3], "mean errors {errors:?} µm");
 }
+
+/// The deepest overlap between two rods of 8 spheres lying side by side on the glass, just
+/// touching, after every sphere of the first is pushed toward the second by (1 + `excess`)
+/// times its own friction cap k·N for 0.3 min (settled for 0.6 min first): its peak and its
+/// value at the end (µm).
+fn pushed_rods(c: &Config, excess: f64) -> (f64, f64) {
+    let n = 8;
+    let (a, s0) = (c.sphere_radius(), rest_spacing(c, n));
+    let rods = [-a, a].map(|y| straight(DVec3::new(0.0, y, a), DVec3::X, n, s0));
+    let mut sim = sim_with_cells(c.clone(), &rods, DVec3::ZERO);
+    while sim.minutes() < 0.6 {
+        sim.step();
+    }
+    sim.compute_forces();
+    let caps: Vec<f64> = sim.friction_cap().to_vec();
+    for (i, cap) in caps.iter().enumerate().take(n) {
+        sim.external_mut()[i] = [0.0, (1.0 + excess) * cap, 0.0];
+    }
+    let overlap = |s: &Simulation| {
+        let st = &s.state;
+        (0..n)
+            .flat_map(|i| (n..2 * n).map(move |j| (i, j)))
+            .map(|(i, j)| 2.0 * a - (st.position(i) - st.position(j)).length())
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let (t0, mut peak) = (sim.minutes(), f64::NEG_INFINITY);
+    while sim.minutes() < t0 + 0.3 {
+        sim.step();
+        peak = peak.max(overlap(&sim));
+    }
+    (peak, overlap(&sim))
+}
+
+/// The m → 0 limits of the two schemes differ where a sphere slides on its Coulomb plateau.
+/// Rod A pushed onto rod B by 1.5× its caps slides until B's Hertz contacts hold the excess.
+/// Massless, it stops at that overlap: the peak is the final overlap, at any step. With a mass,
+/// A arrives with the kinetic energy the excess gave it, which the constant Coulomb force does
+/// not take back, and presses deeper first; the slide's time scales with √m and its path does
+/// not, so the overshoot does not vanish as m → 0 (it grows toward its limit as B has less time
+/// to give way). The settled overlaps agree. (At 1.2× the caps A falls below its law's
+/// threshold speed at once, the viscous part damps the motion, and no scheme overshoots.)
+/// Prints the table of `docs/results/overdamped-2026-12-24.md` (fourth session) with
+/// `-- --nocapture`.
+#[test]
+fn a_slide_overshoots_in_the_massless_limit_of_inertia_only() {
+    let mut base = Preset::Overdamped.config();
+    base.cell.growth_noise = 0.0;
+    // A lone pair is peripheral: no radial edge load, so the push alone moves it; no cell–cell
+    // friction, so the contact is Hertz alone.
+    base.agarose.radial_multiplier = 0.0;
+    base.cell_friction.mu = 0.0;
+    let mut balance = Vec::new();
+    for dt in [2f64.powi(-16), 2f64.powi(-20)] {
+        let mut c = base.clone();
+        c.dynamics.dt_min = dt;
+        c.dynamics.dt_max = dt;
+        let (peak, end) = pushed_rods(&c, 0.5);
+        eprintln!("overdamped dt = {dt:.3e} h: peak {peak:.4e} µm, final {end:.4e} µm");
+        assert!(
+            peak - end < 1e-3 * end,
+            "a massless overshoot: {peak} against {end}"
+        );
+        balance.push(end);
+    }
+    assert!(
+        (balance[0] - balance[1]).abs() < 1e-3 * balance[0],
+        "{balance:?}"
+    );
+    let mut peaks = Vec::new();
+    for (m, k) in [(4e-6, 18), (1e-6, 19), (2.5e-7, 20), (6.25e-8, 21)] {
+        let mut c = base.clone();
+        c.dynamics.scheme = Scheme::Inertial;
+        c.cell.sphere_mass = m;
+        c.dynamics.dt = 2f64.powi(-k);
+        let (peak, end) = pushed_rods(&c, 0.5);
+        eprintln!("inertial m = {m:.3e}, dt = 2^-{k} h: peak {peak:.4e} µm, final {end:.4e} µm");
+        assert!(
+            (end - balance[0]).abs() < 1e-3 * balance[0],
+            "settled at {end}"
+        );
+        peaks.push(peak);
+    }
+    for w in peaks.windows(2) {
+        assert!(w[1] >= w[0], "the overshoot shrank with m: {peaks:?}");
+    }
+    assert!(
+        peaks[1] > 1.25 * balance[0],
+        "an overshoot of {:.3} of the balance overlap at m = 1e-6",
+        peaks[1] / balance[0]
+    );
+}
