@@ -300,7 +300,7 @@ impl Summary {
                 f.rejected_steps,
                 f.jump_steps
             ));
-            if f.jump_steps > 0 {
+            if f.jump_substep_minutes > 0.0 {
                 s.push_str(&format!(
                     "  jump substeps   {:.2} simulated min, under an added drag of up to {:.3e} nN·h/µm (it slows every sphere: compare the friction laws' drags)\n",
                     f.jump_substep_minutes, f.largest_jump_drag

@@ -181,8 +181,6 @@ pub struct Overdamped {
     /// The drag of the substep that ended a jump, until the next step (0: the last step did
     /// not end one): a displacement beyond the bound right after is the same jump going on.
     jump_ended_drag: f64,
-    /// The drag of the last jump substep taken (reported, not carried).
-    substep_drag: f64,
     /// The Newton and CG iterations of every solve of the step under way.
     work: Work,
     stats: FrictionStats,
@@ -691,7 +689,6 @@ impl Overdamped {
             self.drag_at_rest(m, nl, s, set, dt, reach)
         };
         self.jump_substeps += 1;
-        self.substep_drag = 0.0;
         let mut last = Solve::default();
         for attempt in 0..JUMP_DRAG_TRIES {
             self.jump_drag = drag;
@@ -699,7 +696,6 @@ impl Overdamped {
             let r = self.solve(m, nl, s, set, dt);
             last = r;
             if r.report.converged && self.farthest(refs, dt) <= reach {
-                self.substep_drag = drag;
                 // The jump has ended when, in two substeps in a row, lowering the drag r-fold
                 // no longer sped it up (drag-limited motion would grow r-fold; √r splits the
                 // two) and the substep moved less than a plain step may. (One such substep
@@ -983,8 +979,11 @@ impl Integrator for Overdamped {
         self.stats.rejected_steps += rejected;
         self.stats.simulated_h += dt;
         if substep {
+            // The substep's drag: still the jump's if it goes on, else the one that ended it
+            // (both were taken at the start of the step).
+            let drag = self.jump_drag.max(self.jump_ended_drag);
             self.stats.substep_h += dt;
-            self.stats.largest_jump_drag = self.stats.largest_jump_drag.max(self.substep_drag);
+            self.stats.largest_jump_drag = self.stats.largest_jump_drag.max(drag);
         }
         self.last = result.report;
         Motion {
