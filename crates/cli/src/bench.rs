@@ -89,6 +89,13 @@ struct Row {
     solver_iterations_per_step: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     inner_iterations_per_step: Option<f64>,
+    /// Overdamped only: evaluations of Φ per step (each Newton iteration's, the line search's
+    /// trials, the jumps' force imbalance at rest), and the share of the simulated time taken
+    /// in quasi-static jump substeps (motion under a numerical drag, decision 0018).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    potential_evaluations_per_step: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    jump_substep_share: Option<f64>,
     neighbour_builds: u64,
     /// Share of the wall time spent building the neighbour list.
     neighbour_share: f64,
@@ -167,6 +174,11 @@ fn with_solver(mut r: Row, sim: &Simulation, since: Mark) -> Row {
     r.solver_iterations_per_step =
         Some((fs.sweeps + fs.discarded_sweeps - since.sweeps) as f64 / steps);
     r.inner_iterations_per_step = Some((fs.inner_iterations - since.inner) as f64 / steps);
+    let evaluations = fs.evaluations - since.evaluations;
+    if evaluations > 0 {
+        r.potential_evaluations_per_step = Some(evaluations as f64 / steps);
+        r.jump_substep_share = Some((fs.substep_h - since.substep_h) / r.simulated_h);
+    }
     r
 }
 
@@ -224,6 +236,8 @@ struct Mark {
     solves: u64,
     sweeps: u64,
     inner: u64,
+    evaluations: u64,
+    substep_h: f64,
 }
 
 impl Mark {
@@ -237,6 +251,8 @@ impl Mark {
             solves: fs.steps,
             sweeps: fs.sweeps + fs.discarded_sweeps,
             inner: fs.inner_iterations,
+            evaluations: fs.evaluations,
+            substep_h: fs.substep_h,
         }
     }
 }
@@ -258,6 +274,8 @@ fn row(name: &str, sim: &Simulation, since: Mark, wall: f64, threads: usize) -> 
         wall_s_per_simulated_h: wall / simulated_h,
         solver_iterations_per_step: None,
         inner_iterations_per_step: None,
+        potential_evaluations_per_step: None,
+        jump_substep_share: None,
         neighbour_share: prof[PHASE_NEIGHBOURS] as f64 * 1e-9 / wall,
         pairs_per_sphere: sim.neighbours.pairs() as f64 / n,
         contacts_per_sphere: contacts as f64 / n,
@@ -398,6 +416,15 @@ fn print_table(rows: &[Row], profile: bool) {
         );
     }
     println!("(iter/step: friction sweeps per step, inertial; Newton + conjugate-gradient iterations per step, overdamped. Compare schemes by wall s/sim h: their steps differ.)");
+    for r in rows {
+        if let (Some(e), Some(j)) = (r.potential_evaluations_per_step, r.jump_substep_share) {
+            println!(
+                "{}: {e:.1} evaluations of the potential per step; {:.1} % of the simulated time in jump substeps",
+                r.workload,
+                100.0 * j
+            );
+        }
+    }
     for r in rows
         .iter()
         .filter(|r| !r.windows_ns_per_sphere_step.is_empty())

@@ -309,3 +309,45 @@ fn bench_json_lists_workloads_and_w3_windows() {
         assert!(r["first_build_ns_per_sphere"].as_f64().unwrap() > 0.0);
     }
 }
+
+/// `bench --preset overdamped --json` reports what an overdamped step costs beyond its
+/// iterations: the evaluations of Φ per step (at least one per Newton iteration) and the share
+/// of the simulated time in jump substeps (a fraction); the inertial rows have neither.
+#[test]
+fn bench_json_reports_the_overdamped_solver_work() {
+    let rows = |preset: &str| -> Vec<serde_json::Value> {
+        let out = bin()
+            .args([
+                "bench",
+                "--json",
+                "--threads",
+                "1",
+                "--workload",
+                "W2",
+                "--w2-cells",
+                "30",
+                "--w2-steps",
+                "6",
+                "--preset",
+                preset,
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v.as_array().unwrap().clone()
+    };
+    let od = &rows("overdamped")[0];
+    let newton = od["solver_iterations_per_step"].as_f64().unwrap();
+    let evaluations = od["potential_evaluations_per_step"].as_f64().unwrap();
+    assert!(newton >= 1.0 && evaluations >= newton, "{od}");
+    let share = od["jump_substep_share"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&share), "{od}");
+    let inertial = &rows("regularized")[0];
+    assert!(inertial.get("potential_evaluations_per_step").is_none());
+    assert!(inertial.get("jump_substep_share").is_none());
+}

@@ -58,6 +58,39 @@ fn a_pulled_rod_moves_at_the_speed_its_law_predicts() {
     assert!(spread < 1e-2, "rigid: {spread}");
 }
 
+/// The horizontal drag η (`dynamics.horizontal_drag`) adds η·v to every sphere's resistance:
+/// a rod pulled by twice its caps slides on its friction plateau at the excess over η,
+/// Σ cap_i / (n·η), in both schemes (the inertial one after its transient m/η, a tenth of a
+/// percent of the window here). Without η the massless rod has no finite speed there.
+#[test]
+fn the_horizontal_drag_sets_the_speed_of_a_slide() {
+    let eta = 0.03;
+    for scheme in [Scheme::Overdamped, Scheme::Inertial] {
+        let mut c = static_overdamped(FrictionScheme::Regularized);
+        c.dynamics.horizontal_drag = eta;
+        c.dynamics.scheme = scheme;
+        let steps = match scheme {
+            Scheme::Overdamped => 40,
+            Scheme::Inertial => 20_000,
+        };
+        let mut sim = settled_rod(&c, 8);
+        sim.compute_forces();
+        let caps: Vec<f64> = sim.friction_cap().to_vec();
+        let expected = caps.iter().sum::<f64>() / (caps.len() as f64 * eta);
+        assert!(
+            caps.iter()
+                .all(|&k| expected > 1.5 * k / c.surface_friction.drag),
+            "every sphere slides on its plateau"
+        );
+        let (v, spread) = pulled_rod(c, 2.0, steps);
+        assert!(
+            (v - expected).abs() < 5e-3 * expected,
+            "{scheme:?}: {v} µm/h against {expected}"
+        );
+        assert!(spread < 5e-3 * expected, "rigid: {spread}");
+    }
+}
+
 /// The capped viscous law (the default's): a load below the cap moves the rod at F/γ, the
 /// same speed whatever the step the scheme chose (dt_max forced small and large).
 #[test]
@@ -124,6 +157,26 @@ fn the_configuration_refuses_what_the_massless_scheme_cannot_mean() {
         .validate()
         .unwrap_err();
     assert!(e.to_string().contains("surface_friction.scheme"), "{e}");
+    // The horizontal drag acts on the horizontal velocity: refused with friction against the
+    // full one, and negative.
+    let e = c
+        .with_override("dynamics.horizontal_drag=0.01")
+        .unwrap()
+        .with_override("surface_friction.direction=\"full\"")
+        .unwrap()
+        .validate()
+        .unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.contains("dynamics.horizontal_drag") && text.contains("direction = full"),
+        "{e}"
+    );
+    let e = c
+        .with_override("dynamics.horizontal_drag=-0.01")
+        .unwrap()
+        .validate()
+        .unwrap_err();
+    assert!(e.to_string().contains("[0, 100]"), "{e}");
     // The inertial guards do not apply: a step far beyond the inertial limit is fine.
     c.with_override("dynamics.dt=0.001")
         .unwrap()
@@ -686,5 +739,56 @@ fn a_slide_overshoots_in_the_massless_limit_of_inertia_only() {
         peaks[1] > 1.25 * balance[0],
         "an overshoot of {:.3} of the balance overlap at m = 1e-6",
         peaks[1] / balance[0]
+    );
+}
+
+/// With the horizontal drag η (`dynamics.horizontal_drag`) the two m → 0 limits are one. The
+/// rod of the test above, pushed by 1.5× its caps, slides on its Coulomb plateau at its excess
+/// force over η into the Hertz contacts, which stop it: a spring of stiffness k with the drag η
+/// and the mass m, overdamped (no overshoot) once m < η²/(4k). So the inertial peak falls to
+/// the massless one as m → 0 at fixed η, where without η it does not (test above); the smaller
+/// η, the smaller the m it needs (η = 10⁻³ still overshoots by 11 % at m = 6.25·10⁻⁸). The
+/// massless rod does not overshoot, and with η as without it the rods settle at one balance.
+/// Prints its table (`docs/results/overdamped-2026-12-24.md`, fifth session) with
+/// `-- --nocapture`.
+#[test]
+fn with_a_horizontal_drag_the_inertial_slide_converges_to_the_massless_one() {
+    let mut base = Preset::Overdamped.config();
+    base.cell.growth_noise = 0.0;
+    base.agarose.radial_multiplier = 0.0;
+    base.cell_friction.mu = 0.0;
+    base.dynamics.horizontal_drag = 0.003;
+    let mut c = base.clone();
+    let dt = 2f64.powi(-18);
+    (c.dynamics.dt_min, c.dynamics.dt_max) = (dt, dt);
+    let (reference, end) = pushed_rods(&c, 0.5);
+    eprintln!("overdamped, dt = 2^-18 h: peak {reference:.5e} µm, final {end:.5e} µm");
+    assert!(
+        reference - end < 1e-4 * end,
+        "a massless overshoot: {reference} against {end}"
+    );
+    let mut over = Vec::new();
+    for (m, k) in [(4e-6, 18), (1e-6, 19), (2.5e-7, 20), (6.25e-8, 21)] {
+        let mut c = base.clone();
+        c.dynamics.scheme = Scheme::Inertial;
+        c.cell.sphere_mass = m;
+        c.dynamics.dt = 2f64.powi(-k);
+        let (peak, settled) = pushed_rods(&c, 0.5);
+        eprintln!(
+            "inertial, m = {m:.3e}, dt = 2^-{k} h: peak {peak:.5e} µm, final {settled:.5e} µm"
+        );
+        assert!(
+            (settled - end).abs() < 1e-4 * end,
+            "settled at {settled}, the massless rod at {end}"
+        );
+        over.push((peak - reference) / reference);
+    }
+    assert!(over[0] > 0.1, "no overshoot at m = 4e-6: {over:?}");
+    for w in over.windows(2) {
+        assert!(w[1] < w[0], "the overshoot did not fall with m: {over:?}");
+    }
+    assert!(
+        over[3].abs() < 1e-4,
+        "the limit is not the massless peak: {over:?}"
     );
 }

@@ -199,6 +199,10 @@ declare_config! {
             cg_tolerance: f64 = 1e-3, "-", (0 < v < 1);
             /// overdamped: conjugate-gradient iterations at most per Newton iteration
             cg_max_iterations: u32 = 400, "-", (1 <= v <= 100000);
+            /// regulariser: viscous drag η·v_h per sphere on its horizontal velocity, both schemes (not in the paper; 0: none). A slide above the friction caps then moves at its excess force over η, and loses its kinetic energy within m/η (decision 0027)
+            horizontal_drag: f64 = 0.0, "nN·h/µm",
+                (|c, v| (0.0..=100.0).contains(&v) && (v == 0.0 || c.surface_friction.direction == FrictionDirection::Horizontal),
+                    "it must lie in [0, 100] nN·h/µm, and be 0 with surface_friction.direction = {} (the drag acts on the horizontal velocity; set direction = horizontal)", name(&c.surface_friction.direction));
         }
 
         [start] StartConfig {

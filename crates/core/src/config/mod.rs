@@ -58,8 +58,14 @@ impl Config {
                 d.step_displacement
             ),
         };
+        // The horizontal regulariser is named only where it acts.
+        let horizontal = if d.horizontal_drag > 0.0 {
+            format!(", horizontal_drag={}", d.horizontal_drag)
+        } else {
+            String::new()
+        };
         format!(
-            "surface_friction.scheme={}{}, direction={}, law={}, k0={}, alpha={}; cell_friction.scheme={}{}, mu={}; colony.radius={}, min_radius={}; glass.contact_modulus={}, E_glass={}, force={}; cell.E_b={}, resampling={}, division={}, growth_noise={} {}; dynamics.vertical_drag={}, friction_tolerance={}+{}·|v|; {stepping}",
+            "surface_friction.scheme={}{}, direction={}, law={}, k0={}, alpha={}; cell_friction.scheme={}{}, mu={}; colony.radius={}, min_radius={}; glass.contact_modulus={}, E_glass={}, force={}; cell.E_b={}, resampling={}, division={}, growth_noise={} {}; dynamics.vertical_drag={}{horizontal}, friction_tolerance={}+{}·|v|; {stepping}",
             name(&sf.scheme),
             law_detail(sf.scheme, sf.drag, sf.creep_speed),
             name(&sf.direction),
@@ -320,6 +326,14 @@ mod tests {
                 &["dynamics.dt_min=0.01"],
                 "0.005",
                 "0.01",
+            ),
+            ("dynamics.horizontal_drag", &[], "-1e-9", "0.0"),
+            ("dynamics.horizontal_drag", &[], "100.000001", "100"),
+            (
+                "dynamics.horizontal_drag",
+                &["surface_friction.direction=full"],
+                "0.01",
+                "0.0",
             ),
         ];
         let mut probed = 0;

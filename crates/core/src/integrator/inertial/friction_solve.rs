@@ -40,6 +40,9 @@ pub struct Settings {
     pub mu: f64,
     /// Vertical drag γ_n per sphere (nN·h/µm), applied implicitly after the surface law.
     pub vertical_drag: f64,
+    /// Horizontal drag η per sphere (nN·h/µm), solved with the surface law (which then acts on
+    /// the horizontal velocity only).
+    pub horizontal_drag: f64,
     /// Sphere mass and time step.
     pub mass: f64,
     pub dt: f64,
@@ -248,7 +251,10 @@ impl FrictionSolver {
     pub fn solve(&mut self, s: &Settings, inp: &Inputs, out: [&mut [f64]; 3]) -> Report {
         let n = inp.caps.len();
         let dtm = s.dt / s.mass;
-        let surface = Prepared::new(&s.surface, s.mass, s.dt);
+        // The surface law with the horizontal drag: the minimiser of
+        // (m/2dt)|w − w₀|² + Ψ(w) + η|w|²/2 is the law's implicit update with the mass
+        // m + η·dt from w₀·m/(m + η·dt) (with η = 0, the law's own update, bit for bit).
+        let surface = Prepared::new(&s.surface, s.mass + s.horizontal_drag * s.dt, s.dt);
         let contact = Prepared::new(&s.contact, 0.5 * s.mass, s.dt);
         let [vx, vy, vz] = inp.v_old;
         let v_old = |k: usize| DVec3::new(vx[k], vy[k], vz[k]);
@@ -504,18 +510,22 @@ impl FrictionSolver {
         let sp = self.spheres[i];
         // The velocity without the surface forces.
         let wo = sp.w - dtm * sp.g;
-        let friction = if s.full {
-            law.force(sp.cap, wo, || v_old(i))
+        let w = if s.full {
+            let friction = law.force(sp.cap, wo, || v_old(i));
+            // The vertical drag on the z-velocity the friction leaves.
+            let wz = (wo.z + dtm * friction.z) * damp;
+            DVec3::new(wo.x + dtm * friction.x, wo.y + dtm * friction.y, wz)
         } else {
-            let h = law.force(sp.cap, DVec3::new(wo.x, wo.y, 0.0), || {
+            // The horizontal law and drag together (`solve`), the vertical drag apart.
+            let mass = s.mass + s.horizontal_drag * s.dt;
+            let (share, dt_m) = (s.mass / mass, s.dt / mass);
+            let wh = DVec3::new(share * wo.x, share * wo.y, 0.0);
+            let h = law.force(sp.cap, wh, || {
                 let v = v_old(i);
                 DVec3::new(v.x, v.y, 0.0)
             });
-            DVec3::new(h.x, h.y, 0.0)
+            DVec3::new(wh.x + dt_m * h.x, wh.y + dt_m * h.y, wo.z * damp)
         };
-        // The vertical drag on the z-velocity the friction leaves.
-        let wz = (wo.z + dtm * friction.z) * damp;
-        let w = DVec3::new(wo.x + dtm * friction.x, wo.y + dtm * friction.y, wz);
         let g = (w - wo) / dtm;
         self.spheres[i].stale += (w - sp.w).length();
         self.spheres[i].w = w;

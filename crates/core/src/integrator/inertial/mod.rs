@@ -65,6 +65,7 @@ pub fn settings(c: &Config, dt: f64, mass: f64) -> Settings {
         },
         mu: cf.mu,
         vertical_drag: c.dynamics.vertical_drag,
+        horizontal_drag: c.dynamics.horizontal_drag,
         mass,
         dt,
         tolerance: c.dynamics.friction_tolerance,

@@ -73,6 +73,8 @@ pub struct Settings {
     pub contact: LawParams,
     pub mu: f64,
     pub vertical_drag: f64,
+    /// The regulariser η·|v_h|²/2 on every sphere's horizontal velocity.
+    pub horizontal_drag: f64,
     pub dt_min: f64,
     pub dt_max: f64,
     /// The largest displacement of a sphere in one step (µm).
@@ -104,6 +106,7 @@ impl Settings {
             },
             mu: cf.mu,
             vertical_drag: d.vertical_drag,
+            horizontal_drag: d.horizontal_drag,
             dt_min: d.dt_min,
             dt_max: d.dt_max,
             max_displacement: d.step_displacement * c.sphere_radius(),
@@ -282,7 +285,7 @@ impl Overdamped {
         sys.reset(&s.first, &s.count, ex);
         terms.resize(n, SphereTerms::default());
         let inv_dt = 1.0 / dt;
-        let (zeta, eta) = (set.vertical_drag, self.jump_drag);
+        let (zeta, eta, eta_h) = (set.vertical_drag, self.jump_drag, set.horizontal_drag);
         // The surface friction acts in the plane, or in full 3D.
         let plane = if set.full {
             DMat3::IDENTITY
@@ -323,12 +326,16 @@ impl Overdamped {
                     let cone = (f_edge > 0.0)
                         .then(|| agarose::edge_potential(f_edge, xi.x - cx, xi.y - cy));
                     let ti = &mut t[i - first];
-                    ti.phi[0] = psi + 0.5 * zeta * vi.z * vi.z + 0.5 * eta * vi.length_squared()
+                    ti.phi[0] = psi
+                        + 0.5 * zeta * vi.z * vi.z
+                        + 0.5 * eta * vi.length_squared()
+                        + 0.5 * eta_h * (vi.x * vi.x + vi.y * vi.y)
                         - this.frozen[i].dot(vi);
                     ti.phi[1] = glass.energy(gap) * inv_dt;
-                    let mut gi = w * vh + DVec3::new(0.0, 0.0, zeta * vi.z) + eta * vi
-                        - this.frozen[i]
-                        - glass.force(gap) * normal;
+                    let mut gi =
+                        w * vh + DVec3::new(eta_h * vi.x, eta_h * vi.y, zeta * vi.z) + eta * vi
+                            - this.frozen[i]
+                            - glass.force(gap) * normal;
                     if let Some((u, grad, hess)) = cone {
                         ti.phi[2] = u * inv_dt;
                         gi += grad;
@@ -336,7 +343,7 @@ impl Overdamped {
                     }
                     ti.g += gi;
                     band.add_block(i, i, &law.hessian(vh, plane, PLATEAU_FLOOR));
-                    band.add_diagonal(i, DVec3::new(eta, eta, zeta + eta));
+                    band.add_diagonal(i, DVec3::new(eta + eta_h, eta + eta_h, zeta + eta));
                     let k = glass.stiffness(gap);
                     if k > 0.0 {
                         band.add_block(i, i, &(dt * k * stretching::outer(normal, normal)));
