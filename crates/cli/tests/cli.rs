@@ -233,44 +233,44 @@ fn reproduce_quick_writes_a_report() {
     assert!(out.join("report").join("figures").join("fig4.png").exists());
 }
 
-/// `bench --json` prints one object per workload with the keys the issue names; a W3 row is
-/// the median of its timed windows, each of which is listed.
-#[test]
-fn bench_json_lists_workloads_and_w3_windows() {
-    let out = bin()
-        .args([
-            "bench",
-            "--json",
-            "--threads",
-            "1",
-            "--w1-cells",
-            "3",
-            "--w2-cells",
-            "30",
-            "--w2-steps",
-            "4",
-            "--w3-cells",
-            "20,40",
-            "--w3-steps",
-            "3",
-            "--w3-repeats",
-            "3",
-        ])
-        .output()
-        .unwrap();
+/// `bench --json` with these arguments: its rows.
+fn bench_json(args: &[&str]) -> Vec<serde_json::Value> {
+    let out = bin().args(["bench", "--json"]).args(args).output().unwrap();
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let rows = rows.as_array().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    v.as_array().unwrap().clone()
+}
+
+/// `bench --json` prints one object per workload with the keys the issue names; a W3 row is
+/// the median of its timed windows, each of which is listed.
+#[test]
+fn bench_json_lists_workloads_and_w3_windows() {
+    let rows = bench_json(&[
+        "--threads",
+        "1",
+        "--w1-cells",
+        "3",
+        "--w2-cells",
+        "30",
+        "--w2-steps",
+        "4",
+        "--w3-cells",
+        "20,40",
+        "--w3-steps",
+        "3",
+        "--w3-repeats",
+        "3",
+    ]);
     let names: Vec<&str> = rows
         .iter()
         .map(|r| r["workload"].as_str().unwrap())
         .collect();
     assert_eq!(names, ["W1", "W2", "W3-20", "W3-40"]);
-    for r in rows {
+    for r in &rows {
         for k in ["spheres", "steps", "threads", "ns_per_sphere_step"] {
             assert!(r.get(k).is_some(), "{} lacks {k}", r["workload"]);
         }
@@ -315,31 +315,19 @@ fn bench_json_lists_workloads_and_w3_windows() {
 /// of the simulated time in jump substeps (a fraction); the inertial rows have neither.
 #[test]
 fn bench_json_reports_the_overdamped_solver_work() {
-    let rows = |preset: &str| -> Vec<serde_json::Value> {
-        let out = bin()
-            .args([
-                "bench",
-                "--json",
-                "--threads",
-                "1",
-                "--workload",
-                "W2",
-                "--w2-cells",
-                "30",
-                "--w2-steps",
-                "6",
-                "--preset",
-                preset,
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        v.as_array().unwrap().clone()
+    let rows = |preset: &str| {
+        bench_json(&[
+            "--threads",
+            "1",
+            "--workload",
+            "W2",
+            "--w2-cells",
+            "30",
+            "--w2-steps",
+            "6",
+            "--preset",
+            preset,
+        ])
     };
     let od = &rows("overdamped")[0];
     let newton = od["solver_iterations_per_step"].as_f64().unwrap();

@@ -683,6 +683,28 @@ fn pushed_rods(c: &Config, excess: f64) -> (f64, f64) {
     (peak, overlap(&sim))
 }
 
+/// The pushed rods' configuration: the preset's laws, growth noise off, no radial edge load
+/// (a lone pair is peripheral, so the push alone moves it) and no cell–cell friction (the
+/// contact is Hertz alone).
+fn pushed_base() -> Config {
+    let mut c = Preset::Overdamped.config();
+    c.cell.growth_noise = 0.0;
+    c.agarose.radial_multiplier = 0.0;
+    c.cell_friction.mu = 0.0;
+    c
+}
+
+/// [`pushed_rods`] in the inertial scheme at the mass `m` and the step 2^-`k` h, printed.
+fn pushed_rods_inertial(base: &Config, m: f64, k: i32) -> (f64, f64) {
+    let mut c = base.clone();
+    c.dynamics.scheme = Scheme::Inertial;
+    c.cell.sphere_mass = m;
+    c.dynamics.dt = 2f64.powi(-k);
+    let (peak, end) = pushed_rods(&c, 0.5);
+    eprintln!("inertial m = {m:.3e}, dt = 2^-{k} h: peak {peak:.5e} µm, final {end:.5e} µm");
+    (peak, end)
+}
+
 /// The m → 0 limits of the two schemes differ where a sphere slides on its Coulomb plateau.
 /// Rod A pushed onto rod B by 1.5× its caps slides until B's Hertz contacts hold the excess.
 /// Massless, it stops at that overlap: the peak is the final overlap, at any step. With a mass,
@@ -695,12 +717,7 @@ fn pushed_rods(c: &Config, excess: f64) -> (f64, f64) {
 /// `-- --nocapture`.
 #[test]
 fn a_slide_overshoots_in_the_massless_limit_of_inertia_only() {
-    let mut base = Preset::Overdamped.config();
-    base.cell.growth_noise = 0.0;
-    // A lone pair is peripheral: no radial edge load, so the push alone moves it; no cell–cell
-    // friction, so the contact is Hertz alone.
-    base.agarose.radial_multiplier = 0.0;
-    base.cell_friction.mu = 0.0;
+    let base = pushed_base();
     let mut balance = Vec::new();
     for dt in [2f64.powi(-16), 2f64.powi(-20)] {
         let mut c = base.clone();
@@ -720,12 +737,7 @@ fn a_slide_overshoots_in_the_massless_limit_of_inertia_only() {
     );
     let mut peaks = Vec::new();
     for (m, k) in [(4e-6, 18), (1e-6, 19), (2.5e-7, 20), (6.25e-8, 21)] {
-        let mut c = base.clone();
-        c.dynamics.scheme = Scheme::Inertial;
-        c.cell.sphere_mass = m;
-        c.dynamics.dt = 2f64.powi(-k);
-        let (peak, end) = pushed_rods(&c, 0.5);
-        eprintln!("inertial m = {m:.3e}, dt = 2^-{k} h: peak {peak:.4e} µm, final {end:.4e} µm");
+        let (peak, end) = pushed_rods_inertial(&base, m, k);
         assert!(
             (end - balance[0]).abs() < 1e-3 * balance[0],
             "settled at {end}"
@@ -753,10 +765,7 @@ fn a_slide_overshoots_in_the_massless_limit_of_inertia_only() {
 /// `-- --nocapture`.
 #[test]
 fn with_a_horizontal_drag_the_inertial_slide_converges_to_the_massless_one() {
-    let mut base = Preset::Overdamped.config();
-    base.cell.growth_noise = 0.0;
-    base.agarose.radial_multiplier = 0.0;
-    base.cell_friction.mu = 0.0;
+    let mut base = pushed_base();
     base.dynamics.horizontal_drag = 0.003;
     let mut c = base.clone();
     let dt = 2f64.powi(-18);
@@ -769,14 +778,7 @@ fn with_a_horizontal_drag_the_inertial_slide_converges_to_the_massless_one() {
     );
     let mut over = Vec::new();
     for (m, k) in [(4e-6, 18), (1e-6, 19), (2.5e-7, 20), (6.25e-8, 21)] {
-        let mut c = base.clone();
-        c.dynamics.scheme = Scheme::Inertial;
-        c.cell.sphere_mass = m;
-        c.dynamics.dt = 2f64.powi(-k);
-        let (peak, settled) = pushed_rods(&c, 0.5);
-        eprintln!(
-            "inertial, m = {m:.3e}, dt = 2^-{k} h: peak {peak:.5e} µm, final {settled:.5e} µm"
-        );
+        let (peak, settled) = pushed_rods_inertial(&base, m, k);
         assert!(
             (settled - end).abs() < 1e-4 * end,
             "settled at {settled}, the massless rod at {end}"
