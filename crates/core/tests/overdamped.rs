@@ -135,48 +135,36 @@ fn the_configuration_refuses_what_the_massless_scheme_cannot_mean() {
     let c = Preset::Overdamped.config();
     assert_eq!(c.dynamics.scheme, Scheme::Overdamped);
     c.validate().unwrap();
-    let e = c
-        .with_override("cell.sphere_mass=1e-6")
-        .unwrap()
-        .validate()
-        .unwrap_err();
+    // The message of the configuration with these overrides, which must be refused.
+    let refusal = |sets: &[&str]| {
+        let mut bad = c.clone();
+        for set in sets {
+            bad = bad.with_override(set).unwrap();
+        }
+        bad.validate().unwrap_err().to_string()
+    };
+    let e = refusal(&["cell.sphere_mass=1e-6"]);
     assert!(
-        e.to_string().contains("cell.sphere_mass") && e.to_string().contains("no mass"),
+        e.contains("cell.sphere_mass") && e.contains("no mass"),
         "{e}"
     );
-    let e = c
-        .with_override("cell_friction.scheme=\"coulomb\"")
-        .unwrap()
-        .validate()
-        .unwrap_err();
-    assert!(e.to_string().contains("cell_friction.scheme"), "{e}");
-    assert!(e.to_string().contains("dissipation potential"), "{e}");
-    let e = c
-        .with_override("surface_friction.scheme=\"explicit\"")
-        .unwrap()
-        .validate()
-        .unwrap_err();
-    assert!(e.to_string().contains("surface_friction.scheme"), "{e}");
+    let e = refusal(&["cell_friction.scheme=\"coulomb\""]);
+    assert!(e.contains("cell_friction.scheme"), "{e}");
+    assert!(e.contains("dissipation potential"), "{e}");
+    let e = refusal(&["surface_friction.scheme=\"explicit\""]);
+    assert!(e.contains("surface_friction.scheme"), "{e}");
     // The horizontal drag acts on the horizontal velocity: refused with friction against the
     // full one, and negative.
-    let e = c
-        .with_override("dynamics.horizontal_drag=0.01")
-        .unwrap()
-        .with_override("surface_friction.direction=\"full\"")
-        .unwrap()
-        .validate()
-        .unwrap_err();
-    let text = e.to_string();
+    let e = refusal(&[
+        "dynamics.horizontal_drag=0.01",
+        "surface_friction.direction=\"full\"",
+    ]);
     assert!(
-        text.contains("dynamics.horizontal_drag") && text.contains("direction = full"),
+        e.contains("dynamics.horizontal_drag") && e.contains("direction = full"),
         "{e}"
     );
-    let e = c
-        .with_override("dynamics.horizontal_drag=-0.01")
-        .unwrap()
-        .validate()
-        .unwrap_err();
-    assert!(e.to_string().contains("[0, 100]"), "{e}");
+    let e = refusal(&["dynamics.horizontal_drag=-0.01"]);
+    assert!(e.contains("[0, 100]"), "{e}");
     // The inertial guards do not apply: a step far beyond the inertial limit is fine.
     c.with_override("dynamics.dt=0.001")
         .unwrap()

@@ -111,6 +111,31 @@ struct Sphere {
     stale: f64,
 }
 
+/// A sphere's surface update, prepared once per solve: the surface law with the horizontal
+/// drag η and the vertical drag's factor. The minimiser of (m/2dt)|w − w₀|² + Ψ(w) + η|w|²/2
+/// is the law's implicit update with the mass m' = m + η·dt from `share`·w₀, share = m/m'
+/// (with η = 0, the law's own update, bit for bit).
+struct SurfaceStep {
+    law: Prepared,
+    share: f64,
+    /// dt/m'.
+    dt_m: f64,
+    /// 1/(1 + (dt/m)·γ_n): the implicit vertical drag.
+    damp: f64,
+}
+
+impl SurfaceStep {
+    fn new(s: &Settings) -> Self {
+        let mass = s.mass + s.horizontal_drag * s.dt;
+        Self {
+            law: Prepared::new(&s.surface, mass, s.dt),
+            share: s.mass / mass,
+            dt_m: s.dt / mass,
+            damp: 1.0 / (1.0 + s.dt / s.mass * s.vertical_drag),
+        }
+    }
+}
+
 /// The friction solve and the forces it carries from step to step.
 #[derive(Clone, Debug, Default)]
 pub struct FrictionSolver {
@@ -251,15 +276,11 @@ impl FrictionSolver {
     pub fn solve(&mut self, s: &Settings, inp: &Inputs, out: [&mut [f64]; 3]) -> Report {
         let n = inp.caps.len();
         let dtm = s.dt / s.mass;
-        // The surface law with the horizontal drag: the minimiser of
-        // (m/2dt)|w − w₀|² + Ψ(w) + η|w|²/2 is the law's implicit update with the mass
-        // m + η·dt from w₀·m/(m + η·dt) (with η = 0, the law's own update, bit for bit).
-        let surface = Prepared::new(&s.surface, s.mass + s.horizontal_drag * s.dt, s.dt);
+        let surface = SurfaceStep::new(s);
         let contact = Prepared::new(&s.contact, 0.5 * s.mass, s.dt);
         let [vx, vy, vz] = inp.v_old;
         let v_old = |k: usize| DVec3::new(vx[k], vy[k], vz[k]);
         self.gather(s, inp, dtm);
-        let damp = 1.0 / (1.0 + dtm * s.vertical_drag);
         let mut report = Report {
             contacts: self.contacts.len(),
             ..Report::default()
@@ -269,10 +290,10 @@ impl FrictionSolver {
             for c in self.row[i] as usize..self.row[i + 1] as usize {
                 self.contact_update(c, &contact, dtm, s.relaxation, &v_old);
             }
-            self.surface_update(i, s, &surface, dtm, damp, &v_old);
+            self.surface_update(i, s, &surface, dtm, &v_old);
         }
         report.sweeps = 1;
-        report.sweeps += self.worklist_sweeps(s, &surface, &contact, dtm, damp, &v_old);
+        report.sweeps += self.worklist_sweeps(s, &surface, &contact, dtm, &v_old);
         report.converged = self.dirty.is_empty();
         // The bound on every law's violation: the largest velocity change of a sphere since
         // its constraints were last solved (sweep 1 solved each contact once, from its
@@ -353,10 +374,9 @@ impl FrictionSolver {
     fn worklist_sweeps(
         &mut self,
         s: &Settings,
-        surface: &Prepared,
+        surface: &SurfaceStep,
         contact: &Prepared,
         dtm: f64,
-        damp: f64,
         v_old: &impl Fn(usize) -> DVec3,
     ) -> u32 {
         let n = self.spheres.len();
@@ -397,7 +417,7 @@ impl FrictionSolver {
                         touched.push(other as u32);
                     }
                 }
-                self.surface_update(i, s, surface, dtm, damp, v_old);
+                self.surface_update(i, s, surface, dtm, v_old);
             }
             // Next: those of this list and their partners that moved past the tolerance since.
             for &i in list.iter().chain(touched.iter()) {
@@ -502,11 +522,16 @@ impl FrictionSolver {
         &mut self,
         i: usize,
         s: &Settings,
-        law: &Prepared,
+        surface: &SurfaceStep,
         dtm: f64,
-        damp: f64,
         v_old: &impl Fn(usize) -> DVec3,
     ) {
+        let SurfaceStep {
+            law,
+            share,
+            dt_m,
+            damp,
+        } = surface;
         let sp = self.spheres[i];
         // The velocity without the surface forces.
         let wo = sp.w - dtm * sp.g;
@@ -516,9 +541,7 @@ impl FrictionSolver {
             let wz = (wo.z + dtm * friction.z) * damp;
             DVec3::new(wo.x + dtm * friction.x, wo.y + dtm * friction.y, wz)
         } else {
-            // The horizontal law and drag together (`solve`), the vertical drag apart.
-            let mass = s.mass + s.horizontal_drag * s.dt;
-            let (share, dt_m) = (s.mass / mass, s.dt / mass);
+            // The horizontal law and drag together, the vertical drag apart.
             let wh = DVec3::new(share * wo.x, share * wo.y, 0.0);
             let h = law.force(sp.cap, wh, || {
                 let v = v_old(i);
