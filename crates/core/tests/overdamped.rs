@@ -176,9 +176,21 @@ fn the_configuration_refuses_what_the_massless_scheme_cannot_mean() {
 /// far longer than the inertial scheme's.
 #[test]
 fn an_overdamped_colony_is_the_same_on_any_thread_count() {
-    let mut c = Preset::Overdamped.config();
-    c.agarose.concentration = 1.5;
-    c.run.max_cells = 12;
+    use microcolony::config::JumpDrag;
+    for mode in [JumpDrag::Global, JumpDrag::Local] {
+        let mut c = Preset::Overdamped.config();
+        c.agarose.concentration = 1.5;
+        c.dynamics.jump_drag = mode;
+        // The first jump substeps come after 12 cells.
+        c.run.max_cells = match mode {
+            JumpDrag::Global => 12,
+            JumpDrag::Local => 20,
+        };
+        same_on_any_thread_count(&c);
+    }
+}
+
+fn same_on_any_thread_count(c: &Config) {
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -212,10 +224,19 @@ fn an_overdamped_colony_is_the_same_on_any_thread_count() {
 /// quasi-static jumps. Every step of the first hour must be taken (no solver failure), no
 /// sphere may sink into another cell's by more than a sphere radius (the inertial scheme's
 /// deepest in the same window is 0.64 µm) or into the glass, and the window must hold jumps.
+/// With either jump drag (decision 0028).
 #[test]
 fn jumps_after_a_division_keep_the_cells_apart() {
+    use microcolony::config::JumpDrag;
+    for mode in [JumpDrag::Global, JumpDrag::Local] {
+        jumps_after_a_division(mode);
+    }
+}
+
+fn jumps_after_a_division(mode: microcolony::config::JumpDrag) {
     let mut c = Preset::Overdamped.config();
     c.run.stop_at_invasion = false;
+    c.dynamics.jump_drag = mode;
     let a = c.sphere_radius();
     let mut sim = Simulation::new(c).unwrap();
     let mut deepest = 0.0f64;
@@ -254,8 +275,17 @@ fn jumps_after_a_division_keep_the_cells_apart() {
     // A jump whose end was premature goes on at its step: it is not found again by tenfold
     // shorter steps down to dt_min = 2.4e-7 h (after the first minute, whose first step is
     // dt_min). A slide's onset shortens the step as it speeds up: 1.5e-6 h at the preset's
-    // bound (without the fix, and without the extended Newton steps: dt_min).
-    assert!(shortest > 1e-6, "a step of {shortest:.3e} h");
+    // bound (without the fix, and without the extended Newton steps: dt_min). With the local
+    // drag the undragged cells follow a fast slide's onset at 50.6 min with plain steps down
+    // to dt_min, where it is taken as a jump (the global drag slowed them): the step bound
+    // doing its work, not a jump found again, so the check is the global drag's.
+    eprintln!(
+        "{mode:?}: shortest step {shortest:.3e} h, {} jumps",
+        fs.jumps
+    );
+    if mode == microcolony::config::JumpDrag::Global {
+        assert!(shortest > 1e-6, "a step of {shortest:.3e} h");
+    }
     // Every retried step's solve took at least one Newton iteration, and they are counted.
     assert!(fs.rejected_steps > 0, "no step retried in the window");
     assert!(
@@ -781,4 +811,69 @@ fn with_a_horizontal_drag_the_inertial_slide_converges_to_the_massless_one() {
         over[3].abs() < 1e-4,
         "the limit is not the massless peak: {over:?}"
     );
+}
+
+/// A quasi-static jump's substeps (decision 0028) slow only what jumps when the jump drag is
+/// local. Rod A, 0.6 µm from rod B, is pushed toward it by 1.5× its caps: it slides with no
+/// finite massless speed until B's contacts hold it, a jump beyond the neighbour list's reach,
+/// taken in substeps (B is dragged too once A pushes it). Rod C, 20 µm away, is pulled along x
+/// by a tenth of its caps on the capped viscous law: massless, it moves at Σ F/(n·γ) whatever
+/// happens elsewhere. With the local drag it keeps that speed through A's substeps (the first
+/// substep, whose jump showed in an unconverged solve, is solved again with the cells its
+/// result shows jumping); with the global drag the jump's drag slows it.
+#[test]
+fn a_local_jump_drag_leaves_a_sliding_rod_at_its_own_speed() {
+    use microcolony::config::JumpDrag;
+    let n = 8;
+    for mode in [JumpDrag::Local, JumpDrag::Global] {
+        let mut c = pushed_base();
+        c.dynamics.jump_drag = mode;
+        let gamma = c.surface_friction.drag;
+        let (a, s0) = (c.sphere_radius(), rest_spacing(&c, n));
+        let rods = [-a - 0.6, a, 20.0].map(|y| straight(DVec3::new(0.0, y, a), DVec3::X, n, s0));
+        let mut sim = sim_with_cells(c, &rods, DVec3::ZERO);
+        while sim.minutes() < 0.6 {
+            sim.step();
+        }
+        sim.compute_forces();
+        let caps: Vec<f64> = sim.friction_cap().to_vec();
+        for i in 0..n {
+            sim.external_mut()[i] = [0.0, 1.5 * caps[i], 0.0];
+            sim.external_mut()[2 * n + i] = [0.1 * caps[2 * n + i], 0.0, 0.0];
+        }
+        let expected = caps[2 * n..].iter().map(|k| 0.1 * k).sum::<f64>() / (n as f64 * gamma);
+        let (x0, y0) = (sim.state.x[2 * n..].to_vec(), sim.state.y[0]);
+        let (t0, h0) = (sim.state.time, sim.integrator().friction_stats().substep_h);
+        while sim.minutes() < 0.9 {
+            sim.step();
+            if let Some(why) = sim.integrator().solver_failure() {
+                panic!("{mode:?}: {why}");
+            }
+        }
+        let t = sim.state.time - t0;
+        let substeps = sim.integrator().friction_stats().substep_h - h0;
+        let v = (0..n)
+            .map(|i| (sim.state.x[2 * n + i] - x0[i]) / t)
+            .sum::<f64>()
+            / n as f64;
+        eprintln!(
+            "{mode:?}: C at {v:.5} µm/h against {expected:.5}; {substeps:.3e} of {t:.3e} h in substeps; A moved {:.3} µm",
+            sim.state.y[0] - y0
+        );
+        assert!(
+            substeps > 0.5 * t,
+            "{mode:?}: {substeps} h of substeps in {t} h"
+        );
+        assert!(sim.state.y[0] - y0 > 0.5, "{mode:?}: A did not jump");
+        match mode {
+            JumpDrag::Local => assert!(
+                (v - expected).abs() < 1e-4 * expected,
+                "C slowed by another rod's jump: {v} µm/h against {expected}"
+            ),
+            JumpDrag::Global => assert!(
+                v < 0.95 * expected,
+                "the global drag no longer slows C: {v} µm/h against {expected}"
+            ),
+        }
+    }
 }

@@ -4,7 +4,7 @@
 //! summary.json, timeseries.csv and cells.csv, and `microcolony.run` returns them as arrays, so
 //! both give the same numbers for the same seed and configuration.
 
-use microcolony::config::Config;
+use microcolony::config::{Config, JumpDrag};
 use microcolony::measure::{self, Invasion, Sample, SphereRow};
 use microcolony::{Control, Failure, Observer, Outcome, Simulation, StopReason};
 use serde::Serialize;
@@ -301,8 +301,12 @@ impl Summary {
                 f.jump_steps
             ));
             if f.jump_substep_minutes > 0.0 {
+                let on = match c.dynamics.jump_drag {
+                    JumpDrag::Global => "every sphere",
+                    JumpDrag::Local => "the jumping cells",
+                };
                 s.push_str(&format!(
-                    "  jump substeps   {:.2} simulated min, under an added drag of up to {:.3e} nN·h/µm (it slows every sphere: compare the friction laws' drags)\n",
+                    "  jump substeps   {:.2} simulated min, under an added drag of up to {:.3e} nN·h/µm (it slows {on}: compare the friction laws' drags)\n",
                     f.jump_substep_minutes, f.largest_jump_drag
                 ));
             }

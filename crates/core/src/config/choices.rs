@@ -40,6 +40,17 @@ pub enum Scheme {
     Overdamped,
 }
 
+/// Which spheres a quasi-static jump's substeps drag (overdamped scheme, decision 0028).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JumpDrag {
+    /// Every sphere of the colony.
+    Global,
+    /// The spheres of the cells that jump (move beyond the step bound); the others take a
+    /// plain step.
+    Local,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum FrictionLaw {

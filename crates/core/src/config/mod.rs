@@ -52,10 +52,15 @@ impl Config {
         let stepping = match d.scheme {
             Scheme::Inertial => format!("dt=2^{:.1} h, m={}", d.dt.log2(), self.cell.sphere_mass),
             Scheme::Overdamped => format!(
-                "scheme=overdamped, dt=2^{:.1}…2^{:.1} h, step_displacement={}",
+                "scheme=overdamped, dt=2^{:.1}…2^{:.1} h, step_displacement={}{}",
                 d.dt_min.log2(),
                 d.dt_max.log2(),
-                d.step_displacement
+                d.step_displacement,
+                // Named only where it is not the default (decision 0028).
+                match d.jump_drag {
+                    JumpDrag::Global => "",
+                    JumpDrag::Local => ", jump_drag=local",
+                }
             ),
         };
         // The horizontal regulariser is named only where it acts.

@@ -33,10 +33,12 @@
 //! it is taken in substeps at the step where it showed, each with an added isotropic drag (a
 //! proximal step along the jump's viscous path) sized so that it stays within the list's reach,
 //! the list rebuilt between them; so is a solve that does not converge with an iterate beyond
-//! twice the bound. The drag is lowered from substep to substep; the jump has ended when
-//! lowering it no longer speeds the motion up. A plain step beyond the bound right after a jump
-//! ended is that jump going on: its substeps resume at that step and drag. A substep that
-//! cannot be taken is a numerical failure with a message.
+//! twice the bound. The drag acts on every sphere, or (`dynamics.jump_drag = "local"`, decision
+//! 0028) on the cells that jump, those with a sphere moving beyond the step bound, while the
+//! others take a plain step in the same solve. The drag is lowered from substep to substep; the
+//! jump has ended when lowering it no longer speeds the motion up. A plain step beyond the bound
+//! right after a jump ended is that jump going on: its substeps resume at that step and drag. A
+//! substep that cannot be taken is a numerical failure with a message.
 
 // Index loops read as the linear algebra they are.
 #![allow(clippy::needless_range_loop)]
@@ -46,7 +48,7 @@ pub mod linear;
 use super::forces::ForceBuffers;
 use super::inertial::friction_solve::Report;
 use super::{Carried, Colony, FrictionStats, Integrator, Model, Motion};
-use crate::config::{Config, FrictionDirection, GlassForce};
+use crate::config::{Config, FrictionDirection, GlassForce, JumpDrag};
 use crate::laws::friction::{Dissipation, LawParams};
 use crate::laws::{agarose, bending, hertz, stretching, ForceContext};
 use crate::neighbour::NeighbourList;
@@ -75,6 +77,8 @@ pub struct Settings {
     pub vertical_drag: f64,
     /// The regulariser η·|v_h|²/2 on every sphere's horizontal velocity.
     pub horizontal_drag: f64,
+    /// A jump substep drags only the cells that jump (else every sphere).
+    pub local_jump: bool,
     pub dt_min: f64,
     pub dt_max: f64,
     /// The largest displacement of a sphere in one step (µm).
@@ -107,6 +111,7 @@ impl Settings {
             mu: cf.mu,
             vertical_drag: d.vertical_drag,
             horizontal_drag: d.horizontal_drag,
+            local_jump: d.jump_drag == JumpDrag::Local,
             dt_min: d.dt_min,
             dt_max: d.dt_max,
             max_displacement: d.step_displacement * c.sphere_radius(),
@@ -177,6 +182,9 @@ pub struct Overdamped {
     /// in a row (a jump that does not end is a failure).
     jump_drag: f64,
     jump_substeps: u32,
+    /// Per sphere, the share of the jump drag it feels in a substep (1 or 0; all 1 unless
+    /// `dynamics.jump_drag = "local"`). Found afresh for every substep, not carried.
+    jump_share: Vec<f64>,
     /// The largest displacement of the last jump substep (µm), and how many substeps in a
     /// row the lowered drag did not speed up.
     jump_moved: f64,
@@ -326,6 +334,11 @@ impl Overdamped {
                     let cone = (f_edge > 0.0)
                         .then(|| agarose::edge_potential(f_edge, xi.x - cx, xi.y - cy));
                     let ti = &mut t[i - first];
+                    let eta = if eta > 0.0 {
+                        eta * this.jump_share[i]
+                    } else {
+                        0.0
+                    };
                     ti.phi[0] = psi
                         + 0.5 * zeta * vi.z * vi.z
                         + 0.5 * eta * vi.length_squared()
@@ -667,12 +680,14 @@ impl Overdamped {
     }
 
     /// One substep of a quasi-static jump: the step `dt` with an added isotropic drag η on
-    /// every sphere, Φ + η·|v|²/2 (a proximal step along the jump's viscous path, so the jump
-    /// follows the vanishing-viscosity path of the rate-independent friction, not the straight
-    /// line to a far minimum). η starts from the force imbalance at rest (so that the largest
-    /// displacement is about `reach`/2), or half the last substep's, and rises ×4 until the
-    /// solve converges within `reach`. Returns the solve and its CG iterations, or why no
-    /// substep could be taken.
+    /// every sphere (or on the cells that jump, [`Self::mark_jumping`]), Φ + η·|v|²/2 (a
+    /// proximal step along the jump's viscous path, so the jump follows the vanishing-viscosity
+    /// path of the rate-independent friction, not the straight line to a far minimum). η starts
+    /// from the force imbalance at rest (so that the largest displacement is about `reach`/2),
+    /// or half the last substep's, and rises ×4 until the solve converges within `reach`
+    /// (a cell the drag does not hold that moved beyond the step bound is dragged first, then
+    /// every sphere, at the same η). `known`: the velocities in `self.v` are a converged solve's. Returns the solve
+    /// and its CG iterations, or why no substep could be taken.
     #[allow(clippy::too_many_arguments)]
     fn jump_substep(
         &mut self,
@@ -684,10 +699,16 @@ impl Overdamped {
         refs: [&[f64]; 3],
         reach: f64,
         last_drag: f64,
+        known: bool,
     ) -> Result<Solve, (Solve, String)> {
         // A drag-limited substep moves ∝ 1/η: aim the next one at half the reach, lowering η
         // by 2 to 16 per substep (so that a drag no longer limiting anything shows).
         let going_on = last_drag > 0.0;
+        // Before the drag at rest is found (it sets the velocities to 0). An unconverged
+        // solve's velocities say nothing of which cells jump: every sphere is dragged then,
+        // and the substep is solved again with the cells its result shows jumping.
+        self.mark_jumping(s, set, dt, known);
+        let mut provisional = set.local_jump && !known;
         let mut drag = if going_on {
             let aim = (self.jump_moved / (0.5 * reach)).clamp(1.0 / 16.0, 0.5);
             aim * last_drag
@@ -697,12 +718,37 @@ impl Overdamped {
         };
         self.jump_substeps += 1;
         let mut last = Solve::default();
-        for attempt in 0..JUMP_DRAG_TRIES {
+        let mut attempt = 0;
+        while attempt < JUMP_DRAG_TRIES {
             self.jump_drag = drag;
             self.warm_start(s);
             let r = self.solve(m, nl, s, set, dt);
             last = r;
-            if r.report.converged && self.farthest(refs, dt) <= reach {
+            let within = r.report.converged && self.farthest(refs, dt) <= reach;
+            // A cell that the drag does not hold and that moved beyond the step bound in a
+            // substep that failed is jumping too: it is dragged, at the same drag.
+            if !within && self.more_jumping(s, set, dt) {
+                continue;
+            }
+            // A solve that does not converge whatever the jumping cells' drag (half the tries
+            // spent) is the undragged cells' (a slide's onset): every sphere is dragged then,
+            // as with the global drag.
+            if !within
+                && !r.report.converged
+                && attempt + 1 >= JUMP_DRAG_TRIES / 2
+                && set.local_jump
+                && self.jump_share.contains(&0.0)
+            {
+                self.jump_share.fill(1.0);
+                continue;
+            }
+            if within && std::mem::take(&mut provisional) {
+                self.mark_jumping(s, set, dt, true);
+                if self.jump_share.contains(&0.0) {
+                    continue;
+                }
+            }
+            if within {
                 // The jump has ended when, in two substeps in a row, lowering the drag r-fold
                 // no longer sped it up (drag-limited motion would grow r-fold; √r splits the
                 // two) and the substep moved less than a plain step may. (One such substep
@@ -736,11 +782,51 @@ impl Overdamped {
             } else {
                 4.0 * drag
             };
+            attempt += 1;
         }
         Err((last, format!(
             "a quasi-static jump's substep did not converge within dynamics.neighbour_skin/2 = {reach:.3e} µm of the neighbour list's positions even with a drag of {drag:.3e} nN·h/µm (last velocity change {:.3e} µm/h against the tolerance {} + {}·|v|, {} Newton iterations at dt = {dt:.3e} h)",
             last.report.residual, set.tolerance, set.relative_tolerance, last.report.sweeps
         )))
+    }
+
+    /// Which spheres the jump's substep drags (`jump_share`), from the velocities in `self.v`
+    /// (the solve at `dt` where the jump showed, or the last substep's; `known`: they are a
+    /// converged solve's): with a local jump drag and known velocities, every sphere of each
+    /// cell that has a sphere moving beyond the step bound in `dt` (every sphere if none
+    /// does); else every sphere.
+    fn mark_jumping(&mut self, s: &State, set: &Settings, dt: f64, known: bool) {
+        let n = s.spheres();
+        let local = set.local_jump && known;
+        self.jump_share.clear();
+        self.jump_share.resize(n, if local { 0.0 } else { 1.0 });
+        if local && !self.more_jumping(s, set, dt) {
+            self.jump_share.fill(1.0);
+        }
+    }
+
+    /// Marks in `jump_share` every sphere of each cell not yet dragged that has a sphere
+    /// moving beyond the step bound at the velocities in `self.v`; whether any was.
+    fn more_jumping(&mut self, s: &State, set: &Settings, dt: f64) -> bool {
+        if !set.local_jump {
+            return false;
+        }
+        let mut any = false;
+        for c in 0..s.cells() {
+            let r = s.range(c);
+            if self.jump_share[r.start] > 0.0 {
+                continue;
+            }
+            let jumps = r.clone().any(|i| {
+                let v = DVec3::new(self.v[3 * i], self.v[3 * i + 1], self.v[3 * i + 2]);
+                dt * v.length() > set.max_displacement
+            });
+            if jumps {
+                self.jump_share[r].fill(1.0);
+                any = true;
+            }
+        }
+        any
     }
 
     /// The drag that would hold every sphere within about `reach`/2 of its place for the step
@@ -903,6 +989,8 @@ impl Integrator for Overdamped {
             // A jump under way goes on in substeps at the step it started with.
             let go_on = last_drag > 0.0;
             let r = if go_on {
+                // The last substep's velocities (the state's, carried through any division).
+                self.warm_start(s);
                 Solve::default()
             } else {
                 self.warm_start(s);
@@ -937,7 +1025,9 @@ impl Integrator for Overdamped {
                 jump = true;
                 substep = true;
                 let from = if resumed { ended_drag } else { last_drag };
-                match self.jump_substep(m, c.neighbours, s, &set, dt, refs, reach, from) {
+                // The velocities are the last substep's, or this step's converged solve's.
+                let known = go_on || r.report.converged;
+                match self.jump_substep(m, c.neighbours, s, &set, dt, refs, reach, from, known) {
                     Ok(r) => break r,
                     Err((r, why)) => {
                         self.failure = Some(why);
