@@ -303,7 +303,9 @@ impl Summary {
             if f.jump_substep_minutes > 0.0 {
                 let on = match c.dynamics.jump_drag {
                     JumpDrag::Global => "every sphere",
-                    JumpDrag::Local => "the jumping cells",
+                    JumpDrag::Local => {
+                        "the jumping cells, or every sphere where a substep fell back"
+                    }
                 };
                 s.push_str(&format!(
                     "  jump substeps   {:.2} simulated min, under an added drag of up to {:.3e} nN·h/µm (it slows {on}: compare the friction laws' drags)\n",
