@@ -4,7 +4,7 @@
 mod common;
 use common::*;
 use glam::DVec3;
-use microcolony::config::{FrictionScheme, Scheme};
+use microcolony::config::{FrictionScheme, JumpDrag, Scheme};
 use microcolony::{Config, Preset, Simulation};
 
 /// The overdamped preset with growth off and no radial edge load (a lone rod is peripheral
@@ -176,7 +176,6 @@ fn the_configuration_refuses_what_the_massless_scheme_cannot_mean() {
 /// far longer than the inertial scheme's.
 #[test]
 fn an_overdamped_colony_is_the_same_on_any_thread_count() {
-    use microcolony::config::JumpDrag;
     for mode in [JumpDrag::Global, JumpDrag::Local] {
         let mut c = Preset::Overdamped.config();
         c.agarose.concentration = 1.5;
@@ -227,13 +226,12 @@ fn same_on_any_thread_count(c: &Config) {
 /// With either jump drag (decision 0028).
 #[test]
 fn jumps_after_a_division_keep_the_cells_apart() {
-    use microcolony::config::JumpDrag;
     for mode in [JumpDrag::Global, JumpDrag::Local] {
         jumps_after_a_division(mode);
     }
 }
 
-fn jumps_after_a_division(mode: microcolony::config::JumpDrag) {
+fn jumps_after_a_division(mode: JumpDrag) {
     let mut c = Preset::Overdamped.config();
     c.run.stop_at_invasion = false;
     c.dynamics.jump_drag = mode;
@@ -283,7 +281,7 @@ fn jumps_after_a_division(mode: microcolony::config::JumpDrag) {
         "{mode:?}: shortest step {shortest:.3e} h, {} jumps",
         fs.jumps
     );
-    if mode == microcolony::config::JumpDrag::Global {
+    if mode == JumpDrag::Global {
         assert!(shortest > 1e-6, "a step of {shortest:.3e} h");
     }
     // Every retried step's solve took at least one Newton iteration, and they are counted.
@@ -823,7 +821,6 @@ fn with_a_horizontal_drag_the_inertial_slide_converges_to_the_massless_one() {
 /// result shows jumping); with the global drag the jump's drag slows it.
 #[test]
 fn a_local_jump_drag_leaves_a_sliding_rod_at_its_own_speed() {
-    use microcolony::config::JumpDrag;
     let n = 8;
     for mode in [JumpDrag::Local, JumpDrag::Global] {
         let mut c = pushed_base();
