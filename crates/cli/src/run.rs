@@ -752,7 +752,7 @@ pub fn documented_config(preset: Preset) -> String {
     let about = match preset {
         Preset::Regularized => "the default: the paper's model (Grant et al. 2014, MODEL.md) with its low-speed surface friction a capped viscous law (docs/decisions/0016)",
         Preset::Literal => "MODEL.md read literally (Coulomb stick on the surfaces; a lone cell is crushed at the small-colony loads, docs/decisions/0016)",
-        Preset::Overdamped => "the default's laws in the mass-free limit: backward Euler with an adaptive step, the cell–cell stick regularised below a creep speed (docs/decisions/0018)",
+        Preset::Overdamped => "the default's laws in the mass-free limit: backward Euler with an adaptive step, the cell–cell stick regularised below a creep speed, a neighbour skin of 0.8 µm that bounds the jumps' substeps (docs/decisions/0018, 0029)",
     };
     let mut out = format!(
         "# microcolony configuration, preset `{}`: {about}.\n# Units: µm, h, kPa; forces nN. Every key may be given in a --config file or with --set key=value.\npreset = \"{}\"  # [-] starting point (regularized|literal|overdamped); every key below overrides it\n\n",

@@ -825,6 +825,9 @@ fn a_local_jump_drag_leaves_a_sliding_rod_at_its_own_speed() {
     for mode in [JumpDrag::Local, JumpDrag::Global] {
         let mut c = pushed_base();
         c.dynamics.jump_drag = mode;
+        // A short reach, so that the substeps' drag is large: at the preset's skin (0.8) the
+        // global drag slows C by only 2 % here.
+        c.dynamics.neighbour_skin = 0.2;
         let gamma = c.surface_friction.drag;
         let (a, s0) = (c.sphere_radius(), rest_spacing(&c, n));
         let rods = [-a - 0.6, a, 20.0].map(|y| straight(DVec3::new(0.0, y, a), DVec3::X, n, s0));

@@ -167,7 +167,7 @@ declare_config! {
             dt: f64 = 2f64.powi(-18), "h", (0 < v <= 0.01, " h (the time-step guards below bound it further)");
             /// largest ω·dt allowed for the fastest axial mode √(4·k_s,max/m)
             max_omega_dt: f64 = 1.5, "-", (0 < v < 2, ": symplectic Euler diverges at ω·dt = 2");
-            /// Verlet skin of the neighbour list (inertial scheme: speed only, any skin gives the same bits; overdamped: half of it bounds a jump substep, so the bits change, not t_inv)
+            /// Verlet skin of the neighbour list (inertial scheme: speed only, any skin gives the same bits; overdamped: half of it bounds a jump substep, and below ~0.8 it moves t_inv at 3 %, so its preset sets 0.8: decision 0029)
             neighbour_skin: f64 = 0.2, "µm", (0 < v <= 10, " µm");
             /// the friction solve stops when no sphere's velocity moved by more than this (plus the relative part) since its laws were solved
             friction_tolerance: f64 = 0.1, "µm/h", (0 < v <= 1e4, " µm/h");

@@ -52,10 +52,12 @@ impl Config {
         let stepping = match d.scheme {
             Scheme::Inertial => format!("dt=2^{:.1} h, m={}", d.dt.log2(), self.cell.sphere_mass),
             Scheme::Overdamped => format!(
-                "scheme=overdamped, dt=2^{:.1}…2^{:.1} h, step_displacement={}{}",
+                "scheme=overdamped, dt=2^{:.1}…2^{:.1} h, step_displacement={}, neighbour_skin={}{}",
                 d.dt_min.log2(),
                 d.dt_max.log2(),
                 d.step_displacement,
+                // It bounds a jump's substeps, and so moves results (decision 0029).
+                d.neighbour_skin,
                 // Named only where it is not the default (decision 0028).
                 match d.jump_drag {
                     JumpDrag::Global => "",
@@ -585,7 +587,9 @@ mod tests {
         // The massless scheme states its step bounds, not a step and a mass it does not use.
         let v = Preset::Overdamped.config().variant();
         assert!(
-            v.ends_with("; scheme=overdamped, dt=2^-22.0…2^-9.0 h, step_displacement=0.025"),
+            v.ends_with(
+                "; scheme=overdamped, dt=2^-22.0…2^-9.0 h, step_displacement=0.025, neighbour_skin=0.8"
+            ),
             "{v}"
         );
     }

@@ -5,6 +5,10 @@ use super::{Config, FrictionScheme, Scheme};
 /// The cell–cell creep speed of the overdamped preset (µm/h): its stick is regularised below
 /// this relative sliding speed (decision 0018).
 pub const OVERDAMPED_CELL_CREEP_SPEED: f64 = 1.0;
+/// The neighbour skin of the overdamped preset (µm). A quasi-static jump's substeps may move
+/// a sphere half of it, so it sets the drag under which a jump goes and how much simulated
+/// time the jump takes; at 0.8 the invasion time no longer moves with it (decision 0029).
+pub const OVERDAMPED_NEIGHBOUR_SKIN: f64 = 0.8;
 use serde::{Deserialize, Serialize};
 
 /// A named starting point for a configuration; a file's `preset = "…"` key or `--preset` picks one,
@@ -20,7 +24,8 @@ pub enum Preset {
     Literal,
     /// The default's laws in the m → 0 limit (decision 0018): no mass, backward Euler with an
     /// adaptive step; the cell–cell stick regularised (`regularized_amontons`, creep speed
-    /// [`OVERDAMPED_CELL_CREEP_SPEED`]), since true stick has no dissipation potential.
+    /// [`OVERDAMPED_CELL_CREEP_SPEED`]), since true stick has no dissipation potential; the
+    /// neighbour skin [`OVERDAMPED_NEIGHBOUR_SKIN`], which bounds a jump's substeps.
     Overdamped,
 }
 
@@ -36,6 +41,7 @@ impl Preset {
                 c.dynamics.scheme = Scheme::Overdamped;
                 c.cell_friction.scheme = FrictionScheme::RegularizedAmontons;
                 c.cell_friction.creep_speed = OVERDAMPED_CELL_CREEP_SPEED;
+                c.dynamics.neighbour_skin = OVERDAMPED_NEIGHBOUR_SKIN;
             }
         }
         c
