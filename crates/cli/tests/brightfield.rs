@@ -22,8 +22,8 @@ fn simulated_frames_recover_the_footprint_and_the_break() {
         .args([
             "run",
             "--quiet",
-            "--set",
-            "surface_friction.scheme=explicit",
+            // The default laws: the explicit friction law (comparison only) crushes a cell of
+            // a small colony at 4 % in most seeds (decision 0016), and this test is about images.
             "--set",
             "colony.pixel_size=0.05",
             "--agarose",

@@ -370,6 +370,11 @@ fn push_daughters<R: Rng>(
     let mid_lo = (half - a).max(0.25 * lc);
     let mid_hi = (half + a).min(0.75 * lc);
     let nb = p.spheres_at_birth;
+    // Half the mother's rest length each: she passed 2ℓ_b within the last step, and the
+    // growth beyond it (up to one step's) is kept, so that the colony's growth does not
+    // depend on the step (at the overdamped scheme's longest steps it lost ~0.15 % of a cell a
+    // generation, decision 0030).
+    let length = 0.5 * s.rest_length[c];
     for (sa, sb) in [(0.0, mid_lo), (mid_hi, lc)] {
         out.resize(nb, DVec3::ZERO);
         out_v.resize(nb, DVec3::ZERO);
@@ -381,16 +386,7 @@ fn push_daughters<R: Rng>(
         let rate = p.draw_rate(rng);
         let id = next.next_id;
         next.next_id += 1;
-        next.push_cell(
-            out,
-            out_v,
-            p.birth_length,
-            rate,
-            id,
-            s.id[c],
-            s.founder[c],
-            s.time,
-        );
+        next.push_cell(out, out_v, length, rate, id, s.id[c], s.founder[c], s.time);
     }
 }
 
@@ -614,6 +610,29 @@ mod tests {
             "{bonds:?}"
         );
         assert!((material_at_arc_length(&pts, 1.2) - 0.5).abs() < 1e-12);
+    }
+
+    /// A mother that passed 2ℓ_b within a step keeps the excess: her daughters share her rest
+    /// length, so that no growth is lost at a division whatever the step.
+    #[test]
+    fn a_division_keeps_the_growth_past_the_division_length() {
+        let p = params();
+        let mut s = State::default();
+        let excess = 0.02;
+        let l = 2.0 * p.birth_length + excess;
+        let n = 15;
+        let s0 = (l - p.diameter) / (n - 1) as f64;
+        let pts: Vec<DVec3> = (0..n)
+            .map(|k| DVec3::new(k as f64 * s0, 0.0, 0.7))
+            .collect();
+        s.push_cell(&pts, &vec![DVec3::ZERO; n], l, 1.0, 0, u64::MAX, 0, 0.0);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        apply_events(&mut s, &mut EventScratch::default(), &p, &mut rng);
+        assert_eq!(s.cells(), 2);
+        for c in 0..2 {
+            assert_eq!(s.rest_length[c], 0.5 * l);
+        }
+        assert!((s.rest_length.iter().sum::<f64>() - l).abs() < 1e-15);
     }
 
     #[test]

@@ -272,17 +272,24 @@ fn jumps_after_a_division(mode: JumpDrag) {
     );
     // A jump whose end was premature goes on at its step: it is not found again by tenfold
     // shorter steps down to dt_min = 2.4e-7 h (after the first minute, whose first step is
-    // dt_min). A slide's onset shortens the step as it speeds up: 1.5e-6 h at the preset's
-    // bound (without the fix, and without the extended Newton steps: dt_min). With the local
-    // drag the undragged cells follow a fast slide's onset at 50.6 min with plain steps down
-    // to dt_min, where it is taken as a jump (the global drag slowed them): the step bound
-    // doing its work, not a jump found again, so the check is the global drag's.
+    // dt_min). A slide's onset shortens the step as it speeds up, with plain steps, until it
+    // is taken as a jump: at 48.23 min down to 6.7e-7 h, then substeps at 1.3e-6 h (1.5e-6 h
+    // before daughters kept their excess growth, decision 0030; without the fix, and without
+    // the extended Newton steps: dt_min). So the check is "never near dt_min". With the local
+    // drag the undragged cells may follow a fast slide's onset with plain steps down to dt_min,
+    // where it is taken as a jump (before decision 0030, at 50.6 min; the global drag slowed
+    // them): the step bound doing its work, not a jump found again, so the check is the
+    // global drag's.
     eprintln!(
         "{mode:?}: shortest step {shortest:.3e} h, {} jumps",
         fs.jumps
     );
     if mode == JumpDrag::Global {
-        assert!(shortest > 1e-6, "a step of {shortest:.3e} h");
+        let dt_min = sim.config.dynamics.dt_min;
+        assert!(
+            shortest > 2.0 * dt_min,
+            "a step of {shortest:.3e} h (dt_min {dt_min:.3e} h)"
+        );
     }
     // Every retried step's solve took at least one Newton iteration, and they are counted.
     assert!(fs.rejected_steps > 0, "no step retried in the window");
