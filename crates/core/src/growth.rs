@@ -612,20 +612,25 @@ mod tests {
         assert!((material_at_arc_length(&pts, 1.2) - 0.5).abs() < 1e-12);
     }
 
-    /// A mother that passed 2ℓ_b within a step keeps the excess: her daughters share her rest
-    /// length, so that no growth is lost at a division whatever the step.
-    #[test]
-    fn a_division_keeps_the_growth_past_the_division_length() {
-        let p = params();
+    /// One unstrained straight cell of rest length `l` and 15 spheres, on the glass.
+    fn straight_mother(p: &GrowthParams, l: f64) -> State {
         let mut s = State::default();
-        let excess = 0.02;
-        let l = 2.0 * p.birth_length + excess;
         let n = 15;
         let s0 = (l - p.diameter) / (n - 1) as f64;
         let pts: Vec<DVec3> = (0..n)
             .map(|k| DVec3::new(k as f64 * s0, 0.0, 0.7))
             .collect();
         s.push_cell(&pts, &vec![DVec3::ZERO; n], l, 1.0, 0, u64::MAX, 0, 0.0);
+        s
+    }
+
+    /// A mother that passed 2ℓ_b within a step keeps the excess: her daughters share her rest
+    /// length, so that no growth is lost at a division whatever the step.
+    #[test]
+    fn a_division_keeps_the_growth_past_the_division_length() {
+        let p = params();
+        let l = 2.0 * p.birth_length + 0.02;
+        let mut s = straight_mother(&p, l);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         apply_events(&mut s, &mut EventScratch::default(), &p, &mut rng);
         assert_eq!(s.cells(), 2);
@@ -638,14 +643,8 @@ mod tests {
     #[test]
     fn division_makes_two_unstrained_touching_daughters() {
         let p = params();
-        let mut s = State::default();
         let l = 2.0 * p.birth_length;
-        let n = 15;
-        let s0 = (l - p.diameter) / (n - 1) as f64;
-        let pts: Vec<DVec3> = (0..n)
-            .map(|k| DVec3::new(k as f64 * s0, 0.0, 0.7))
-            .collect();
-        s.push_cell(&pts, &vec![DVec3::ZERO; n], l, 1.0, 0, u64::MAX, 0, 0.0);
+        let mut s = straight_mother(&p, l);
         s.next_id = 1;
         let mut scratch = EventScratch::default();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
