@@ -203,7 +203,7 @@ declare_config! {
             horizontal_drag: f64 = 0.0, "nN·h/µm",
                 (|c, v| (0.0..=100.0).contains(&v) && (v == 0.0 || c.surface_friction.direction == FrictionDirection::Horizontal),
                     "it must lie in [0, 100] nN·h/µm, and be 0 with surface_friction.direction = {} (the drag acts on the horizontal velocity; set direction = horizontal)", name(&c.surface_friction.direction));
-            /// overdamped: which spheres a quasi-static jump's substeps drag: every sphere, or only those of the cells that jump (the others take a plain step, so the jump's numerical drag does not slow the rest of the colony: 3 min later at 3 %, 2.2× the CPU; decision 0028)
+            /// overdamped: which spheres a quasi-static jump's substeps drag: every sphere, or only those of the cells that jump (the others take a plain step, so the jump's numerical drag does not slow the rest of the colony; at the preset's skin 0.8 it changes nothing measurable at 3 %, at skin 0.2 t_inv 3 min later at 2.2× the CPU; decisions 0028, 0029)
             jump_drag: JumpDrag = JumpDrag::Global, "global|local";
         }
 

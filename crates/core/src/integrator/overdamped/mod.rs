@@ -988,12 +988,12 @@ impl Integrator for Overdamped {
         let result = loop {
             // A jump under way goes on in substeps at the step it started with.
             let go_on = last_drag > 0.0;
+            // A jump going on starts from the last substep's velocities (the state's, carried
+            // through any division); a plain solve is warm-started from them.
+            self.warm_start(s);
             let r = if go_on {
-                // The last substep's velocities (the state's, carried through any division).
-                self.warm_start(s);
                 Solve::default()
             } else {
-                self.warm_start(s);
                 self.solve(m, c.neighbours, s, &set, dt)
             };
             let displacement = dt * r.max_speed;
