@@ -271,15 +271,16 @@ fn jumps_after_a_division(mode: JumpDrag) {
         fs.largest_jump_drag
     );
     // A jump whose end was premature goes on at its step: it is not found again by tenfold
-    // shorter steps down to dt_min = 2.4e-7 h (after the first minute, whose first step is
-    // dt_min). A slide's onset shortens the step as it speeds up, with plain steps, until it
-    // is taken as a jump: at 48.23 min down to 6.7e-7 h, then substeps at 1.3e-6 h (1.5e-6 h
-    // before daughters kept their excess growth, decision 0030; without the fix, and without
-    // the extended Newton steps: dt_min). So the check is "never near dt_min". With the local
-    // drag the undragged cells may follow a fast slide's onset with plain steps down to dt_min,
-    // where it is taken as a jump (before decision 0030, at 50.6 min; the global drag slowed
-    // them): the step bound doing its work, not a jump found again, so the check is the
-    // global drag's.
+    // shorter steps down to dt_min = 2.4e-7 h, where such a cascade ends (after the first
+    // minute, whose first step is dt_min). A slide's onset shortens the step as it speeds up,
+    // with plain steps, until it is taken as a jump: at 48.17 min down to 2.77e-7 h (1.16
+    // dt_min), then substeps at 5.5e-7 h (traced step by step; 6.7e-7 h then 1.3e-6 h at
+    // 48.23 min before the step read the end-of-step rest length, decision 0031; without the
+    // fix, and without the extended Newton steps: dt_min). So the check is "never at dt_min".
+    // With the local drag the undragged cells may follow a fast slide's onset with plain steps
+    // down to dt_min, where it is taken as a jump (before decision 0030, at 50.6 min; the
+    // global drag slowed them): the step bound doing its work, not a jump found again, so the
+    // check is the global drag's.
     eprintln!(
         "{mode:?}: shortest step {shortest:.3e} h, {} jumps",
         fs.jumps
@@ -287,7 +288,7 @@ fn jumps_after_a_division(mode: JumpDrag) {
     if mode == JumpDrag::Global {
         let dt_min = sim.config.dynamics.dt_min;
         assert!(
-            shortest > 2.0 * dt_min,
+            shortest > 1.01 * dt_min,
             "a step of {shortest:.3e} h (dt_min {dt_min:.3e} h)"
         );
     }
@@ -601,13 +602,18 @@ fn a_sphere_with_n_contacts_creeps_at_the_rate_of_one() {
     assert!(spread < 1e-3 * v_cc, "the creep depends on n: {creep:?}");
 }
 
-/// Backward Euler converges in the step: a growing 16-cell colony stepped over 2.8 minutes
-/// at fixed steps 2⁻⁹ … 2⁻¹² h ends nearer and nearer to the run at 2⁻¹⁶ h (cells compared by
-/// id at their two end spheres). The mean error must fall at every halving and by ≥ 3 over
-/// the eight-fold range; below ~2⁻¹¹ h it nears the floor the solver tolerances set
-/// (`dynamics.friction_tolerance` + 1 %·|v| per step). With the colony geometry refreshed
-/// every 64 steps whatever their length (before `colony.geometry_max_age`) the errors were
-/// ~10× larger and did not fall with the step.
+/// Backward Euler converges in the step, at first order: a growing 16-cell colony on the
+/// Stokes surface law stepped over 2.8 minutes at fixed steps 2⁻⁹ … 2⁻¹² h ends nearer and
+/// nearer to the run at 2⁻¹⁶ h (cells compared by id at their two end spheres): the mean
+/// error must fall ≥ 1.6× at every halving and ≥ 5× over the eight-fold range (measured
+/// 0.0023, 0.0012, 0.00068, 0.00032 µm). The smooth law, because the capped one's slides are
+/// rate-independent and the path a slide takes depends on the step: on the preset's laws the
+/// errors are 0.0089, 0.0032, 0.0028, 0.0025 µm, a floor set by the slides (the solver
+/// tolerances ÷100 leave it), which the M9 statistics at several step bounds test instead.
+/// Before the step read the end-of-step rest length (decision 0031) they were 0.0093, 0.0047,
+/// 0.0023, 0.0012 µm (Stokes) and 0.030 … 0.0037 µm (the preset's laws); with the colony
+/// geometry refreshed every 64 steps whatever their length (before `colony.geometry_max_age`)
+/// ~10× larger and not falling with the step.
 #[test]
 fn an_overdamped_colony_converges_in_the_step() {
     let mut c = Preset::Overdamped.config();
@@ -615,6 +621,9 @@ fn an_overdamped_colony_converges_in_the_step() {
     c.run.stop_at_invasion = false;
     // The whole step within the neighbour list's reach at the coarsest step.
     c.dynamics.neighbour_skin = 1.0;
+    // Smooth dynamics: the capped surface law's slides are rate-independent, and the path a
+    // slide takes depends on the step (a floor of ~0.0025 µm here below 2⁻¹⁰ h).
+    c.surface_friction.scheme = FrictionScheme::Stokes;
     let mut sim = Simulation::new(c).unwrap();
     let out = sim.run(&mut ());
     assert_eq!(
@@ -667,11 +676,11 @@ fn an_overdamped_colony_converges_in_the_step() {
         .collect();
     for w in errors.windows(2) {
         assert!(
-            w[0] > 1.3 * w[1],
+            w[0] > 1.6 * w[1],
             "halving the step: mean errors {errors:?} µm"
         );
     }
-    assert!(errors[0] > 3.0 * errors[3], "mean errors {errors:?} µm");
+    assert!(errors[0] > 5.0 * errors[3], "mean errors {errors:?} µm");
 }
 
 /// The deepest overlap between two rods of 8 spheres lying side by side on the glass, just
@@ -883,4 +892,39 @@ fn a_local_jump_drag_leaves_a_sliding_rod_at_its_own_speed() {
             ),
         }
     }
+}
+
+/// Backward Euler balances the forces at the end of its step, the growing rest length's
+/// too (decision 0031): a lone rod growing at r on the capped viscous law stretches behind
+/// its rest length by a lag that its drag and stiffness set, not by the step. Stepped at 2⁻⁹
+/// and 2⁻¹² h over the same 2⁻⁶ h from the same settled state, its end-to-end length agrees to
+/// a thousandth of one coarse step's growth r·2⁻⁹ (0.02 µm; 10⁻⁷ of it, measured). Reading the
+/// rest length at the start of the step, it lagged by one step's growth more: the two were
+/// 0.874·r·2⁻⁹ apart (r·(2⁻⁹ − 2⁻¹²) expected).
+#[test]
+fn a_growing_rod_lags_its_rest_length_by_its_drag_not_by_the_step() {
+    let n = 8;
+    let mut settled = settled_rod(&fixed_step(2f64.powi(-12)), n).snapshot();
+    let rate = settled.config.cell.birth_length / (settled.config.cell.doubling_time_min / 60.0);
+    settled.state.growth_rate[0] = rate;
+    let coarse = 2f64.powi(-9);
+    let length = |dt: f64| {
+        let mut s = settled.clone();
+        s.config.dynamics.dt_min = dt;
+        s.config.dynamics.dt_max = dt;
+        let mut sim = Simulation::restore(s).unwrap();
+        for _ in 0..(8.0 * coarse / dt).round() as usize {
+            sim.step();
+            assert!(sim.integrator().solver_failure().is_none());
+        }
+        assert_eq!(sim.state.spheres(), n, "no sphere inserted in the window");
+        (sim.state.position(n - 1) - sim.state.position(0)).length()
+    };
+    let (l1, l2) = (length(coarse), length(coarse / 8.0));
+    let growth = rate * coarse;
+    assert!(
+        (l1 - l2).abs() < 1e-3 * growth,
+        "end-to-end {l1} µm at 2^-9 h against {l2} µm at 2^-12 h: {:.3} of a step's growth",
+        (l1 - l2).abs() / growth
+    );
 }

@@ -4,7 +4,7 @@
 //! summary.json, timeseries.csv and cells.csv, and `microcolony.run` returns them as arrays, so
 //! both give the same numbers for the same seed and configuration.
 
-use microcolony::config::{Config, JumpDrag};
+use microcolony::config::{Config, JumpDrag, Scheme};
 use microcolony::measure::{self, Invasion, Sample, SphereRow};
 use microcolony::{Control, Failure, Observer, Outcome, Simulation, StopReason};
 use serde::Serialize;
@@ -118,6 +118,9 @@ pub struct FrictionSummary {
     /// solve is converged when its last change is below tolerance + relative_tolerance·|v|.
     pub tolerance: f64,
     pub relative_tolerance: f64,
+    /// dynamics.position_tolerance (µm), the overdamped scheme's third part: + this/dt.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub position_tolerance: Option<f64>,
     /// Mean and largest Gauss–Seidel sweeps per step (after the first sweep, only the spheres
     /// still moving by more than the tolerance are swept).
     pub mean_sweeps: f64,
@@ -208,12 +211,16 @@ impl Summary {
             stop_reason: outcome.stop,
             failure: outcome.failure.clone(),
             failure_message: outcome.failure.as_ref().map(|f| f.message()),
-            friction_solve: FrictionSummary::of(
-                samples,
-                sim.config.dynamics.friction_tolerance,
-                sim.config.dynamics.friction_relative_tolerance,
-                outcome.steps,
-            ),
+            friction_solve: FrictionSummary {
+                position_tolerance: (sim.config.dynamics.scheme == Scheme::Overdamped)
+                    .then_some(sim.config.dynamics.position_tolerance),
+                ..FrictionSummary::of(
+                    samples,
+                    sim.config.dynamics.friction_tolerance,
+                    sim.config.dynamics.friction_relative_tolerance,
+                    outcome.steps,
+                )
+            },
             seed: sim.config.seed,
             variant: sim.config.variant(),
             agarose_modulus_kpa: sim.agarose_modulus(),
@@ -283,12 +290,15 @@ impl Summary {
         }
         let f = &self.friction_solve;
         s.push_str(&format!(
-            "  friction solve  {:.1} sweeps per step on average, {} at most; largest residual {:.3} µm/h (tolerance {} µm/h + {} % of the sphere's speed); {} steps unconverged\n",
+            "  friction solve  {:.1} sweeps per step on average, {} at most; largest residual {:.3} µm/h (tolerance {} µm/h + {} % of the sphere's speed{}); {} steps unconverged\n",
             f.mean_sweeps,
             f.most_sweeps,
             f.largest_residual,
             f.tolerance,
             100.0 * f.relative_tolerance,
+            f.position_tolerance
+                .map(|p| format!(" + {p} µm/dt"))
+                .unwrap_or_default(),
             f.unconverged_steps
         ));
         if f.potential_evaluations > 0 {

@@ -53,3 +53,62 @@ impl CellLoadParams {
         }
     }
 }
+
+impl CellLoad {
+    /// The stretching and bending constants (s₀, k_s, κ) of the cell once its rest length has
+    /// grown by `growth` (µm) over its `spheres` spheres: s₀ + growth/(n − 1), with k_s and κ
+    /// ∝ 1/s₀ as [`CellLoadParams::of`] sets them. The overdamped scheme balances the forces
+    /// at the end of its step, so its elastic energy reads the rest length of then (decision
+    /// 0031).
+    #[inline]
+    pub fn grown(&self, growth: f64, spheres: usize) -> (f64, f64, f64) {
+        let s0 = self.rest_spacing + growth / (spheres - 1) as f64;
+        let scale = self.rest_spacing / s0;
+        (
+            s0,
+            self.bond_stiffness * scale,
+            self.bending_stiffness * scale,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Preset;
+    use crate::geometry::Geometry;
+    use glam::DVec3;
+
+    /// A cell grown by Δℓ has the constants of a cell whose rest length is ℓ + Δℓ.
+    #[test]
+    fn a_grown_cell_has_the_constants_of_its_longer_rest_length() {
+        let c = Preset::Overdamped.config();
+        let p = CellLoadParams::new(&c, 100.0);
+        let n = 9;
+        let pts: Vec<DVec3> = (0..n)
+            .map(|j| DVec3::new(0.4 * j as f64, 0.0, 0.7))
+            .collect();
+        let v = vec![DVec3::ZERO; n];
+        let mut s = State::default();
+        s.push_cell(&pts, &v, 4.0, 0.0, 0, u64::MAX, 0, 0.0);
+        let mut g = Geometry::default();
+        g.disks.push(crate::geometry::Disk {
+            radius: 10.0,
+            ..Default::default()
+        });
+        g.cell_disk.push(0);
+        let now = p.of(&s, &g, 0);
+        let growth = 0.037;
+        s.rest_length[0] += growth;
+        let later = p.of(&s, &g, 0);
+        let (s0, ks, kappa) = now.grown(growth, n);
+        for (got, want) in [
+            (s0, later.rest_spacing),
+            (ks, later.bond_stiffness),
+            (kappa, later.bending_stiffness),
+        ] {
+            assert!((got - want).abs() <= 1e-14 * want, "{got} against {want}");
+        }
+        assert!(later.rest_spacing > now.rest_spacing);
+    }
+}

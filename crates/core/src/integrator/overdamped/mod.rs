@@ -11,9 +11,10 @@
 //! cells, the glass, and the agarose's inward edge load f toward its disk's centre c, whose
 //! potential is the cone f·|x − c|_horizontal) and F_frozen the vertical agarose load (and any
 //! external load) at the start of the step, as are the friction caps k·N and μ_cc·F_n, the
-//! contact normals and each edge load's magnitude and centre. Then x ← xⁿ + dt·v. With the
-//! edge load in E (not frozen), Φ is bounded below: a cell whose edge loads exceed its friction
-//! caps slides to the centre, not without end.
+//! contact normals and each edge load's magnitude and centre; E reads the cells' rest lengths
+//! at the end of the step, ℓ + r·dt, where the forces balance (decision 0031). Then
+//! x ← xⁿ + dt·v. With the edge load in E (not frozen), Φ is bounded below: a cell whose edge
+//! loads exceed its friction caps slides to the centre, not without end.
 //!
 //! ∇Φ = 0 is force balance. It is solved by Newton's method with each friction law's own
 //! Hessian (its zero curvature along a sliding velocity floored), the elastic Hessians
@@ -362,8 +363,9 @@ impl Overdamped {
                         band.add_block(i, i, &(dt * k * stretching::outer(normal, normal)));
                     }
                 }
-                let cl = &this.forces.cell_loads[c];
-                let (ks, s0, kappa) = (cl.bond_stiffness, cl.rest_spacing, cl.bending_stiffness);
+                // The rest length at the end of the step, where the forces balance.
+                let (s0, ks, kappa) =
+                    this.forces.cell_loads[c].grown(dt * s.growth_rate[c], r.len());
                 // Each bond once (each is read by two bending triplets and itself).
                 for b in r.start..r.end - 1 {
                     let d = t[b + 1 - first].x - t[b - first].x;
