@@ -611,9 +611,10 @@ fn a_sphere_with_n_contacts_creeps_at_the_rate_of_one() {
 /// errors are 0.0089, 0.0032, 0.0028, 0.0025 µm, a floor set by the slides (the solver
 /// tolerances ÷100 leave it), which the M9 statistics at several step bounds test instead.
 /// Before the step read the end-of-step rest length (decision 0031) they were 0.0093, 0.0047,
-/// 0.0023, 0.0012 µm (Stokes) and 0.030 … 0.0037 µm (the preset's laws); with the colony
+/// 0.0023, 0.0012 µm (Stokes) and 0.030 … 0.0037 µm (the preset's laws). With the colony
 /// geometry refreshed every 64 steps whatever their length (before `colony.geometry_max_age`)
-/// ~10× larger and not falling with the step.
+/// they do not fall with the step: with `geometry_max_age = 1` h, 0.045, 0.045, 0.020, 0.0074
+/// µm (Stokes).
 #[test]
 fn an_overdamped_colony_converges_in_the_step() {
     let mut c = Preset::Overdamped.config();
