@@ -272,15 +272,12 @@ fn jumps_after_a_division(mode: JumpDrag) {
     );
     // A jump whose end was premature goes on at its step: it is not found again by tenfold
     // shorter steps down to dt_min = 2.4e-7 h, where such a cascade ends (after the first
-    // minute, whose first step is dt_min). A slide's onset shortens the step as it speeds up,
-    // with plain steps, until it is taken as a jump: at 48.17 min down to 2.77e-7 h (1.16
-    // dt_min), then substeps at 5.5e-7 h (traced step by step; 6.7e-7 h then 1.3e-6 h at
-    // 48.23 min before the step read the end-of-step rest length, decision 0031; without the
-    // fix, and without the extended Newton steps: dt_min). So the check is "never at dt_min".
-    // With the local drag the undragged cells may follow a fast slide's onset with plain steps
-    // down to dt_min, where it is taken as a jump (before decision 0030, at 50.6 min; the
-    // global drag slowed them): the step bound doing its work, not a jump found again, so the
-    // check is the global drag's.
+    // minute, whose first step is dt_min). A slide's onset may shorten the step as it speeds
+    // up, with plain steps, until it is taken as a jump (here at 48.17 min down to 2.77e-7 h,
+    // then substeps at 5.5e-7 h; decisions 0030, 0031), so the check is "never at dt_min".
+    // With the local drag the undragged cells may follow a fast slide's onset with plain
+    // steps down to dt_min, where it is taken as a jump: the step bound doing its work, not a
+    // jump found again, so the check is the global drag's (decision 0028).
     eprintln!(
         "{mode:?}: shortest step {shortest:.3e} h, {} jumps",
         fs.jumps
@@ -610,11 +607,10 @@ fn a_sphere_with_n_contacts_creeps_at_the_rate_of_one() {
 /// rate-independent and the path a slide takes depends on the step: on the preset's laws the
 /// errors are 0.0089, 0.0032, 0.0028, 0.0025 µm, a floor set by the slides (the solver
 /// tolerances ÷100 leave it), which the M9 statistics at several step bounds test instead.
-/// Before the step read the end-of-step rest length (decision 0031) they were 0.0093, 0.0047,
-/// 0.0023, 0.0012 µm (Stokes) and 0.030 … 0.0037 µm (the preset's laws). With the colony
-/// geometry refreshed every 64 steps whatever their length (before `colony.geometry_max_age`)
-/// they do not fall with the step: with `geometry_max_age = 1` h, 0.045, 0.045, 0.020, 0.0074
-/// µm (Stokes).
+/// It catches a stale colony geometry (with `geometry_max_age = 1` h the errors are 0.045,
+/// 0.045, 0.020, 0.0074 µm: decision 0025). The growth drive read at the start of the step made
+/// the errors 4× larger but still first order (decision 0031): the growing-rod test below
+/// catches that.
 #[test]
 fn an_overdamped_colony_converges_in_the_step() {
     let mut c = Preset::Overdamped.config();

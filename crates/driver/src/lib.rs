@@ -4,7 +4,7 @@
 //! summary.json, timeseries.csv and cells.csv, and `microcolony.run` returns them as arrays, so
 //! both give the same numbers for the same seed and configuration.
 
-use microcolony::config::{Config, JumpDrag, Scheme};
+use microcolony::config::{Config, DynamicsConfig, JumpDrag, Scheme};
 use microcolony::measure::{self, Invasion, Sample, SphereRow};
 use microcolony::{Control, Failure, Observer, Outcome, Simulation, StopReason};
 use serde::Serialize;
@@ -145,10 +145,12 @@ pub struct FrictionSummary {
 }
 
 impl FrictionSummary {
-    pub fn of(samples: &[Sample], tolerance: f64, relative_tolerance: f64, steps: u64) -> Self {
+    /// The run's solver statistics from its samples, with the tolerances of `d`.
+    pub fn of(samples: &[Sample], d: &DynamicsConfig, steps: u64) -> Self {
         let mut f = FrictionSummary {
-            tolerance,
-            relative_tolerance,
+            tolerance: d.friction_tolerance,
+            relative_tolerance: d.friction_relative_tolerance,
+            position_tolerance: (d.scheme == Scheme::Overdamped).then_some(d.position_tolerance),
             ..Default::default()
         };
         let mut weighted = 0.0;
@@ -211,16 +213,7 @@ impl Summary {
             stop_reason: outcome.stop,
             failure: outcome.failure.clone(),
             failure_message: outcome.failure.as_ref().map(|f| f.message()),
-            friction_solve: FrictionSummary {
-                position_tolerance: (sim.config.dynamics.scheme == Scheme::Overdamped)
-                    .then_some(sim.config.dynamics.position_tolerance),
-                ..FrictionSummary::of(
-                    samples,
-                    sim.config.dynamics.friction_tolerance,
-                    sim.config.dynamics.friction_relative_tolerance,
-                    outcome.steps,
-                )
-            },
+            friction_solve: FrictionSummary::of(samples, &sim.config.dynamics, outcome.steps),
             seed: sim.config.seed,
             variant: sim.config.variant(),
             agarose_modulus_kpa: sim.agarose_modulus(),
