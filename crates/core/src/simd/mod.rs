@@ -11,6 +11,7 @@
 //! | neighbour scan (`NeighbourList::build`) | explicit, 4 candidates | a compress of the kept lanes, which the compiler cannot write |
 //! | per-cell force pass (`passes::cells`) | compiler, in an AVX2 entry | the surface terms' loops (glass sines, square roots, divisions) are independent per sphere |
 //! | friction solve | no | Gauss–Seidel: each update depends on the one before |
+//! | overdamped cells' factor, substitutions, band product (`integrator::overdamped::packs`) | compiler, in AVX2 entries | eight cells in lanes, each lane the scalar kernel's terms in its order (each cell's chain of substitutions is serial) |
 //! | drift pass | no (baseline SSE2) | a stream through memory: nothing to gain |
 //! | geometry disc stamping | compiler, in an AVX2 entry | independent per pixel row |
 //! | measurements, growth events | no | not hot |

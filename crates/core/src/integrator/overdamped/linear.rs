@@ -2,21 +2,18 @@
 //! block per cell (its bonds, bending triplets, surface terms and the diagonal part of its
 //! contacts) plus one 3×3 block per contact between cells, the exact banded Cholesky factor of
 //! each cell's block as the preconditioner, and preconditioned conjugate gradients. The
-//! factor, the substitutions and the product run on runs of whole cells, one task each (the
-//! product's contacts sphere by sphere, in the contacts' order); every entry is found by one
-//! task in a fixed order, so the result does not depend on the thread count.
+//! factor, the substitutions and the product run on runs of whole cells, one task each, the
+//! cells' blocks eight at a time in lanes ([`super::packs`]; the product's contacts sphere by
+//! sphere, in the contacts' order); every entry is found by one task in a fixed order, so the
+//! result does not depend on the thread count.
 
 // Index loops read as the linear algebra they are.
 #![allow(clippy::needless_range_loop)]
 
+use super::packs::{Packed, W};
 use crate::parallel::Execution;
 use glam::{DMat3, DVec3};
 use std::ops::Range;
-
-/// Half-bandwidth of a cell's block: a bending triplet couples spheres two apart, whose
-/// unknowns are at most 3·2 + 2 = 8 apart.
-pub const BAND: usize = 8;
-const W: usize = BAND + 1;
 
 /// The matrix of one Newton iteration.
 #[derive(Clone, Debug, Default)]
@@ -27,11 +24,8 @@ pub struct System {
     /// Lower band of every cell's block, row-major, `W` per row: entry (r, r − k) at
     /// `band[W·r + k]`; rows of all cells in sequence.
     band: Vec<f64>,
-    /// The Cholesky factor of each cell's band (same layout), and its transpose's band by
-    /// rows (entry (r, r + k) at `upper[W·r + k]`) for the backward substitution.
-    factor: Vec<f64>,
-    upper: Vec<f64>,
-    inverse_pivot: Vec<f64>,
+    /// The cells' blocks packed eight at a time, and their Cholesky factors.
+    packed: Packed,
     /// Contacts between cells: the spheres and the 3×3 block M (the matrix holds −M off the
     /// diagonal; M itself is already in both spheres' diagonal blocks).
     coupling: Vec<(u32, u32, DMat3)>,
@@ -61,12 +55,23 @@ impl Band<'_> {
     #[inline]
     pub fn add_block(&mut self, a: usize, b: usize, m: &DMat3) {
         debug_assert!(a >= b && a - b <= 2);
-        for p in 0..3 {
-            let row = 3 * a + p;
-            for q in 0..3 {
-                let col = 3 * b + q;
-                if col <= row {
-                    self.rows[W * (row - self.base) + (row - col)] += m.col(q)[p];
+        let start = W * (3 * a - self.base);
+        let rows: &mut [f64; 3 * W] = (&mut self.rows[start..start + 3 * W])
+            .try_into()
+            .expect("a sphere's three band rows");
+        let m = m.to_cols_array();
+        // Entry (3a + p, 3b + q) is column offset 3(a − b) + p − q of row p here.
+        let d = 3 * (a - b);
+        if d == 0 {
+            for p in 0..3 {
+                for q in 0..=p {
+                    rows[W * p + p - q] += m[3 * q + p];
+                }
+            }
+        } else {
+            for p in 0..3 {
+                for q in 0..3 {
+                    rows[W * p + d + p - q] += m[3 * q + p];
                 }
             }
         }
@@ -120,7 +125,7 @@ impl System {
             rows / 3,
             [&mut band],
             none,
-            |_, _, [b], _| b.fill(0.0),
+            |_, _, _, [b], _| b.fill(0.0),
         );
         self.band = band;
     }
@@ -167,7 +172,7 @@ impl System {
             spheres,
             [&mut band],
             per_sphere,
-            |c, first, [rows], items| {
+            |_, c, first, [rows], items| {
                 let base = 3 * first;
                 f(c, first, items, Band { rows, base })
             },
@@ -175,14 +180,15 @@ impl System {
         self.band = band;
     }
 
-    /// y = A·x, after [`System::factor`] (which lists each sphere's contacts).
+    /// y = A·x, after [`System::factor`] (which lists each sphere's contacts and packs the
+    /// cells' band rows).
     pub fn apply(&self, ex: &Execution, x: &[f64], y: &mut [f64]) {
         let none: &mut [f64] = &mut [];
         let spheres = y.len() / 3;
         assert_eq!(
             self.touching_start.len(),
             spheres + 1,
-            "the product needs the contacts listed by factor()"
+            "the product needs the contacts and packed rows of factor()"
         );
         run_groups(
             ex,
@@ -190,12 +196,11 @@ impl System {
             spheres,
             [&mut *y],
             none,
-            |cells, first, [ys], _| {
-                apply_band(
-                    &self.cell_start,
-                    &self.cell_len,
-                    &self.band,
-                    cells,
+            |g, _, first, [ys], _| {
+                self.packed.apply_run(
+                    ex.avx2(),
+                    g,
+                    (&self.cell_start, &self.cell_len),
                     3 * first,
                     x,
                     ys,
@@ -222,35 +227,32 @@ impl System {
     pub fn factor(&mut self, ex: &Execution) {
         let rows = self.band.len() / W;
         self.list_touching(rows / 3);
-        self.factor.resize(W * rows, 0.0);
-        self.upper.resize(W * rows, 0.0);
-        self.inverse_pivot.resize(rows, 0.0);
-        let clamped = std::sync::atomic::AtomicUsize::new(0);
-        let (mut l, mut u, mut inv) = (
-            std::mem::take(&mut self.factor),
-            std::mem::take(&mut self.upper),
-            std::mem::take(&mut self.inverse_pivot),
+        let runs: Vec<Range<usize>> = self.groups.iter().map(|(c, _)| c.clone()).collect();
+        self.packed.pack(&self.cell_len, &runs);
+        let (avx2, cells, band) = (
+            ex.avx2(),
+            (&self.cell_start[..], &self.cell_len[..]),
+            &self.band[..],
         );
-        run_groups(
-            ex,
-            &self.groups,
-            rows / 3,
-            [&mut l, &mut u],
-            &mut inv,
-            |cells, first, [l, u], inv| {
-                let n = factor_band(
-                    &self.cell_start,
-                    &self.cell_len,
-                    &self.band,
-                    cells,
-                    3 * first,
-                    (l, u, inv),
-                );
-                clamped.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
-            },
-        );
-        (self.factor, self.upper, self.inverse_pivot) = (l, u, inv);
-        self.clamped_pivots = clamped.into_inner();
+        let split = self.packed.split();
+        self.clamped_pivots = if split.len() <= 1 || ex.serial(rows / 3) {
+            split
+                .into_iter()
+                .map(|(packs, out)| Packed::factor_run(avx2, packs, cells, band, out))
+                .sum()
+        } else {
+            let clamped = std::sync::atomic::AtomicUsize::new(0);
+            rayon::scope(|scope| {
+                for (packs, out) in split {
+                    let clamped = &clamped;
+                    scope.spawn(move |_| {
+                        let n = Packed::factor_run(avx2, packs, cells, band, out);
+                        clamped.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
+                    });
+                }
+            });
+            clamped.into_inner()
+        };
     }
 
     /// Lists each sphere's contacts (a counting sort of `coupling` by sphere, stable).
@@ -287,24 +289,21 @@ impl System {
             z.len() / 3,
             [z],
             none,
-            |cells, first, [zs], _| {
-                for c in cells {
-                    let (start, len) = (self.cell_start[c], self.cell_len[c]);
-                    let at = start - 3 * first;
-                    substitute(
-                        &self.factor[W * start..W * (start + len)],
-                        &self.upper[W * start..W * (start + len)],
-                        &self.inverse_pivot[start..start + len],
-                        &r[start..start + len],
-                        &mut zs[at..at + len],
-                    );
-                }
+            |g, _, first, [zs], _| {
+                self.packed.precondition_run(
+                    ex.avx2(),
+                    g,
+                    (&self.cell_start, &self.cell_len),
+                    3 * first,
+                    r,
+                    zs,
+                );
             },
         );
     }
 }
 
-/// Runs `f(cells, first sphere, pieces)` for every run of cells in `groups`, the slices of
+/// Runs `f(run, cells, first sphere, pieces)` for every run of cells in `groups`, the slices of
 /// `data` and `single` (each a whole number of items per sphere; `single` may be empty) cut
 /// to the run's spheres: one task per run, or all on this thread.
 fn run_groups<T: Send, const K: usize, F>(
@@ -315,15 +314,15 @@ fn run_groups<T: Send, const K: usize, F>(
     single: &mut [T],
     f: F,
 ) where
-    F: Fn(Range<usize>, usize, [&mut [f64]; K], &mut [T]) + Sync,
+    F: Fn(usize, Range<usize>, usize, [&mut [f64]; K], &mut [T]) + Sync,
 {
     if groups.len() <= 1 || ex.serial(spheres) {
         split_groups(groups, spheres, data, single, &f);
     } else {
         rayon::scope(|scope| {
             let f = &f;
-            split_groups(groups, spheres, data, single, |c, b, d, s| {
-                scope.spawn(move |_| f(c, b, d, s))
+            split_groups(groups, spheres, data, single, |g, c, b, d, s| {
+                scope.spawn(move |_| f(g, c, b, d, s))
             });
         });
     }
@@ -336,7 +335,7 @@ fn split_groups<'a, T, const K: usize>(
     spheres: usize,
     mut data: [&'a mut [f64]; K],
     mut single: &'a mut [T],
-    mut each: impl FnMut(Range<usize>, usize, [&'a mut [f64]; K], &'a mut [T]),
+    mut each: impl FnMut(usize, Range<usize>, usize, [&'a mut [f64]; K], &'a mut [T]),
 ) {
     let per: [usize; K] = std::array::from_fn(|k| data[k].len() / spheres.max(1));
     let per_single = single.len() / spheres.max(1);
@@ -350,178 +349,7 @@ fn split_groups<'a, T, const K: usize>(
         });
         let (one, rest) = std::mem::take(&mut single).split_at_mut(per_single * n);
         single = rest;
-        each(cells.clone(), *first, here, one);
-    }
-}
-
-/// y = the cells' band part of A·x, for the cells `cells` (y holds their unknowns, from
-/// `base`).
-fn apply_band(
-    cell_start: &[usize],
-    cell_len: &[usize],
-    all: &[f64],
-    cells: Range<usize>,
-    base: usize,
-    x: &[f64],
-    y: &mut [f64],
-) {
-    for c in cells {
-        let (start, len) = (cell_start[c], cell_len[c]);
-        let end = start + len;
-        let (xs, ys) = (&x[start..end], &mut y[start - base..end - base]);
-        let band = &all[W * start..W * end];
-        for (r, row) in band.chunks_exact(W).enumerate() {
-            let lo = r.saturating_sub(BAND);
-            // Row r of the lower band, and by symmetry column r of the upper one.
-            let (mut acc, xr) = (row[0] * xs[r], xs[r]);
-            if r >= BAND {
-                // A full band (most rows): fixed bounds, the same terms in the same order.
-                let row: &[f64; W] = row.try_into().expect("a band row");
-                let xw: &[f64; BAND] = xs[r - BAND..r].try_into().expect("BAND values");
-                let yw: &mut [f64; BAND] = (&mut ys[r - BAND..r]).try_into().expect("BAND values");
-                for k in 1..W {
-                    acc += row[k] * xw[BAND - k];
-                    yw[BAND - k] += row[k] * xr;
-                }
-            } else {
-                for ((&a, &xk), yk) in row[1..=r - lo]
-                    .iter()
-                    .zip(xs[lo..r].iter().rev())
-                    .zip(ys[lo..r].iter_mut().rev())
-                {
-                    acc += a * xk;
-                    *yk += a * xr;
-                }
-            }
-            ys[r] = acc;
-        }
-    }
-}
-
-/// The banded Cholesky factor of the cells `cells` (the factor, its transpose by rows and the
-/// inverse pivots hold their unknowns, from `base`); returns the pivots clamped.
-fn factor_band(
-    cell_start: &[usize],
-    cell_len: &[usize],
-    band: &[f64],
-    cells: Range<usize>,
-    base: usize,
-    (l, u, inverse_pivot): (&mut [f64], &mut [f64], &mut [f64]),
-) -> usize {
-    let mut clamped = 0;
-    for c in cells {
-        let (start, len) = (cell_start[c], cell_len[c]);
-        let (l, u) = (
-            &mut l[W * (start - base)..W * (start - base + len)],
-            &mut u[W * (start - base)..W * (start - base + len)],
-        );
-        let inverse_pivot = &mut inverse_pivot[start - base..start - base + len];
-        let band = &band[W * start..W * (start + len)];
-        l.copy_from_slice(band);
-        // The transpose's band is written as each entry of the factor is found.
-        u.fill(0.0);
-        for j in 0..len {
-            let lo = j.saturating_sub(BAND);
-            // Past a cell's first rows the band is full: fixed bounds (most rows), the
-            // same terms in the same order as the general loops.
-            let full = j >= BAND;
-            let mut d = l[W * j];
-            if full {
-                let row: &[f64; W] = l[W * j..W * j + W].try_into().expect("a band row");
-                for q in (1..W).rev() {
-                    d -= row[q] * row[q];
-                }
-            } else {
-                for k in lo..j {
-                    let v = l[W * j + (j - k)];
-                    d -= v * v;
-                }
-            }
-            let floor = 1e-12 * band[W * j].abs().max(1e-300);
-            if d <= floor {
-                d = floor.max(1e-300);
-                clamped += 1;
-            }
-            let piv = d.sqrt();
-            l[W * j] = piv;
-            u[W * j] = piv;
-            inverse_pivot[j] = 1.0 / piv;
-            let hi = (j + BAND).min(len - 1);
-            if j + 1 >= BAND {
-                // Every row below reaches back BAND columns within the cell.
-                let rj: [f64; W] = l[W * j..W * j + W].try_into().expect("a band row");
-                for t in 1..=hi - j {
-                    let i = j + t;
-                    let ri: &mut [f64; W] =
-                        (&mut l[W * i..W * i + W]).try_into().expect("a band row");
-                    let mut s = ri[t];
-                    for q in (t + 1..W).rev() {
-                        s -= ri[q] * rj[q - t];
-                    }
-                    let lij = s / piv;
-                    ri[t] = lij;
-                    u[W * j + t] = lij;
-                }
-            } else {
-                for i in j + 1..=hi {
-                    let lo_i = i.saturating_sub(BAND);
-                    let mut s = l[W * i + (i - j)];
-                    for k in lo_i.max(lo)..j {
-                        s -= l[W * i + (i - k)] * l[W * j + (j - k)];
-                    }
-                    let lij = s / piv;
-                    l[W * i + (i - j)] = lij;
-                    u[W * j + (i - j)] = lij;
-                }
-            }
-        }
-    }
-    clamped
-}
-
-/// z = L⁻ᵀ·L⁻¹·r for one cell's factor `lower`, its transpose by rows `upper` and inverse
-/// pivots `inv`.
-fn substitute(lower: &[f64], upper: &[f64], inv: &[f64], rs: &[f64], zs: &mut [f64]) {
-    let len = zs.len();
-    // Each substitution waits only for its nearest neighbour's result: the farther
-    // terms are summed first, off that chain, and the pivot is a product.
-    // Rows with a full band take fixed bounds: the same terms in the same order.
-    for (i, row) in lower.chunks_exact(W).enumerate() {
-        let lo = i.saturating_sub(BAND);
-        let mut far = 0.0;
-        if i >= BAND {
-            let row: &[f64; W] = row.try_into().expect("a band row");
-            let zw: &[f64; BAND] = zs[i - BAND..i].try_into().expect("BAND values");
-            for k in 2..W {
-                far += row[k] * zw[BAND - k];
-            }
-        } else {
-            for (&a, &zk) in row[2.min(i - lo + 1)..=i - lo]
-                .iter()
-                .zip(zs[lo..i.saturating_sub(1).max(lo)].iter().rev())
-            {
-                far += a * zk;
-            }
-        }
-        let near = if i > lo { row[1] * zs[i - 1] } else { 0.0 };
-        zs[i] = (rs[i] - far - near) * inv[i];
-    }
-    for (i, row) in upper.chunks_exact(W).enumerate().rev() {
-        let hi = (i + W).min(len);
-        let mut far = 0.0;
-        if hi == i + W {
-            let row: &[f64; W] = row.try_into().expect("a band row");
-            let zw: &[f64; W] = zs[i..i + W].try_into().expect("W values");
-            for k in 2..W {
-                far += row[k] * zw[k];
-            }
-        } else if hi > i + 2 {
-            for (&a, &zk) in row[2..hi - i].iter().zip(&zs[i + 2..hi]) {
-                far += a * zk;
-            }
-        }
-        let near = if hi > i + 1 { row[1] * zs[i + 1] } else { 0.0 };
-        zs[i] = (zs[i] - far - near) * inv[i];
+        each(g, cells.clone(), *first, here, one);
     }
 }
 
@@ -605,7 +433,183 @@ pub fn solve(
 
 #[cfg(test)]
 mod tests {
+    use super::super::packs::BAND;
     use super::*;
+
+    // The one-cell scalar kernels that each lane of `packs` repeats term by term: the
+    // reference its bits are held against.
+
+    /// y = the cells' band part of A·x, for the cells `cells` (y holds their unknowns, from
+    /// `base`).
+    fn apply_band(
+        cell_start: &[usize],
+        cell_len: &[usize],
+        all: &[f64],
+        cells: Range<usize>,
+        base: usize,
+        x: &[f64],
+        y: &mut [f64],
+    ) {
+        for c in cells {
+            let (start, len) = (cell_start[c], cell_len[c]);
+            let end = start + len;
+            let (xs, ys) = (&x[start..end], &mut y[start - base..end - base]);
+            let band = &all[W * start..W * end];
+            for (r, row) in band.chunks_exact(W).enumerate() {
+                let lo = r.saturating_sub(BAND);
+                // Row r of the lower band, and by symmetry column r of the upper one.
+                let (mut acc, xr) = (row[0] * xs[r], xs[r]);
+                if r >= BAND {
+                    // A full band (most rows): fixed bounds, the same terms in the same order.
+                    let row: &[f64; W] = row.try_into().expect("a band row");
+                    let xw: &[f64; BAND] = xs[r - BAND..r].try_into().expect("BAND values");
+                    let yw: &mut [f64; BAND] =
+                        (&mut ys[r - BAND..r]).try_into().expect("BAND values");
+                    for k in 1..W {
+                        acc += row[k] * xw[BAND - k];
+                        yw[BAND - k] += row[k] * xr;
+                    }
+                } else {
+                    for ((&a, &xk), yk) in row[1..=r - lo]
+                        .iter()
+                        .zip(xs[lo..r].iter().rev())
+                        .zip(ys[lo..r].iter_mut().rev())
+                    {
+                        acc += a * xk;
+                        *yk += a * xr;
+                    }
+                }
+                ys[r] = acc;
+            }
+        }
+    }
+
+    /// The banded Cholesky factor of the cells `cells` (the factor, its transpose by rows and the
+    /// inverse pivots hold their unknowns, from `base`); returns the pivots clamped.
+    fn factor_band(
+        cell_start: &[usize],
+        cell_len: &[usize],
+        band: &[f64],
+        cells: Range<usize>,
+        base: usize,
+        (l, u, inverse_pivot): (&mut [f64], &mut [f64], &mut [f64]),
+    ) -> usize {
+        let mut clamped = 0;
+        for c in cells {
+            let (start, len) = (cell_start[c], cell_len[c]);
+            let (l, u) = (
+                &mut l[W * (start - base)..W * (start - base + len)],
+                &mut u[W * (start - base)..W * (start - base + len)],
+            );
+            let inverse_pivot = &mut inverse_pivot[start - base..start - base + len];
+            let band = &band[W * start..W * (start + len)];
+            l.copy_from_slice(band);
+            // The transpose's band is written as each entry of the factor is found.
+            u.fill(0.0);
+            for j in 0..len {
+                let lo = j.saturating_sub(BAND);
+                // Past a cell's first rows the band is full: fixed bounds (most rows), the
+                // same terms in the same order as the general loops.
+                let full = j >= BAND;
+                let mut d = l[W * j];
+                if full {
+                    let row: &[f64; W] = l[W * j..W * j + W].try_into().expect("a band row");
+                    for q in (1..W).rev() {
+                        d -= row[q] * row[q];
+                    }
+                } else {
+                    for k in lo..j {
+                        let v = l[W * j + (j - k)];
+                        d -= v * v;
+                    }
+                }
+                let floor = 1e-12 * band[W * j].abs().max(1e-300);
+                if d <= floor {
+                    d = floor.max(1e-300);
+                    clamped += 1;
+                }
+                let piv = d.sqrt();
+                l[W * j] = piv;
+                u[W * j] = piv;
+                inverse_pivot[j] = 1.0 / piv;
+                let hi = (j + BAND).min(len - 1);
+                if j + 1 >= BAND {
+                    // Every row below reaches back BAND columns within the cell.
+                    let rj: [f64; W] = l[W * j..W * j + W].try_into().expect("a band row");
+                    for t in 1..=hi - j {
+                        let i = j + t;
+                        let ri: &mut [f64; W] =
+                            (&mut l[W * i..W * i + W]).try_into().expect("a band row");
+                        let mut s = ri[t];
+                        for q in (t + 1..W).rev() {
+                            s -= ri[q] * rj[q - t];
+                        }
+                        let lij = s / piv;
+                        ri[t] = lij;
+                        u[W * j + t] = lij;
+                    }
+                } else {
+                    for i in j + 1..=hi {
+                        let lo_i = i.saturating_sub(BAND);
+                        let mut s = l[W * i + (i - j)];
+                        for k in lo_i.max(lo)..j {
+                            s -= l[W * i + (i - k)] * l[W * j + (j - k)];
+                        }
+                        let lij = s / piv;
+                        l[W * i + (i - j)] = lij;
+                        u[W * j + (i - j)] = lij;
+                    }
+                }
+            }
+        }
+        clamped
+    }
+
+    /// z = L⁻ᵀ·L⁻¹·r for one cell's factor `lower`, its transpose by rows `upper` and inverse
+    /// pivots `inv`.
+    fn substitute(lower: &[f64], upper: &[f64], inv: &[f64], rs: &[f64], zs: &mut [f64]) {
+        let len = zs.len();
+        // Each substitution waits only for its nearest neighbour's result: the farther
+        // terms are summed first, off that chain, and the pivot is a product.
+        // Rows with a full band take fixed bounds: the same terms in the same order.
+        for (i, row) in lower.chunks_exact(W).enumerate() {
+            let lo = i.saturating_sub(BAND);
+            let mut far = 0.0;
+            if i >= BAND {
+                let row: &[f64; W] = row.try_into().expect("a band row");
+                let zw: &[f64; BAND] = zs[i - BAND..i].try_into().expect("BAND values");
+                for k in 2..W {
+                    far += row[k] * zw[BAND - k];
+                }
+            } else {
+                for (&a, &zk) in row[2.min(i - lo + 1)..=i - lo]
+                    .iter()
+                    .zip(zs[lo..i.saturating_sub(1).max(lo)].iter().rev())
+                {
+                    far += a * zk;
+                }
+            }
+            let near = if i > lo { row[1] * zs[i - 1] } else { 0.0 };
+            zs[i] = (rs[i] - far - near) * inv[i];
+        }
+        for (i, row) in upper.chunks_exact(W).enumerate().rev() {
+            let hi = (i + W).min(len);
+            let mut far = 0.0;
+            if hi == i + W {
+                let row: &[f64; W] = row.try_into().expect("a band row");
+                let zw: &[f64; W] = zs[i..i + W].try_into().expect("W values");
+                for k in 2..W {
+                    far += row[k] * zw[k];
+                }
+            } else if hi > i + 2 {
+                for (&a, &zk) in row[2..hi - i].iter().zip(&zs[i + 2..hi]) {
+                    far += a * zk;
+                }
+            }
+            let near = if hi > i + 1 { row[1] * zs[i + 1] } else { 0.0 };
+            zs[i] = (zs[i] - far - near) * inv[i];
+        }
+    }
 
     /// The reference product: the cells' bands, then every contact in the order of
     /// `coupling` (what [`System::apply`] reorders sphere by sphere).
@@ -718,20 +722,119 @@ mod tests {
         }
     }
 
-    /// A system of many cells (2 to 12 spheres) with random PSD blocks and contacts between
-    /// cells: the factor, the preconditioner, the product and CG give the same bits when the
-    /// cells are shared out among three threads in small groups as on one.
-    #[test]
-    fn the_threads_share_cells_without_changing_a_bit() {
-        let counts: Vec<u32> = (0..40).map(|c| 2 + (c * 7 % 11) as u32).collect();
-        let first: Vec<u32> = counts
+    /// Each cell's first sphere, for cells of `counts` spheres in sequence.
+    fn first_spheres(counts: &[u32]) -> Vec<u32> {
+        counts
             .iter()
             .scan(0, |acc, &n| {
                 let f = *acc;
                 *acc += n;
                 Some(f)
             })
-            .collect();
+            .collect()
+    }
+
+    /// Cells of 1 to 17 spheres in a shuffled order (packs of nearly one length, and packs
+    /// padded a lot), one with a direction of no stiffness (a clamped pivot): the packed
+    /// preconditioner and product give each cell the scalar kernels' bits, on one thread and
+    /// on three, with and without the vector paths.
+    #[test]
+    fn packed_cells_give_the_scalar_kernels_bits() {
+        let counts: Vec<u32> = (0..37).map(|c| 1 + (c * 5 % 17) as u32).collect();
+        let first = first_spheres(&counts);
+        let spheres = (first[36] + counts[36]) as usize;
+        let n = 3 * spheres;
+        let build = |ex: &Execution| {
+            let mut rnd = crate::builders::xorshift(5);
+            let mut a = System::default();
+            a.reset(&first, &counts, ex);
+            random_cells(&mut a, &first, &counts, 0.5, &mut rnd);
+            // The one-sphere cell 0 without stiffness in z.
+            a.add_diagonal(0, DVec3::new(0.0, 0.0, -0.5));
+            a
+        };
+        let reference = {
+            let a = build(&Execution::default());
+            let (mut l, mut u, mut inv) = (
+                vec![0.0; a.band.len()],
+                vec![0.0; a.band.len()],
+                vec![0.0; n],
+            );
+            let clamped = factor_band(
+                &a.cell_start,
+                &a.cell_len,
+                &a.band,
+                0..counts.len(),
+                0,
+                (&mut l, &mut u, &mut inv),
+            );
+            let r: Vec<f64> = (0..n).map(|k| (k as f64 * 0.43).sin() - 0.2).collect();
+            let mut z = vec![0.0; n];
+            for (&s, &len) in a.cell_start.iter().zip(&a.cell_len) {
+                substitute(
+                    &l[W * s..W * (s + len)],
+                    &u[W * s..W * (s + len)],
+                    &inv[s..s + len],
+                    &r[s..s + len],
+                    &mut z[s..s + len],
+                );
+            }
+            let mut y = vec![0.0; n];
+            apply_by_contacts(&a, &r, &mut y);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            (clamped, bits(&z), bits(&y), r)
+        };
+        assert_eq!(
+            reference.0, 1,
+            "the cell without stiffness in z clamps its pivot"
+        );
+        let r = &reference.3;
+        let run = |ex: &Execution| {
+            let mut a = build(ex);
+            a.factor(ex);
+            let (mut z, mut y) = (vec![0.0; n], vec![0.0; n]);
+            a.precondition(ex, r, &mut z);
+            a.apply(ex, r, &mut y);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            (a.clamped_pivots, bits(&z), bits(&y), a.groups.len())
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        for vector in [true, false] {
+            let one = Execution {
+                vector,
+                ..Default::default()
+            };
+            let three = Execution {
+                serial_below: 0,
+                chunk: 20,
+                ..one
+            };
+            for got in [run(&one), pool.install(|| run(&three))] {
+                assert_eq!(got.0, reference.0, "clamped pivots");
+                assert!(
+                    got.1 == reference.1,
+                    "preconditioner (vector {vector}, {} runs)",
+                    got.3
+                );
+                assert!(
+                    got.2 == reference.2,
+                    "product (vector {vector}, {} runs)",
+                    got.3
+                );
+            }
+        }
+    }
+
+    /// A system of many cells (2 to 12 spheres) with random PSD blocks and contacts between
+    /// cells: the factor, the preconditioner, the product and CG give the same bits when the
+    /// cells are shared out among three threads in small groups as on one.
+    #[test]
+    fn the_threads_share_cells_without_changing_a_bit() {
+        let counts: Vec<u32> = (0..40).map(|c| 2 + (c * 7 % 11) as u32).collect();
+        let first = first_spheres(&counts);
         let spheres = (first[39] + counts[39]) as usize;
         let build = |ex: &Execution| {
             let mut rnd = crate::builders::xorshift(11);

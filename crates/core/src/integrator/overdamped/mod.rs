@@ -45,6 +45,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod linear;
+mod packs;
 
 use super::forces::ForceBuffers;
 use super::inertial::friction_solve::Report;
