@@ -184,7 +184,7 @@ impl Packed {
             let rows = run_rows.start + p.at..run_rows.start + p.at + p.rows;
             z.clear();
             z.resize(p.rows, ZERO);
-            gather(p, cell_start, cell_len, r, 0, 0.0, &mut z);
+            gather(p, cell_start, cell_len, r, 0.0, &mut z);
             substitute(
                 &self.factor[rows.clone()],
                 &self.upper[rows.clone()],
@@ -235,10 +235,10 @@ impl Packed {
         for p in &self.packs[packs.clone()] {
             let rows = &self.band[run_rows.start + p.at..run_rows.start + p.at + p.rows];
             xp.clear();
+            xp.resize(p.rows, ZERO);
             // Padding of −0: its products with the padding's +0 entries are −0, which
             // added to any sum leaves it as it was.
-            xp.resize(p.rows, [-0.0; LANES]);
-            gather(p, cell_start, cell_len, x, 0, -0.0, &mut xp);
+            gather(p, cell_start, cell_len, x, -0.0, &mut xp);
             yp.clear();
             yp.resize(p.rows, ZERO);
             product(rows, &xp, &mut yp);
@@ -247,22 +247,21 @@ impl Packed {
     }
 }
 
-/// The lanes' values of `v` (unknowns of all cells from unknown `base`) into `out` (the
-/// pack's rows; `pad` in the rows past a lane's cell and in empty lanes).
+/// The lanes' values of `v` (all cells' unknowns) into `out` (the pack's rows; `pad` in the
+/// rows past a lane's cell and in empty lanes).
 #[inline(always)]
 fn gather(
     p: &Pack,
     cell_start: &[usize],
     cell_len: &[usize],
     v: &[f64],
-    base: usize,
     pad: f64,
     out: &mut [Lane],
 ) {
     for (lane, &c) in p.cells.iter().enumerate() {
         let len = if c == EMPTY { 0 } else { cell_len[c as usize] };
         if len > 0 {
-            let s = cell_start[c as usize] - base;
+            let s = cell_start[c as usize];
             for (o, &x) in out.iter_mut().zip(&v[s..s + len]) {
                 o[lane] = x;
             }
