@@ -227,8 +227,8 @@ impl System {
     pub fn factor(&mut self, ex: &Execution) {
         let rows = self.band.len() / W;
         self.list_touching(rows / 3);
-        let runs: Vec<Range<usize>> = self.groups.iter().map(|(c, _)| c.clone()).collect();
-        self.packed.pack(&self.cell_len, &runs);
+        let runs = self.groups.iter().map(|(c, _)| c.clone());
+        self.packed.pack(&self.cell_len, runs);
         let (avx2, cells, band) = (
             ex.avx2(),
             (&self.cell_start[..], &self.cell_len[..]),

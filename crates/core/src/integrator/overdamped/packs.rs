@@ -12,6 +12,7 @@
 // Index loops read as the linear algebra they are.
 #![allow(clippy::needless_range_loop)]
 
+use std::cell::RefCell;
 use std::ops::Range;
 
 /// Half-bandwidth of a cell's block: a bending triplet couples spheres two apart, whose
@@ -29,6 +30,12 @@ pub type Lane = [f64; LANES];
 pub type Row = [Lane; W];
 
 const ZERO: Lane = [0.0; LANES];
+
+thread_local! {
+    /// Each thread's gathered vectors of one pack (every value is written before it is read),
+    /// kept so that a conjugate-gradient iteration allocates nothing.
+    static SCRATCH: RefCell<(Vec<Lane>, Vec<Lane>)> = const { RefCell::new((Vec::new(), Vec::new())) };
+}
 /// No cell in this lane.
 const EMPTY: u32 = u32::MAX;
 
@@ -59,13 +66,13 @@ pub struct Packed {
 impl Packed {
     /// Packs the cells of each run in `runs` (`cell_len[c]`: unknowns of cell c), longest
     /// first (ties by index).
-    pub fn pack(&mut self, cell_len: &[usize], runs: &[Range<usize>]) {
+    pub fn pack(&mut self, cell_len: &[usize], runs: impl Iterator<Item = Range<usize>>) {
         self.packs.clear();
         self.runs.clear();
         let mut at = 0;
         for cells in runs {
             self.order.clear();
-            self.order.extend(cells.clone().map(|c| c as u32));
+            self.order.extend(cells.map(|c| c as u32));
             self.order
                 .sort_by_key(|&c| (std::cmp::Reverse(cell_len[c as usize]), c));
             let first_pack = self.packs.len();
@@ -178,21 +185,21 @@ impl Packed {
         r: &[f64],
         zs: &mut [f64],
     ) {
-        let mut z: Vec<Lane> = Vec::new();
-        let (packs, run_rows) = &self.runs[g];
-        for p in &self.packs[packs.clone()] {
-            let rows = run_rows.start + p.at..run_rows.start + p.at + p.rows;
-            z.clear();
-            z.resize(p.rows, ZERO);
-            gather(p, cell_start, cell_len, r, 0.0, &mut z);
-            substitute(
-                &self.factor[rows.clone()],
-                &self.upper[rows.clone()],
-                &self.inverse_pivot[rows],
-                &mut z,
-            );
-            scatter(p, cell_start, cell_len, &z, base, zs);
-        }
+        SCRATCH.with_borrow_mut(|(z, _)| {
+            let (packs, run_rows) = &self.runs[g];
+            for p in &self.packs[packs.clone()] {
+                let rows = run_rows.start + p.at..run_rows.start + p.at + p.rows;
+                z.resize(p.rows, ZERO);
+                gather(p, cell_start, cell_len, r, 0.0, &mut z[..p.rows]);
+                substitute(
+                    &self.factor[rows.clone()],
+                    &self.upper[rows.clone()],
+                    &self.inverse_pivot[rows],
+                    &mut z[..p.rows],
+                );
+                scatter(p, cell_start, cell_len, &z[..p.rows], base, zs);
+            }
+        })
     }
 
     /// ys = the cells' band part of A·x for run `g`, after its factor (ys: the run's
@@ -230,20 +237,20 @@ impl Packed {
         x: &[f64],
         ys: &mut [f64],
     ) {
-        let (mut xp, mut yp): (Vec<Lane>, Vec<Lane>) = Default::default();
-        let (packs, run_rows) = &self.runs[g];
-        for p in &self.packs[packs.clone()] {
-            let rows = &self.band[run_rows.start + p.at..run_rows.start + p.at + p.rows];
-            xp.clear();
-            xp.resize(p.rows, ZERO);
-            // Padding of −0: its products with the padding's +0 entries are −0, which
-            // added to any sum leaves it as it was.
-            gather(p, cell_start, cell_len, x, -0.0, &mut xp);
-            yp.clear();
-            yp.resize(p.rows, ZERO);
-            product(rows, &xp, &mut yp);
-            scatter(p, cell_start, cell_len, &yp, base, ys);
-        }
+        SCRATCH.with_borrow_mut(|(xp, yp)| {
+            let (packs, run_rows) = &self.runs[g];
+            for p in &self.packs[packs.clone()] {
+                let rows = &self.band[run_rows.start + p.at..run_rows.start + p.at + p.rows];
+                xp.resize(p.rows, ZERO);
+                yp.resize(p.rows, ZERO);
+                let (xp, yp) = (&mut xp[..p.rows], &mut yp[..p.rows]);
+                // Padding of −0: its products with the padding's +0 entries are −0, which
+                // added to any sum leaves it as it was.
+                gather(p, cell_start, cell_len, x, -0.0, xp);
+                product(rows, xp, yp);
+                scatter(p, cell_start, cell_len, yp, base, ys);
+            }
+        })
     }
 }
 
